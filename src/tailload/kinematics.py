@@ -1,0 +1,313 @@
+"""Closed-form kinematics of a piecewise-constant-curvature tail.
+
+Every cross-section's position, orientation, velocity, angular velocity,
+acceleration and angular acceleration, in the base frame B (``MODEL.md``,
+"Frames and signs"), vectorised over time and arc length.
+
+Method
+------
+Within segment ``i`` (start frame ``R_i, p_i``, local arc length ``sigma``) the
+curvature ``u = (-gamma, beta, 0)`` is constant in ``s``, so with
+``theta = u sigma = (a, b, 0)``, ``x = |theta|^2`` and ``H = hat(theta)``:
+
+- ``R = R_i E``, ``E = exp(H) = I + F_1 H + F_2 H^2`` (Rodrigues),
+- ``p = p_i + R_i d``, ``d = int_0^sigma E e3 = sigma (F_2 b, -F_2 a, F_1)``,
+- ``hat(w_loc) = E_t E^T``, ``w_loc = J_l(theta) theta_t`` with the left Jacobian
+  ``J_l = I + F_2 H + F_3 H^2`` (equivalently ``w_s = R u_t``, ``MODEL.md``),
+
+where ``F_m`` are the entire functions of :mod:`tailload._special` (stable at
+zero curvature and for any bending angle). Time derivatives are exact: they follow
+from the chain rule through ``x(t)`` with ``dF_m/dx = (m F_{m+2} - F_{m+1})/2``.
+Segment ``i + 1`` starts from the frame, velocities and accelerations at the end
+of segment ``i``; at the base all vanish and ``R = I``.
+
+Array convention (``docs/conventions.md``): time first, arc length next,
+components last: position ``(n_t, n_s, 3)``, rotation ``(n_t, n_s, 3, 3)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from tailload._special import angle_functions
+from tailload.tail import Tail
+from tailload.trajectory import CurvatureState, Trajectory
+
+__all__ = ["Kinematics", "compute_kinematics", "FrameState", "propagate"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Kinematics:
+    """Kinematics of cross-sections at times ``time`` and arc lengths ``s``.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n_t,)
+        Times [s].
+    s : ndarray, shape (n_s,)
+        Arc lengths from the base [m].
+    position : ndarray, shape (n_t, n_s, 3)
+        ``p`` [m], base frame.
+    rotation : ndarray, shape (n_t, n_s, 3, 3)
+        ``R`` [-], columns are the cross-section axes in the base frame; the third
+        column is the tangent ``p_s``.
+    velocity : ndarray, shape (n_t, n_s, 3)
+        ``p_t`` [m/s], base frame.
+    angular_velocity : ndarray, shape (n_t, n_s, 3)
+        ``w`` with ``R_t = hat(w) R`` [rad/s], base frame.
+    acceleration : ndarray, shape (n_t, n_s, 3)
+        ``p_tt`` [m/s^2], base frame.
+    angular_acceleration : ndarray, shape (n_t, n_s, 3)
+        ``w_t`` [rad/s^2], base frame.
+    """
+
+    time: Array
+    s: Array
+    position: Array
+    rotation: Array
+    velocity: Array
+    angular_velocity: Array
+    acceleration: Array
+    angular_acceleration: Array
+
+
+@dataclass(frozen=True, slots=True)
+class FrameState:
+    """Kinematic state of a set of cross-sections, arrays ``(n_t, n, ...)``, base frame.
+
+    ``rotation`` may be ``None`` when only the tangent was requested.
+    """
+
+    position: Array
+    velocity: Array
+    acceleration: Array
+    angular_velocity: Array
+    angular_acceleration: Array
+    tangent: Array
+    rotation: Array | None
+
+
+def _cross(a: Array, b: Array) -> Array:
+    """Cross product over the last axis (explicit components: faster than np.cross)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _rotate(rotation: Array, v: Array) -> Array:
+    """``R v`` for ``R`` of shape (n_t, 3, 3) and ``v`` of shape (n_t, n, 3)."""
+    return np.matmul(v, rotation.transpose(0, 2, 1))
+
+
+def _local(
+    sigma: Array, state: CurvatureState, seg: int, want_rotation: bool
+) -> dict[str, Array]:
+    """Segment-local kinematics at local arc lengths ``sigma`` (shape (n,)) [m].
+
+    Returns arrays of shape (n_t, n, 3) (``E``: (n_t, n, 3, 3)) in the frame of the
+    segment's start.
+    """
+    beta = state.curvature[:, seg, 0][:, None]
+    gamma = state.curvature[:, seg, 1][:, None]
+    beta_t = state.rate[:, seg, 0][:, None]
+    gamma_t = state.rate[:, seg, 1][:, None]
+    beta_tt = state.acceleration[:, seg, 0][:, None]
+    gamma_tt = state.acceleration[:, seg, 1][:, None]
+    sg = sigma[None, :]
+    # theta = u sigma = (a, b, 0), u = (-gamma, beta, 0)  (MODEL.md)
+    a, b = -gamma * sg, beta * sg
+    a_t, b_t = -gamma_t * sg, beta_t * sg
+    a_tt, b_tt = -gamma_tt * sg, beta_tt * sg
+    x = a * a + b * b
+    e = a * a_t + b * b_t  # theta . theta_t = x_t / 2
+    e_t = a_t * a_t + b_t * b_t + a * a_tt + b * b_tt  # = x_tt / 2
+    x_t, x_tt = 2.0 * e, 2.0 * e_t
+    f = angle_functions(x, 6)
+    # first and second x-derivatives (see tailload._special)
+    d1 = [0.5 * (m * f[m + 2] - f[m + 1]) for m in range(4)]
+    f1_xx = 0.25 * (f[3] - 3.0 * f[4] + 3.0 * f[5])
+    f2_xx = 0.25 * (f[4] - 5.0 * f[5] + 8.0 * f[6])
+    A, B, C = f[1], f[2], f[3]
+    A_t, B_t, C_t = d1[1] * x_t, d1[2] * x_t, d1[3] * x_t
+    A_tt = f1_xx * x_t * x_t + d1[1] * x_tt
+    B_tt = f2_xx * x_t * x_t + d1[2] * x_tt
+    # displacement d = sigma (B b, -B a, A) and its time derivatives
+    d = np.stack([B * b, -B * a, A], axis=-1) * sg[..., None]
+    d_t = np.stack([B_t * b + B * b_t, -(B_t * a + B * a_t), A_t], axis=-1) * sg[..., None]
+    d_tt = (
+        np.stack(
+            [
+                B_tt * b + 2.0 * B_t * b_t + B * b_tt,
+                -(B_tt * a + 2.0 * B_t * a_t + B * a_tt),
+                A_tt,
+            ],
+            axis=-1,
+        )
+        * sg[..., None]
+    )
+    tangent = np.stack([A * b, -A * a, f[0]], axis=-1)
+    # w_loc = J_l theta_t: theta x theta_t = (0, 0, c); theta x (theta x theta_t) = theta e - theta_t x
+    c = a * b_t - b * a_t
+    c_t = a * b_tt - b * a_tt
+    gx = a * e - a_t * x
+    gy = b * e - b_t * x
+    gx_t = a_t * e + a * e_t - a_tt * x - a_t * x_t
+    gy_t = b_t * e + b * e_t - b_tt * x - b_t * x_t
+    w = np.stack([a_t + C * gx, b_t + C * gy, B * c], axis=-1)
+    w_t = np.stack(
+        [a_tt + C_t * gx + C * gx_t, b_tt + C_t * gy + C * gy_t, B_t * c + B * c_t], axis=-1
+    )
+    out = {"d": d, "d_t": d_t, "d_tt": d_tt, "tangent": tangent, "w": w, "w_t": w_t}
+    if want_rotation:
+        ab = B * a * b
+        out["E"] = np.stack(
+            [
+                np.stack([1.0 - B * b * b, ab, A * b], axis=-1),
+                np.stack([ab, 1.0 - B * a * a, -A * a], axis=-1),
+                np.stack([-A * b, A * a, f[0]], axis=-1),
+            ],
+            axis=-2,
+        )
+    return out
+
+
+def propagate(
+    tail: Tail,
+    state: CurvatureState,
+    sigmas: list[Array],
+    *,
+    want_rotation: bool = False,
+) -> list[FrameState]:
+    """Kinematics at local arc lengths ``sigmas[i]`` of every segment ``i``.
+
+    Parameters
+    ----------
+    tail : Tail
+        The tail (segment lengths).
+    state : CurvatureState
+        Curvatures, rates and accelerations, shape ``(n_t, n_seg, 2)``.
+    sigmas : list of ndarray
+        For each segment, local arc lengths ``0 <= sigma <= l_i`` [m].
+    want_rotation : bool
+        Also return the full rotation matrices.
+
+    Returns
+    -------
+    list of FrameState
+        One per segment, arrays ``(n_t, len(sigmas[i]), ...)`` in the base frame.
+    """
+    n_t = state.curvature.shape[0]
+    rot = np.broadcast_to(np.eye(3), (n_t, 3, 3))
+    zero = np.zeros((n_t, 3))
+    p0, v0, a0, w0, wt0 = zero, zero, zero, zero, zero
+    out: list[FrameState] = []
+    for i, seg in enumerate(tail.segments):
+        sigma = np.concatenate([np.asarray(sigmas[i], dtype=float), [seg.length]])
+        loc = _local(sigma, state, i, want_rotation or i < len(tail.segments) - 1)
+        rd = _rotate(rot, loc["d"])
+        rdt = _rotate(rot, loc["d_t"])
+        rdtt = _rotate(rot, loc["d_tt"])
+        rw = _rotate(rot, loc["w"])
+        w0b, wt0b = w0[:, None, :], wt0[:, None, :]
+        w_rd = _cross(w0b, rd)
+        position = p0[:, None, :] + rd
+        velocity = v0[:, None, :] + w_rd + rdt
+        acceleration = (
+            a0[:, None, :]
+            + _cross(wt0b, rd)
+            + _cross(w0b, w_rd)
+            + 2.0 * _cross(w0b, rdt)
+            + rdtt
+        )
+        angular_velocity = w0b + rw
+        angular_acceleration = wt0b + _cross(w0b, rw) + _rotate(rot, loc["w_t"])
+        tangent = _rotate(rot, loc["tangent"])
+        rotation = np.matmul(rot[:, None], loc["E"]) if "E" in loc else None
+        out.append(
+            FrameState(
+                position[:, :-1],
+                velocity[:, :-1],
+                acceleration[:, :-1],
+                angular_velocity[:, :-1],
+                angular_acceleration[:, :-1],
+                tangent[:, :-1],
+                rotation[:, :-1] if (rotation is not None and want_rotation) else None,
+            )
+        )
+        if rotation is not None:
+            rot = rotation[:, -1]
+        p0, v0, a0 = position[:, -1], velocity[:, -1], acceleration[:, -1]
+        w0, wt0 = angular_velocity[:, -1], angular_acceleration[:, -1]
+    return out
+
+
+def compute_kinematics(
+    tail: Tail, trajectory: Trajectory, t: ArrayLike, s: ArrayLike
+) -> Kinematics:
+    """Kinematics of the cross-sections at arc lengths ``s`` and times ``t``.
+
+    Parameters
+    ----------
+    tail : Tail
+        The tail.
+    trajectory : Trajectory
+        Its motion; must drive ``len(tail.segments)`` segments.
+    t : array_like, shape (n_t,)
+        Times [s].
+    s : array_like, shape (n_s,)
+        Arc lengths from the base [m], each in ``[0, L]``; at a joint the distal
+        segment's formula is used (both agree: the tail is continuous).
+
+    Returns
+    -------
+    Kinematics
+        Arrays ``(n_t, n_s, ...)`` in the base frame.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tailload import Tail, WaypointTrajectory
+    >>> tail = Tail.uniform(length=0.5, mass=2.25)
+    >>> traj = WaypointTrajectory.from_beta(durations=[1.0], beta=[[0.0, np.pi]])
+    >>> kin = compute_kinematics(tail, traj, [1.0], [0.5])
+    >>> np.round(kin.position[0, 0], 6)  # a half circle of diameter 2/pi * 0.5 m
+    array([0.31831, 0.     , 0.     ])
+    """
+    t_arr = np.atleast_1d(np.asarray(t, dtype=float))
+    s_arr = np.atleast_1d(np.asarray(s, dtype=float))
+    check_trajectory(tail, trajectory)
+    tail.check_arc_lengths(s_arr)
+    state = trajectory.evaluate(t_arr)
+    seg_idx = tail.segment_index(s_arr)
+    joints = tail.joints
+    sigmas = [s_arr[seg_idx == i] - joints[i] for i in range(len(tail.segments))]
+    frames = propagate(tail, state, sigmas, want_rotation=True)
+    n_t, n_s = t_arr.shape[0], s_arr.shape[0]
+    fields = {
+        name: np.empty((n_t, n_s, 3))
+        for name in ("position", "velocity", "acceleration", "angular_velocity", "angular_acceleration")
+    }
+    rotation = np.empty((n_t, n_s, 3, 3))
+    for i, frame in enumerate(frames):
+        mask = seg_idx == i
+        for name, arr in fields.items():
+            arr[:, mask] = getattr(frame, name)
+        assert frame.rotation is not None
+        rotation[:, mask] = frame.rotation
+    return Kinematics(time=t_arr, s=s_arr, rotation=rotation, **fields)
+
+
+def check_trajectory(tail: Tail, trajectory: Trajectory) -> None:
+    """Raise ValueError unless ``trajectory`` drives exactly the tail's segments."""
+    if not isinstance(trajectory, Trajectory):
+        raise ValueError("trajectory: must provide n_segments, duration and evaluate(t)")
+    if trajectory.n_segments != len(tail.segments):
+        raise ValueError(
+            f"trajectory.segments: need one per tail segment ({len(tail.segments)}), "
+            f"got {trajectory.n_segments}"
+        )

@@ -1,0 +1,401 @@
+"""Internal loads along the tail and the wrench it exerts on the robot (paper Eqs. 1-5).
+
+With the tip free (``n(L) = m(L) = 0``, Eq. 3) the rod balance of Eq. 2,
+``n_s = rhoA (p_tt + g x)`` and ``m_s = R rhoJ R^T w_t + w x (R rhoJ R^T w) - p_s x n``,
+integrates in closed form to
+
+    n(s) = -int_s^L q ds'                         q = rhoA (p_tt + g x)
+    m(s) = -int_s^L (p x q + h) ds' - p(s) x n(s)  h = R rhoJ R^T w_t + w x R rhoJ R^T w
+
+(``MODEL.md``, "Loading"), so no differential equation is solved: the integrals
+are evaluated by Gauss-Legendre quadrature on pieces of arc length where the
+integrand is analytic (between joints, blend edges and requested arc lengths),
+each piece subdivided so that it bends by at most ``max_piece_angle``; the error
+falls exponentially with the node count (asserted in the tests). Discrete bodies
+add jumps ``-m_b (p_tt + g x)`` to ``n`` and ``-(J_b w_t + w x J_b w)`` to ``m``.
+
+The gravitational part (Eq. 4) keeps only ``g``; the inertial part (Eq. 5) only
+the time derivatives; the total is their sum. Reported internal loads at ``s`` are
+those the proximal side carries across the section, bodies at ``s`` included, so
+``n(0), m(0)`` is the base wrench: ``f = n(0)``, ``m = m(0)`` on the robot.
+
+Memory is bounded by working through time in chunks (``QuadratureOptions``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from tailload.kinematics import FrameState, _cross, check_trajectory, propagate
+from tailload.tail import Tail
+from tailload.trajectory import CurvatureState, Trajectory
+
+__all__ = [
+    "QuadratureOptions",
+    "Wrench",
+    "BaseLoading",
+    "InternalLoading",
+    "base_loading",
+    "internal_loading",
+]
+
+Array = NDArray[np.float64]
+_E1 = np.array([1.0, 0.0, 0.0])  # x: gravity acts along -x (MODEL.md)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class QuadratureOptions:
+    """Numerical settings of the loading integrals.
+
+    Parameters
+    ----------
+    max_piece_angle : float
+        Largest bending angle [rad] of one quadrature piece, > 0. Default 1.6.
+    nodes : int
+        Gauss-Legendre nodes per piece, >= 2. Default 8: the error is at round-off
+        level (below 1e-14 of the peak loads, even for segments bent by 3 pi;
+        ``tests/test_convergence.py`` asserts the exponential convergence).
+    chunk : int
+        Time samples processed at once (bounds memory), >= 1. Default 4096.
+    """
+
+    max_piece_angle: float = 1.6
+    nodes: int = 8
+    chunk: int = 4096
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.max_piece_angle) and self.max_piece_angle > 0):
+            raise ValueError(f"max_piece_angle: must be > 0, got {self.max_piece_angle}")
+        if not isinstance(self.nodes, int) or self.nodes < 2:
+            raise ValueError(f"nodes: must be an integer >= 2, got {self.nodes!r}")
+        if not isinstance(self.chunk, int) or self.chunk < 1:
+            raise ValueError(f"chunk: must be an integer >= 1, got {self.chunk!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class Wrench:
+    """A force [N] and a moment [N m], arrays of shape ``(..., 3)`` in the base frame."""
+
+    force: Array
+    moment: Array
+
+    def __add__(self, other: Wrench) -> Wrench:
+        return Wrench(self.force + other.force, self.moment + other.moment)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class BaseLoading:
+    """The wrench the tail exerts on the robot at the base, split by cause.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n_t,)
+        Times [s].
+    total, gravity, inertia : Wrench
+        Force [N] and moment about the base point [N m], shape ``(n_t, 3)``,
+        base frame; ``total = gravity + inertia`` (paper Eqs. 2, 4, 5).
+    """
+
+    time: Array
+    total: Wrench
+    gravity: Wrench
+    inertia: Wrench
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class InternalLoading:
+    """Internal force ``n`` [N] and moment ``m`` [N m] along the tail.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n_t,)
+        Times [s].
+    s : ndarray, shape (n_s,)
+        Arc lengths [m].
+    total, gravity, inertia : Wrench
+        Arrays ``(n_t, n_s, 3)`` in the base frame: the load that the part of the
+        tail beyond ``s`` (bodies at ``s`` included) applies to the part before it.
+    """
+
+    time: Array
+    s: Array
+    total: Wrench
+    gravity: Wrench
+    inertia: Wrench
+
+
+@dataclass(frozen=True, slots=True)
+class _Nodes:
+    """Quadrature nodes grouped by segment, and the pieces they integrate."""
+
+    sigma: list[Array]  # local arc length per segment
+    weight: list[Array]  # quadrature weight x rhoA(s) [kg], per segment
+    piece: list[Array]  # index of the piece each node belongs to, per segment
+    piece_start: Array  # arc length where each piece starts [m], sorted
+    n_pieces: int
+
+
+def _build_nodes(tail: Tail, k_max: Array, cuts: Array, options: QuadratureOptions) -> _Nodes:
+    """Gauss-Legendre nodes for ``rhoA``-weighted integrals over the whole tail.
+
+    ``cuts`` are extra breakpoints (requested arc lengths) [m].
+    """
+    gl_x, gl_w = np.polynomial.legendre.leggauss(options.nodes)
+    joints = tail.joints
+    n_seg = len(tail.segments)
+    sig: list[list[Array]] = [[] for _ in range(n_seg)]
+    wts: list[list[Array]] = [[] for _ in range(n_seg)]
+    pcs: list[list[Array]] = [[] for _ in range(n_seg)]
+    starts: list[float] = []
+    for piece in tail.density_pieces():
+        i = piece.segment
+        inner = cuts[(cuts > piece.start) & (cuts < piece.end)]
+        edges = np.concatenate([[piece.start], inner, [piece.end]])
+        slope = (piece.rho_end - piece.rho_start) / (piece.end - piece.start)
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            n_sub = max(1, int(np.ceil(k_max[i] * (hi - lo) / options.max_piece_angle)))
+            sub = np.linspace(lo, hi, n_sub + 1)
+            for a, b in zip(sub[:-1], sub[1:]):
+                s_nodes = 0.5 * (a + b) + 0.5 * (b - a) * gl_x
+                rho = piece.rho_start + slope * (s_nodes - piece.start)
+                sig[i].append(s_nodes - joints[i])
+                wts[i].append(0.5 * (b - a) * gl_w * rho)
+                pcs[i].append(np.full(options.nodes, len(starts)))
+                starts.append(float(a))
+    return _Nodes(
+        sigma=[np.concatenate(x) if x else np.zeros(0) for x in sig],
+        weight=[np.concatenate(x) if x else np.zeros(0) for x in wts],
+        piece=[np.concatenate(x).astype(np.intp) if x else np.zeros(0, np.intp) for x in pcs],
+        piece_start=np.asarray(starts),
+        n_pieces=len(starts),
+    )
+
+
+def _max_curvature(trajectory: Trajectory, state: CurvatureState) -> Array:
+    """Largest bending magnitude of each segment [1/m] over the run."""
+    peak = getattr(trajectory, "max_curvature", None)
+    sampled = np.max(np.hypot(state.curvature[..., 0], state.curvature[..., 1]), axis=0)
+    if callable(peak):
+        return np.maximum(np.asarray(peak(), dtype=float), sampled)
+    return np.asarray(sampled)
+
+
+def _core_terms(frame: FrameState, weight: Array, c_rot: float, gravity: float) -> tuple[Array, ...]:
+    """Weighted integrand values at nodes: ``q`` and ``p x q + h``, gravity and inertia.
+
+    Returns ``(q_grv, q_inr, mq_grv, mq_inr)`` each ``(n_t, n, 3)`` [N], [N m].
+    """
+    w = weight[None, :, None]
+    q_inr = w * frame.acceleration
+    q_grv = np.broadcast_to(w * gravity * _E1, q_inr.shape)
+    tau = frame.tangent
+    om, om_t = frame.angular_velocity, frame.angular_acceleration
+    # h = c rhoA [w_t + tau (tau . w_t) + (tau . w)(w x tau)],  rhoJ = rhoA r^2/4 (I + e3 e3^T)
+    tw_t = np.sum(tau * om_t, axis=-1, keepdims=True)
+    tw = np.sum(tau * om, axis=-1, keepdims=True)
+    h = (c_rot * w) * (om_t + tau * tw_t + tw * _cross(om, tau))
+    mq_inr = _cross(frame.position, q_inr) + h
+    mq_grv = _cross(frame.position, q_grv)
+    return q_grv, q_inr, mq_grv, mq_inr
+
+
+def _body_terms(tail: Tail, frames: list[FrameState], gravity: float) -> tuple[Array, ...]:
+    """Body contributions ``Q_b`` and ``p_b x Q_b + h_b``, each ``(n_t, n_b, 3)``."""
+    pos = np.concatenate([f.position for f in frames], axis=1)
+    acc = np.concatenate([f.acceleration for f in frames], axis=1)
+    om = np.concatenate([f.angular_velocity for f in frames], axis=1)
+    om_t = np.concatenate([f.angular_acceleration for f in frames], axis=1)
+    rot = np.concatenate([f.rotation for f in frames if f.rotation is not None], axis=1)
+    mass = np.array([b.mass for b in tail.bodies])[None, :, None]
+    inertia = np.array([b.inertia for b in tail.bodies])  # (n_b, 3) principal
+    q_inr = mass * acc
+    q_grv = np.broadcast_to(mass * gravity * _E1, q_inr.shape)
+
+    def spatial(v: Array) -> Array:  # R diag(I) R^T v
+        body = np.einsum("tbji,tbj->tbi", rot, v) * inertia[None]
+        return np.einsum("tbij,tbj->tbi", rot, body)
+
+    h = spatial(om_t) + _cross(om, spatial(om))
+    return q_grv, q_inr, _cross(pos, q_grv), _cross(pos, q_inr) + h
+
+
+def _body_frames(tail: Tail, state: CurvatureState) -> tuple[list[FrameState], Array]:
+    s_b = np.array([b.s for b in tail.bodies])
+    order = np.argsort(s_b, kind="stable")
+    seg_idx = tail.segment_index(s_b[order])
+    joints = tail.joints
+    sigmas = [s_b[order][seg_idx == i] - joints[i] for i in range(len(tail.segments))]
+    return propagate(tail, state, sigmas, want_rotation=True), order
+
+
+def _prepare(
+    tail: Tail, trajectory: Trajectory, t: ArrayLike
+) -> tuple[Array, CurvatureState]:
+    check_trajectory(tail, trajectory)
+    t_arr = np.atleast_1d(np.asarray(t, dtype=float))
+    if t_arr.ndim != 1:
+        raise ValueError(f"t: must be one-dimensional, got shape {t_arr.shape}")
+    if not np.all(np.isfinite(t_arr)):
+        raise ValueError("t: must be finite (no NaN or infinity)")
+    return t_arr, trajectory.evaluate(t_arr)
+
+
+def _chunks(n: int, size: int) -> list[slice]:
+    return [slice(i, min(i + size, n)) for i in range(0, n, size)] or [slice(0, 0)]
+
+
+def _take(state: CurvatureState, sl: slice) -> CurvatureState:
+    return CurvatureState(state.curvature[sl], state.rate[sl], state.acceleration[sl])
+
+
+def base_loading(
+    tail: Tail,
+    trajectory: Trajectory,
+    t: ArrayLike,
+    *,
+    options: QuadratureOptions | None = None,
+) -> BaseLoading:
+    """The wrench the tail exerts on the robot at times ``t``.
+
+    Parameters
+    ----------
+    tail : Tail
+        The tail.
+    trajectory : Trajectory
+        Its motion, one curvature pair per segment.
+    t : array_like, shape (n_t,)
+        Times [s].
+    options : QuadratureOptions, optional
+        Numerical settings; the defaults give machine-precision results.
+
+    Returns
+    -------
+    BaseLoading
+        Force [N] and moment about the base [N m], shape ``(n_t, 3)``, base frame,
+        split into gravitational and inertial parts.
+
+    Notes
+    -----
+    ``f = n(0) = -int_0^L rhoA (p_tt + g x) ds`` and
+    ``m = m(0) = -int_0^L [p x rhoA (p_tt + g x) + R rhoJ R^T w_t + w x R rhoJ R^T w] ds``
+    (``MODEL.md``, "Loading"; paper Eqs. 2-5), bodies added as point terms.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tailload import Tail, WaypointTrajectory
+    >>> tail = Tail.uniform(length=0.5, mass=2.25)
+    >>> rest = WaypointTrajectory.from_beta(durations=[1.0], beta=[[0.0, 0.0]])
+    >>> load = base_loading(tail, rest, [0.0])
+    >>> np.round(load.total.force[0], 4), np.round(load.total.moment[0], 6)
+    (array([-22.0725,   0.    ,   0.    ]), array([ 0.      , -5.518125,  0.      ]))
+    """
+    internal = internal_loading(tail, trajectory, t, [0.0], options=options)
+    return BaseLoading(
+        time=internal.time,
+        total=Wrench(internal.total.force[:, 0], internal.total.moment[:, 0]),
+        gravity=Wrench(internal.gravity.force[:, 0], internal.gravity.moment[:, 0]),
+        inertia=Wrench(internal.inertia.force[:, 0], internal.inertia.moment[:, 0]),
+    )
+
+
+def internal_loading(
+    tail: Tail,
+    trajectory: Trajectory,
+    t: ArrayLike,
+    s: ArrayLike,
+    *,
+    options: QuadratureOptions | None = None,
+) -> InternalLoading:
+    """Internal force ``n(s, t)`` and moment ``m(s, t)`` along the tail.
+
+    Parameters
+    ----------
+    tail : Tail
+        The tail.
+    trajectory : Trajectory
+        Its motion.
+    t : array_like, shape (n_t,)
+        Times [s].
+    s : array_like, shape (n_s,)
+        Arc lengths [m] in ``[0, L]``, any order.
+    options : QuadratureOptions, optional
+        Numerical settings.
+
+    Returns
+    -------
+    InternalLoading
+        Arrays ``(n_t, n_s, 3)`` [N], [N m], base frame, split by cause. At
+        ``s = 0`` this is the base wrench; at the tip it vanishes (Eq. 3) unless a
+        body sits there.
+    """
+    options = options or QuadratureOptions()
+    t_arr, state = _prepare(tail, trajectory, t)
+    s_arr = np.atleast_1d(np.asarray(s, dtype=float))
+    if s_arr.ndim != 1:
+        raise ValueError(f"s: must be one-dimensional, got shape {s_arr.shape}")
+    tail.check_arc_lengths(s_arr)
+    s_arr = np.minimum(s_arr, tail.length)
+    nodes = _build_nodes(tail, _max_curvature(trajectory, state), np.unique(s_arr), options)
+    # a requested s gets the integral over pieces that start at or beyond it
+    first_piece = np.searchsorted(nodes.piece_start, s_arr - 1e-15 * tail.length, side="left")
+    seg_out = tail.segment_index(s_arr)
+    joints = tail.joints
+    out_sigmas = [s_arr[seg_out == i] - joints[i] for i in range(len(tail.segments))]
+    body_s = np.array([b.s for b in tail.bodies])
+    c_rot = 0.25 * tail.radius**2
+    n_t, n_s = t_arr.shape[0], s_arr.shape[0]
+    result = {k: np.empty((n_t, n_s, 3)) for k in ("fg", "fi", "mg", "mi")}
+    for sl in _chunks(n_t, options.chunk):
+        part = _take(state, sl)
+        m_t = part.curvature.shape[0]
+        frames = propagate(tail, part, nodes.sigma)
+        acc = np.zeros((4, m_t, nodes.n_pieces + 1, 3))  # per piece, +1 empty tail slot
+        for frame, weight, piece in zip(frames, nodes.weight, nodes.piece):
+            if weight.size == 0:
+                continue
+            for k, term in enumerate(_core_terms(frame, weight, c_rot, tail.gravity)):
+                _accumulate(acc[k], piece, term)
+        # cumulative from the tip: tail_sum[j] = sum over pieces j..end
+        tail_sum = np.cumsum(acc[:, :, ::-1], axis=2)[:, :, ::-1]
+        at_s = tail_sum[:, :, first_piece]  # (4, m_t, n_s, 3)
+        n_grv, n_inr = -at_s[0], -at_s[1]
+        big_grv, big_inr = at_s[2], at_s[3]
+        if tail.bodies:
+            bframes, order = _body_frames(tail, part)
+            bq_grv, bq_inr, bm_grv, bm_inr = _body_terms(tail, bframes, tail.gravity)
+            include = (body_s[order][None, :] >= s_arr[:, None] - 1e-15 * tail.length)
+            inc = include.astype(float)  # (n_s, n_b)
+            n_grv = n_grv - np.einsum("sb,tbi->tsi", inc, bq_grv)
+            n_inr = n_inr - np.einsum("sb,tbi->tsi", inc, bq_inr)
+            big_grv = big_grv + np.einsum("sb,tbi->tsi", inc, bm_grv)
+            big_inr = big_inr + np.einsum("sb,tbi->tsi", inc, bm_inr)
+        if np.any(s_arr > 0.0):
+            oframes = propagate(tail, part, out_sigmas)
+            p_out = np.empty((m_t, n_s, 3))
+            for i, frame in enumerate(oframes):
+                p_out[:, seg_out == i] = frame.position
+        else:
+            p_out = np.zeros((m_t, n_s, 3))
+        result["fg"][sl] = n_grv
+        result["fi"][sl] = n_inr
+        result["mg"][sl] = -big_grv - _cross(p_out, n_grv)
+        result["mi"][sl] = -big_inr - _cross(p_out, n_inr)
+    gravity = Wrench(result["fg"], result["mg"])
+    inertia = Wrench(result["fi"], result["mi"])
+    return InternalLoading(
+        time=t_arr, s=s_arr, total=gravity + inertia, gravity=gravity, inertia=inertia
+    )
+
+
+def _accumulate(target: Array, piece: Array, term: Array) -> None:
+    """``target[:, piece[j]] += term[:, j]`` for sorted, contiguous piece labels."""
+    if piece.size == 0:
+        return
+    change = np.flatnonzero(np.diff(piece)) + 1
+    starts = np.concatenate([[0], change])
+    sums = np.add.reduceat(term, starts, axis=1)
+    target[:, piece[starts]] += sums
