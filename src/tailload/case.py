@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -188,7 +189,9 @@ def _parse_trajectory(raw: dict[str, Any], n_segments: int) -> tuple[WaypointTra
     for i, seg in enumerate(seg_tables):
         key = f"trajectory.segments[{i}]"
         if "beta" in seg and "curvature" in seg:
-            raise CaseError(f"{key}: give either beta (with gamma) or curvature (with plane), not both")
+            raise CaseError(
+                f"{key}: give either beta (with gamma) or curvature (with plane), not both"
+            )
         if "curvature" in seg:
             _check_keys(seg, key, {"curvature"}, {"plane"})
             k = np.array(_points(seg["curvature"], f"{key}.curvature", n_points))
@@ -198,7 +201,9 @@ def _parse_trajectory(raw: dict[str, Any], n_segments: int) -> tuple[WaypointTra
             else:
                 phi = np.full(n_points, _number(plane, f"{key}.plane"))
             if np.any(k < 0):
-                raise CaseError(f"{key}.curvature: bending magnitudes must be >= 0 (use plane to turn)")
+                raise CaseError(
+                    f"{key}.curvature: bending magnitudes must be >= 0 (use plane to turn)"
+                )
             waypoints[i, :, 0] = k * np.cos(phi)
             waypoints[i, :, 1] = k * np.sin(phi)
         else:
@@ -243,7 +248,9 @@ def parse_case(raw: Mapping[str, Any], *, default_name: str = "case") -> Case:
     if not isinstance(name, str) or not name.strip():
         raise CaseError(f"name: must be a non-empty string, got {_type_name(name)}")
     if "tail" not in raw:
-        raise CaseError("tail.segments: required key is missing (a tail needs at least one segment)")
+        raise CaseError(
+            "tail.segments: required key is missing (a tail needs at least one segment)"
+        )
     tail = _parse_tail(_table(raw["tail"], "tail"))
     trajectory, samples = _parse_trajectory(
         _table(raw["trajectory"], "trajectory"), len(tail.segments)

@@ -11,9 +11,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from types import ModuleType
-from typing import Sequence
 
 __all__ = ["main_cli", "build_parser"]
 
@@ -49,7 +49,9 @@ def main(args: argparse.Namespace) -> int:
 
     suffix = args.out.suffix.lower()
     if suffix not in OUTPUT_SUFFIXES:
-        raise ValueError(f"--out: suffix must be one of {', '.join(OUTPUT_SUFFIXES)}, got '{suffix}'")
+        raise ValueError(
+            f"--out: suffix must be one of {', '.join(OUTPUT_SUFFIXES)}, got '{suffix}'"
+        )
     if args.s_points < 2:
         raise ValueError(f"--s-points: must be >= 2, got {args.s_points}")
     case = load_case(args.case)

@@ -9,8 +9,9 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
+from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -61,7 +62,7 @@ def write_netcdf(solution: Solution, path: str | Path) -> None:
         ds.to_netcdf(tmp, engine=netcdf_engine())
 
 
-def netcdf_engine() -> str:
+def netcdf_engine() -> Literal["h5netcdf", "scipy"]:
     """``h5netcdf`` (NetCDF-4) when installed, else scipy's NetCDF-3 writer."""
     try:
         import h5netcdf  # noqa: F401
@@ -78,4 +79,6 @@ def write_solution(solution: Solution, path: str | Path) -> None:
     elif suffix == ".nc":
         write_netcdf(solution, path)
     else:
-        raise ValueError(f"--out: suffix must be one of {', '.join(OUTPUT_SUFFIXES)}, got '{suffix}'")
+        raise ValueError(
+            f"--out: suffix must be one of {', '.join(OUTPUT_SUFFIXES)}, got '{suffix}'"
+        )

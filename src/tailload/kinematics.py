@@ -104,9 +104,7 @@ def _rotate(rotation: Array, v: Array) -> Array:
     return np.matmul(v, rotation.transpose(0, 2, 1))
 
 
-def _local(
-    sigma: Array, state: CurvatureState, seg: int, want_rotation: bool
-) -> dict[str, Array]:
+def _local(sigma: Array, state: CurvatureState, seg: int, want_rotation: bool) -> dict[str, Array]:
     """Segment-local kinematics at local arc lengths ``sigma`` (shape (n,)) [m].
 
     Returns arrays of shape (n_t, n, 3) (``E``: (n_t, n, 3, 3)) in the frame of the
@@ -218,11 +216,7 @@ def propagate(
         position = p0[:, None, :] + rd
         velocity = v0[:, None, :] + w_rd + rdt
         acceleration = (
-            a0[:, None, :]
-            + _cross(wt0b, rd)
-            + _cross(w0b, w_rd)
-            + 2.0 * _cross(w0b, rdt)
-            + rdtt
+            a0[:, None, :] + _cross(wt0b, rd) + _cross(w0b, w_rd) + 2.0 * _cross(w0b, rdt) + rdtt
         )
         angular_velocity = w0b + rw
         angular_acceleration = wt0b + _cross(w0b, rw) + _rotate(rot, loc["w_t"])
@@ -273,9 +267,9 @@ def compute_kinematics(
     >>> import numpy as np
     >>> from tailload import Tail, WaypointTrajectory
     >>> tail = Tail.uniform(length=0.5, mass=2.25)
-    >>> traj = WaypointTrajectory.from_beta(durations=[1.0], beta=[[0.0, np.pi]])
+    >>> traj = WaypointTrajectory.from_beta(durations=[1.0], beta=[[0.0, 2 * np.pi]])
     >>> kin = compute_kinematics(tail, traj, [1.0], [0.5])
-    >>> np.round(kin.position[0, 0], 6)  # a half circle of diameter 2/pi * 0.5 m
+    >>> np.round(kin.position[0, 0], 6) + 0.0  # a half circle: the tip at 2/k = 1/pi m up
     array([0.31831, 0.     , 0.     ])
     """
     t_arr = np.atleast_1d(np.asarray(t, dtype=float))
@@ -290,7 +284,13 @@ def compute_kinematics(
     n_t, n_s = t_arr.shape[0], s_arr.shape[0]
     fields = {
         name: np.empty((n_t, n_s, 3))
-        for name in ("position", "velocity", "acceleration", "angular_velocity", "angular_acceleration")
+        for name in (
+            "position",
+            "velocity",
+            "acceleration",
+            "angular_velocity",
+            "angular_acceleration",
+        )
     }
     rotation = np.empty((n_t, n_s, 3, 3))
     for i, frame in enumerate(frames):

@@ -183,7 +183,9 @@ def _max_curvature(trajectory: Trajectory, state: CurvatureState) -> Array:
     return np.asarray(sampled)
 
 
-def _core_terms(frame: FrameState, weight: Array, c_rot: float, gravity: float) -> tuple[Array, ...]:
+def _core_terms(
+    frame: FrameState, weight: Array, c_rot: float, gravity: float
+) -> tuple[Array, ...]:
     """Weighted integrand values at nodes: ``q`` and ``p x q + h``, gravity and inertia.
 
     Returns ``(q_grv, q_inr, mq_grv, mq_inr)`` each ``(n_t, n, 3)`` [N], [N m].
@@ -222,7 +224,7 @@ def _body_terms(tail: Tail, frames: list[FrameState], gravity: float) -> tuple[A
     return q_grv, q_inr, _cross(pos, q_grv), _cross(pos, q_inr) + h
 
 
-def _body_frames(tail: Tail, state: CurvatureState) -> tuple[list[FrameState], Array]:
+def _body_frames(tail: Tail, state: CurvatureState) -> tuple[list[FrameState], NDArray[np.intp]]:
     s_b = np.array([b.s for b in tail.bodies])
     order = np.argsort(s_b, kind="stable")
     seg_idx = tail.segment_index(s_b[order])
@@ -231,9 +233,7 @@ def _body_frames(tail: Tail, state: CurvatureState) -> tuple[list[FrameState], A
     return propagate(tail, state, sigmas, want_rotation=True), order
 
 
-def _prepare(
-    tail: Tail, trajectory: Trajectory, t: ArrayLike
-) -> tuple[Array, CurvatureState]:
+def _prepare(tail: Tail, trajectory: Trajectory, t: ArrayLike) -> tuple[Array, CurvatureState]:
     check_trajectory(tail, trajectory)
     t_arr = np.atleast_1d(np.asarray(t, dtype=float))
     if t_arr.ndim != 1:
@@ -367,7 +367,7 @@ def internal_loading(
         if tail.bodies:
             bframes, order = _body_frames(tail, part)
             bq_grv, bq_inr, bm_grv, bm_inr = _body_terms(tail, bframes, tail.gravity)
-            include = (body_s[order][None, :] >= s_arr[:, None] - 1e-15 * tail.length)
+            include = body_s[order][None, :] >= s_arr[:, None] - 1e-15 * tail.length
             inc = include.astype(float)  # (n_s, n_b)
             n_grv = n_grv - np.einsum("sb,tbi->tsi", inc, bq_grv)
             n_inr = n_inr - np.einsum("sb,tbi->tsi", inc, bq_inr)
@@ -380,10 +380,11 @@ def internal_loading(
                 p_out[:, seg_out == i] = frame.position
         else:
             p_out = np.zeros((m_t, n_s, 3))
-        result["fg"][sl] = n_grv
-        result["fi"][sl] = n_inr
-        result["mg"][sl] = -big_grv - _cross(p_out, n_grv)
-        result["mi"][sl] = -big_inr - _cross(p_out, n_inr)
+        # (+ 0.0 turns the negative zeros of negated sums into plain zeros)
+        result["fg"][sl] = n_grv + 0.0
+        result["fi"][sl] = n_inr + 0.0
+        result["mg"][sl] = -big_grv - _cross(p_out, n_grv) + 0.0
+        result["mi"][sl] = -big_inr - _cross(p_out, n_inr) + 0.0
     gravity = Wrench(result["fg"], result["mg"])
     inertia = Wrench(result["fi"], result["mi"])
     return InternalLoading(

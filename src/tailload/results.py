@@ -94,7 +94,11 @@ class Solution:
         }
         data: dict[str, object] = {}
         parts = {"": b.total, "_gravity": b.gravity, "_inertia": b.inertia}
-        what = {"": "total", "_gravity": "gravitational part (Eq. 4)", "_inertia": "inertial part (Eq. 5)"}
+        what = {
+            "": "total",
+            "_gravity": "gravitational part (Eq. 4)",
+            "_inertia": "inertial part (Eq. 5)",
+        }
         for suffix, wrench in parts.items():
             data[f"base_force{suffix}"] = (
                 ("time", "component"),

@@ -12,8 +12,8 @@ inertia density of the solid circular core is ``rhoJ = rhoA r^2 / 4 diag(1, 1, 2
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -126,7 +126,8 @@ class Tail:
         frame. Default 9.81.
     blend : float
         Half-width [m] of the linear density blend at interior joints where the
-        density jumps; >= 0 and below half of each neighbouring segment. Default 0.01.
+        density jumps; >= 0 and below half of the shorter neighbouring segment at
+        every interior joint (0 keeps the jumps sharp). Default 0.01.
     bodies : sequence of Body
         Rigid bodies on the tail, each with ``0 <= s <= L``. Default none.
 
@@ -163,7 +164,7 @@ class Tail:
                     f"bodies[{i}].s: must lie on the tail, 0 <= s <= L = {total:g} m, "
                     f"got {body.s:g} m"
                 )
-        for j in self.jump_joints():
+        for j in range(len(self.segments) - 1):  # MODEL.md: w < half the shorter neighbour
             left = self.segments[j].length
             right = self.segments[j + 1].length
             if not self.blend < 0.5 * min(left, right):
@@ -268,7 +269,9 @@ class Tail:
                 pieces.append(DensityPiece(sj - w, sj, r_lo, mid, i))
         return pieces
 
-    def linear_density(self, s: NDArray[np.float64] | Sequence[float] | float) -> NDArray[np.float64]:
+    def linear_density(
+        self, s: NDArray[np.float64] | Sequence[float] | float
+    ) -> NDArray[np.float64]:
         """Linear mass density ``rhoA(s)`` [kg/m] of the core at arc lengths ``s`` [m].
 
         At a joint the value of the distal piece is returned.

@@ -10,8 +10,9 @@ axis ``(beta, gamma)``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, NamedTuple, Protocol, Sequence, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -128,9 +129,7 @@ class WaypointTrajectory:
         object.__setattr__(self, "durations", durations)
         wp = np.array(self.waypoints, dtype=float)
         if wp.ndim != 3 or wp.shape[2] != 2:
-            raise ValueError(
-                f"waypoints: must have shape (n_seg, n_spans + 1, 2), got {wp.shape}"
-            )
+            raise ValueError(f"waypoints: must have shape (n_seg, n_spans + 1, 2), got {wp.shape}")
         if wp.shape[0] < 1:
             raise ValueError("waypoints: need at least one segment")
         if wp.shape[1] != len(durations) + 1:

@@ -1,0 +1,26 @@
+"""Shared fixtures: the paper's Table 1 tails and mode trajectories (MODEL.md)."""
+
+import os
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+from tailload import Tail, WaypointTrajectory  # noqa: E402
+
+L, M = 0.5, 2.25  # Table 1 of the paper: L = 0.5 m, m = 2.25 kg, r = 0.01 m
+
+
+@pytest.fixture
+def two_segment_tail() -> Tail:
+    return Tail.uniform(length=L, mass=M, segments=2)
+
+
+@pytest.fixture
+def m4() -> WaypointTrajectory:
+    """Mode M4 (paper Table 2): beta1 -> pi/(2 L1), beta2 -> -pi/(4 L2), 2.5 s spans."""
+    return WaypointTrajectory.from_beta(
+        durations=[2.5, 2.5],
+        beta=[[0.0, np.pi / (2 * 0.25), 0.0], [0.0, -np.pi / (4 * 0.25), 0.0]],
+    )

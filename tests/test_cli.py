@@ -1,0 +1,91 @@
+"""`tailload run`: outputs, atomic writes, and one-line errors with exit status 2."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tailload.cli import main_cli
+from tailload.results import CSV_COLUMNS
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "m4.toml"
+
+
+def test_run_csv(tmp_path):
+    out = tmp_path / "m4.csv"
+    assert main_cli(["run", str(EXAMPLE), "--out", str(out)]) == 0
+    header = out.read_text().splitlines()[0]
+    assert header.split(",") == CSV_COLUMNS
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert data.shape == (501, 19)
+    np.testing.assert_allclose(data[0, 1:7], [-22.0725, 0, 0, 0, -5.518125, 0], atol=1e-12)
+    # total = gravity + inertia, column by column
+    np.testing.assert_allclose(data[:, 1:7], data[:, 7:13] + data[:, 13:19], atol=1e-12)
+    assert list(tmp_path.iterdir()) == [out]  # no temporary files left
+
+
+def test_run_netcdf(tmp_path):
+    import xarray as xr
+
+    out = tmp_path / "m4.nc"
+    assert main_cli(["run", str(EXAMPLE), "--out", str(out), "--s-points", "11"]) == 0
+    with xr.open_dataset(out) as ds:
+        assert ds["internal_moment"].dims == ("time", "s", "component")
+        assert ds["base_force"].attrs["units"] == "N" and ds["s"].attrs["units"] == "m"
+        np.testing.assert_allclose(ds["internal_force"].isel(s=0), ds["base_force"], atol=1e-12)
+        np.testing.assert_allclose(ds["internal_moment"].isel(s=-1), 0.0, atol=1e-12)
+        assert ds.sizes["s"] == 11
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda t: t.replace("samples = 501", "samples = 1"), "trajectory.samples: must be >= 2"),
+        (
+            lambda t: t.replace("length = 0.25", "lenght = 0.25", 1),
+            "unknown key (did you mean 'length'?)",
+        ),
+        (lambda t: "[[tail", "invalid TOML"),
+    ],
+)
+def test_bad_case_exit_2_no_output(tmp_path, capsys, edit, message):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(edit(EXAMPLE.read_text()))
+    out = tmp_path / "out.csv"
+    assert main_cli(["run", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tailload: error: ") and message in err and err.count("\n") == 1
+    assert not out.exists() and list(tmp_path.iterdir()) == [bad]
+
+
+def test_bad_options(tmp_path, capsys):
+    assert main_cli(["run", str(EXAMPLE), "--out", str(tmp_path / "x.txt")]) == 2
+    assert "--out: suffix must be one of .csv, .nc" in capsys.readouterr().err
+    assert main_cli(["run", str(EXAMPLE), "--out", str(tmp_path / "no" / "x.csv")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main_cli(["run", str(tmp_path / "none.toml"), "--out", str(tmp_path / "x.csv")]) == 2
+    assert "file not found" in capsys.readouterr().err
+
+
+def test_console_script_has_no_traceback(tmp_path):
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "tailload.cli",
+            "run",
+            str(tmp_path / "nope.toml"),
+            "--out",
+            str(tmp_path / "o.csv"),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and "file not found" in proc.stderr
+    proc = subprocess.run(
+        [sys.executable, "-m", "tailload.cli", "run"], capture_output=True, text=True
+    )
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr

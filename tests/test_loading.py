@@ -1,0 +1,305 @@
+"""Base and internal loading against closed forms and the rod equations (paper Eqs. 1-5)."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import quad
+
+from tailload import (
+    Body,
+    QuadratureOptions,
+    Segment,
+    Tail,
+    WaypointTrajectory,
+    base_loading,
+    compute_kinematics,
+    internal_loading,
+)
+
+G = 9.81
+
+
+def _static(beta_gamma, n_seg=1):
+    wp = np.repeat(np.asarray(beta_gamma, float).reshape(n_seg, 1, 2), 2, axis=1)
+    return WaypointTrajectory(durations=(1.0,), waypoints=wp)
+
+
+def _peak_scale(load):
+    return np.abs(load.total.force).max(), np.abs(load.total.moment).max()
+
+
+def test_table1_straight_tail():
+    """MODEL.md check: f = (-M g, 0, 0), m = (0, -M g L/2, 0); Table 1: -22.0725 N, -5.518125 N m."""
+    tail = Tail.uniform(length=0.5, mass=2.25, segments=2)
+    load = base_loading(tail, _static([[0, 0], [0, 0]], 2), [0.0, 0.5])
+    np.testing.assert_allclose(load.total.force, [[-22.0725, 0, 0]] * 2, rtol=1e-15, atol=1e-14)
+    np.testing.assert_allclose(load.total.moment, [[0, -5.518125, 0]] * 2, rtol=1e-15, atol=1e-14)
+    np.testing.assert_array_equal(load.inertia.force, 0.0)
+
+
+@pytest.mark.parametrize("k, phi", [(3.0, 0.0), (9.0, 0.7), (20.0, -2.0), (40.0, np.pi)])
+@pytest.mark.parametrize("density", [(1.0, 1.0), (1.0, 0.0), (0.3, 2.0)])
+def test_static_arc_against_independent_quadrature(k, phi, density):
+    """Static arc with linear density: base wrench = -int rhoA p x g x ds, by scipy.quad."""
+    length, mass = 0.6, 1.7
+    tail = Tail(segments=(Segment(length=length, mass=mass, density=density),), radius=0.02)
+    load = base_loading(tail, _static([[k * np.cos(phi), k * np.sin(phi)]]), [0.0])
+    a, b = density
+    rho = lambda s: mass * (a + (b - a) * s / length) / (length * (a + b) / 2)  # noqa: E731
+
+    def pos(s):
+        r = (1 - np.cos(k * s)) / k
+        return np.array([r * np.cos(phi), r * np.sin(phi), np.sin(k * s) / k])
+
+    def component(i):
+        return -quad(
+            lambda s: rho(s) * np.cross(pos(s), [G, 0, 0])[i],
+            0,
+            length,
+            epsabs=1e-13,
+            epsrel=1e-12,
+            limit=200,
+        )[0]
+
+    moment = [component(i) for i in range(3)]
+    np.testing.assert_allclose(load.total.force[0], [-mass * G, 0, 0], atol=1e-13)
+    np.testing.assert_allclose(load.total.moment[0], moment, atol=1e-12)
+    np.testing.assert_array_equal(load.inertia.moment, 0.0)
+
+
+@pytest.mark.parametrize("length", [0.3, 0.4, 0.5, 0.6, 0.7, 1.3])
+def test_quarter_circle_moment_drop_is_18_94_percent(length):
+    """Paper Fig. 12a: the gravity moment drops by 18.94 % for every L.
+
+    The closed form is 1 - 8/pi^2 = 0.189431 (MODEL.md writes 1 - 4/pi^2, a typo: the
+    COM lever arm goes from L/2 to 4 L/pi^2)."""
+    tail = Tail.uniform(length=length, mass=2.25)
+    k = np.pi / (2 * length)
+    traj = WaypointTrajectory.from_beta(durations=[2.5, 2.5], beta=[[0.0, k, 0.0]])
+    my = base_loading(tail, traj, [0.0, 2.5]).gravity.moment[:, 1]
+    np.testing.assert_allclose(my[0], -2.25 * G * length / 2, rtol=1e-15)
+    assert (my[1] - my[0]) / my[0] == pytest.approx(-(1 - 8 / np.pi**2), rel=1e-13)
+    assert round(100 * (1 - my[1] / my[0]), 2) == 18.94
+
+
+def test_inertial_force_is_minus_mass_times_com_acceleration():
+    """Newton: f_inr = -M d^2(p_com)/dt^2, p_com of a uniform arc in closed form."""
+    length, mass = 0.5, 2.25
+    tail = Tail.uniform(length=length, mass=mass)
+    traj = WaypointTrajectory.from_beta(durations=[0.8], beta=[[0.0, 11.0]])
+    t = np.linspace(0.15, 0.65, 11)  # away from theta -> 0, where the reference cancels
+
+    def com(tt):
+        theta = traj.evaluate(tt).curvature[:, 0, 0] * length
+        x = length * (theta - np.sin(theta)) / theta**2
+        z = length * (1 - np.cos(theta)) / theta**2
+        return np.stack([x, 0 * x, z], -1)
+
+    h = 2e-3  # 6th-order central second difference
+    c = [2 / 180, -27 / 180, 270 / 180, -490 / 180, 270 / 180, -27 / 180, 2 / 180]
+    acc = sum(ci * com(t + (j - 3) * h) for j, ci in enumerate(c)) / h**2
+    load = base_loading(tail, traj, t)
+    np.testing.assert_allclose(
+        load.inertia.force, -mass * acc, atol=1e-8 * np.abs(mass * acc).max()
+    )
+
+
+def _general_case():
+    tail = Tail(
+        segments=(
+            Segment(length=0.2, mass=1.0, density=(1.0, 0.3)),
+            Segment(length=0.35, mass=0.8, density=(2.0, 0.1)),
+            Segment(length=0.1, mass=0.3),
+        ),
+        radius=0.03,
+        bodies=(
+            Body(s=0.3, mass=0.1, inertia=(1e-4, 2e-4, 3e-4)),
+            Body(s=0.65, mass=0.2, inertia=(1e-3, 1e-3, 2e-3)),
+        ),
+    )
+    traj = WaypointTrajectory.from_beta(
+        durations=[0.3, 0.4, 0.5],
+        beta=[[0, 30, -20, 5], [0, -15, 25, 3], [0, 40, -40, 0]],
+        gamma=[[0, 10, 5, -30], [3, -20, 15, 0], [0, -40, 60, 1]],
+    )
+    return tail, traj
+
+
+def test_rest_to_rest_spans_have_zero_mean_inertial_load():
+    """MODEL.md: over every rest-to-rest span the time mean of the inertial load vanishes."""
+    tail, traj = _general_case()
+    x, w = np.polynomial.legendre.leggauss(60)
+    edges = traj.boundaries
+    for t0, t1 in zip(edges[:-1], edges[1:]):
+        t = 0.5 * (t0 + t1) + 0.5 * (t1 - t0) * x
+        load = base_loading(tail, traj, t)
+        mean_f = (w[:, None] * load.inertia.force).sum(0) / 2
+        mean_m = (w[:, None] * load.inertia.moment).sum(0) / 2
+        f_scale, m_scale = _peak_scale(load)
+        assert np.abs(mean_f).max() < 1e-11 * np.abs(load.inertia.force).max()
+        assert np.abs(mean_m).max() < 1e-11 * np.abs(load.inertia.moment).max()
+
+
+def test_split_gravity_and_inertia():
+    """Inertia = the loading with g = 0; gravity = the loading of the frozen shape."""
+    tail, traj = _general_case()
+    t = np.linspace(0, traj.duration, 23)
+    load = base_loading(tail, traj, t)
+    weightless = base_loading(
+        Tail(segments=tail.segments, radius=tail.radius, bodies=tail.bodies, gravity=0.0), traj, t
+    )
+    np.testing.assert_allclose(load.inertia.force, weightless.total.force, atol=1e-12)
+    np.testing.assert_allclose(load.inertia.moment, weightless.total.moment, atol=1e-12)
+    frozen = WaypointTrajectory(
+        durations=(1.0,), waypoints=np.repeat(traj.evaluate([0.5]).curvature[0][:, None], 2, 1)
+    )
+    static = base_loading(tail, frozen, [0.2])
+    at = base_loading(tail, traj, [0.5])
+    np.testing.assert_allclose(at.gravity.force, static.total.force, atol=1e-13)
+    np.testing.assert_allclose(at.gravity.moment, static.total.moment, atol=1e-13)
+    np.testing.assert_allclose(load.total.force, load.gravity.force + load.inertia.force, atol=0)
+
+
+def test_internal_loads_satisfy_eq2_differentially():
+    """n_s = rhoA (p_tt + g x), m_s = R rhoJ R^T w_t + w x R rhoJ R^T w - p_s x n (Eq. 2)."""
+    tail, traj = _general_case()
+    t = [0.21, 0.9]
+    s0 = np.array([0.05, 0.25, 0.45, 0.6])  # away from joints and bodies
+    h = 1e-5
+    s = (s0[:, None] + h * np.array([-2, -1, 0, 1, 2])).ravel()
+    il = internal_loading(tail, traj, t, s)
+    kin = compute_kinematics(tail, traj, t, s0)
+
+    def ds(a):
+        a = a.reshape(len(t), len(s0), 5, 3)
+        return (a[:, :, 0] - 8 * a[:, :, 1] + 8 * a[:, :, 3] - a[:, :, 4]) / (12 * h)
+
+    rho = tail.linear_density(s0)[None, :, None]
+    n_s = rho * (kin.acceleration + G * np.array([1.0, 0, 0]))
+    np.testing.assert_allclose(ds(il.total.force), n_s, atol=1e-6 * np.abs(n_s).max())
+    R, w, wt = kin.rotation, kin.angular_velocity, kin.angular_acceleration
+    J = rho[..., None] * tail.radius**2 / 4 * np.diag([1.0, 1.0, 2.0])
+    Jw = R @ J @ R.transpose(0, 1, 3, 2)
+    n = il.total.force.reshape(len(t), len(s0), 5, 3)[:, :, 2]
+    m_s = (
+        (Jw @ wt[..., None])[..., 0]
+        + np.cross(w, (Jw @ w[..., None])[..., 0])
+        - np.cross(R[..., 2], n)
+    )
+    np.testing.assert_allclose(ds(il.total.moment), m_s, atol=1e-6 * np.abs(m_s).max())
+
+
+def test_free_tip_and_body_jumps():
+    tail, traj = _general_case()
+    t = [0.2, 0.77]
+    eps = 1e-12
+    il = internal_loading(tail, traj, t, [0.3 - eps, 0.3, 0.3 + eps, 0.65 - eps])
+    kin = compute_kinematics(tail, traj, t, [0.3])
+    body = tail.bodies[0]
+    jump = il.total.force[:, 0] - il.total.force[:, 2]
+    np.testing.assert_allclose(jump, -body.mass * (kin.acceleration[:, 0] + [G, 0, 0]), atol=1e-9)
+    np.testing.assert_allclose(il.total.force[:, 1], il.total.force[:, 0], atol=1e-9)
+    R = kin.rotation[:, 0]
+    Ib = R @ np.diag(body.inertia) @ R.transpose(0, 2, 1)
+    w, wt = kin.angular_velocity[:, 0], kin.angular_acceleration[:, 0]
+    h = (Ib @ wt[..., None])[..., 0] + np.cross(w, (Ib @ w[..., None])[..., 0])
+    np.testing.assert_allclose(il.total.moment[:, 0] - il.total.moment[:, 2], -h, atol=1e-9)
+    # just before a tip body: only the body's own load remains
+    tip_kin = compute_kinematics(tail, traj, t, [0.65])
+    np.testing.assert_allclose(
+        il.total.force[:, 3], -0.2 * (tip_kin.acceleration[:, 0] + [G, 0, 0]), atol=1e-9
+    )
+    free = Tail(segments=tail.segments, radius=tail.radius)
+    end = internal_loading(free, traj, t, [free.length])
+    np.testing.assert_array_equal(end.total.force, 0.0)
+    np.testing.assert_array_equal(end.total.moment, 0.0)
+
+
+def test_base_loading_equals_internal_loading_at_zero():
+    tail, traj = _general_case()
+    t = np.linspace(0, 1.2, 9)
+    a = base_loading(tail, traj, t)
+    b = internal_loading(tail, traj, t, [0.0, 0.4])
+    # the extra cut at s = 0.4 changes the quadrature pieces: equal to round-off
+    np.testing.assert_allclose(a.total.force, b.total.force[:, 0], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(a.total.moment, b.total.moment[:, 0], rtol=0, atol=1e-13)
+
+
+def test_exponential_convergence_in_nodes():
+    """Gauss-Legendre: the error falls at least geometrically with the node count."""
+    tail, traj = _general_case()
+    t = np.linspace(0, 1.2, 31)
+    ref = base_loading(tail, traj, t, options=QuadratureOptions(nodes=24, max_piece_angle=0.5))
+    fs, ms = _peak_scale(ref)
+    errors = []
+    for nodes in (2, 3, 4, 5):
+        opt = QuadratureOptions(nodes=nodes, max_piece_angle=1.6)
+        got = base_loading(tail, traj, t, options=opt)
+        errors.append(
+            max(
+                np.abs(got.total.force - ref.total.force).max() / fs,
+                np.abs(got.total.moment - ref.total.moment).max() / ms,
+            )
+        )
+    ratios = np.array(errors[:-1]) / np.array(errors[1:])
+    assert np.all(ratios > 20), (errors, ratios)  # each extra node gains > 1.3 digits
+    default = base_loading(tail, traj, t)
+    assert np.abs(default.total.force - ref.total.force).max() / fs < 1e-13
+    assert np.abs(default.total.moment - ref.total.moment).max() / ms < 1e-13
+
+
+def test_chunking_does_not_change_results():
+    tail, traj = _general_case()
+    t = np.linspace(0, 1.2, 101)
+    a = base_loading(tail, traj, t, options=QuadratureOptions(chunk=7))
+    b = base_loading(tail, traj, t)
+    np.testing.assert_allclose(a.total.moment, b.total.moment, rtol=0, atol=1e-15)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(-np.pi, np.pi), st.floats(0.5, 12.0), st.floats(0.3, 3.0))
+def test_bending_plane_symmetries(phi, k, duration):
+    """Paper Fig. 10: f_z independent of phi; m_z(phi) = m_z(pi - phi) = -m_z(-phi)."""
+    tail = Tail.uniform(length=0.5, mass=2.25)
+    t = np.linspace(0, 2 * duration, 9)
+
+    def run(angle):
+        traj = WaypointTrajectory.from_curvature_plane(
+            durations=[duration, duration], curvature=[[0.0, k, 0.0]], plane=angle
+        )
+        return base_loading(tail, traj, t).total
+
+    a, b, c, d = run(phi), run(np.pi - phi), run(-phi), run(0.0)
+    tol = 1e-12 * (1 + np.abs(a.moment).max())
+    np.testing.assert_allclose(
+        a.force[:, 2], d.force[:, 2], atol=1e-12 * (1 + np.abs(a.force).max())
+    )
+    np.testing.assert_allclose(a.moment[:, 2], b.moment[:, 2], atol=tol)
+    np.testing.assert_allclose(a.moment[:, 2], -c.moment[:, 2], atol=tol)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.floats(-np.pi, np.pi), st.integers(0, 10_000))
+def test_weightless_loading_rotates_with_the_bending_plane(psi, seed):
+    """Without gravity, turning every waypoint's plane by psi turns the base wrench about z."""
+    rng = np.random.default_rng(seed)
+    tail = Tail(
+        segments=(Segment(length=0.2, mass=1.0, density=(1.0, 0.5)), Segment(length=0.3, mass=0.7)),
+        gravity=0.0,
+        blend=0.02,
+    )
+    wp = rng.normal(0, 10, (2, 3, 2))
+    wp[0] = wp[0] * [1, 1]
+    # only the first segment's plane needs turning: later segments ride in its frame
+    c, s_ = np.cos(psi), np.sin(psi)
+    turned = wp.copy()
+    turned[0] = wp[0] @ np.array([[c, s_], [-s_, c]])
+    turned[1] = wp[1] @ np.array([[c, s_], [-s_, c]])
+    t = np.linspace(0, 1.0, 7)
+    base = base_loading(tail, WaypointTrajectory(durations=(0.4, 0.6), waypoints=wp), t).total
+    rot = base_loading(tail, WaypointTrajectory(durations=(0.4, 0.6), waypoints=turned), t).total
+    Rz = np.array([[c, -s_, 0], [s_, c, 0], [0, 0, 1]])
+    scale = 1e-12 * (1 + np.abs(base.force).max() + np.abs(base.moment).max())
+    np.testing.assert_allclose(rot.force, base.force @ Rz.T, atol=scale)
+    np.testing.assert_allclose(rot.moment, base.moment @ Rz.T, atol=scale)
