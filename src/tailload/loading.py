@@ -190,17 +190,23 @@ def _core_terms(
 
     Returns ``(q_grv, q_inr, mq_grv, mq_inr)`` each ``(n_t, n, 3)`` [N], [N m].
     """
-    w = weight[None, :, None]
-    q_inr = w * frame.acceleration
-    q_grv = np.broadcast_to(w * gravity * _E1, q_inr.shape)
+    w = weight[None, :]
+    acc = frame.acceleration
+    q_inr = w[..., None] * acc
+    q_grv = np.zeros_like(q_inr)
+    q_grv[..., 0] = w * gravity
+    p = frame.position
+    # p x (w g x) = w g (0, p_z, -p_y)
+    mq_grv = np.zeros_like(q_inr)
+    mq_grv[..., 1] = (w * gravity) * p[..., 2]
+    mq_grv[..., 2] = -(w * gravity) * p[..., 1]
     tau = frame.tangent
     om, om_t = frame.angular_velocity, frame.angular_acceleration
     # h = c rhoA [w_t + tau (tau . w_t) + (tau . w)(w x tau)],  rhoJ = rhoA r^2/4 (I + e3 e3^T)
-    tw_t = np.sum(tau * om_t, axis=-1, keepdims=True)
-    tw = np.sum(tau * om, axis=-1, keepdims=True)
-    h = (c_rot * w) * (om_t + tau * tw_t + tw * _cross(om, tau))
-    mq_inr = _cross(frame.position, q_inr) + h
-    mq_grv = _cross(frame.position, q_grv)
+    tw_t = np.einsum("...i,...i->...", tau, om_t)[..., None]
+    tw = np.einsum("...i,...i->...", tau, om)[..., None]
+    h = (c_rot * w)[..., None] * (om_t + tau * tw_t + tw * _cross(om, tau))
+    mq_inr = _cross(p, q_inr) + h
     return q_grv, q_inr, mq_grv, mq_inr
 
 
