@@ -18,7 +18,7 @@ from types import ModuleType
 __all__ = ["main_cli", "build_parser"]
 
 #: Modules that provide sub-commands, in the order ``--help`` lists them.
-COMMAND_MODULES: tuple[str, ...] = ("tailload.cli",)
+COMMAND_MODULES: tuple[str, ...] = ("tailload.cli", "tailload.sweep_cli", "tailload.sweep_plot")
 
 COMMAND = "run"
 HELP = "compute the base loading of a case file; write CSV or NetCDF"

@@ -1,0 +1,166 @@
+"""``tailload sweep``: run a design-space sweep file, write NetCDF (and a tidy table).
+
+See ``docs/sweeps.md``. The sweep file and every generated case are validated
+before any work starts; finished chunks are kept in ``OUT.parts`` so that an
+interrupted sweep continues with ``--resume``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+__all__ = ["COMMAND", "HELP", "add_arguments", "main", "write_table"]
+
+COMMAND = "sweep"
+HELP = "run a design-space sweep (grid, zip, Latin hypercube, random); write NetCDF metrics"
+
+TABLE_SUFFIXES = (".csv", ".parquet")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``tailload sweep``."""
+    parser.add_argument("sweep", type=Path, help="sweep file (TOML), see docs/sweeps.md")
+    parser.add_argument("--out", type=Path, required=True, help="results file (.nc, xarray/NetCDF)")
+    parser.add_argument("--series", action="store_true", help="also store every case's base series")
+    parser.add_argument("--table", type=Path, help="also write a tidy metrics table (.csv or .parquet)")
+    parser.add_argument("--scheduler", help="Dask distributed scheduler address (e.g. tcp://host:8786)")
+    parser.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    parser.add_argument("--chunk", type=int, help="cases per task (default: from the sweep size)")
+    parser.add_argument(
+        "--resume", action="store_true", help="continue an interrupted sweep from OUT.parts"
+    )
+
+
+def _check_output(path: Path, option: str, suffixes: tuple[str, ...]) -> None:
+    if path.suffix.lower() not in suffixes:
+        raise ValueError(f"{option}: suffix must be one of {', '.join(suffixes)}, got '{path.suffix}'")
+    directory = path.parent if str(path.parent) else Path(".")
+    if not directory.is_dir():
+        raise ValueError(f"{option}: directory {directory} does not exist")
+
+
+def write_table(ds: Any, path: Path) -> None:
+    """Write the tidy metrics table of a results dataset (CSV or Parquet), atomically."""
+    from tailload.io import atomic_path
+    from tailload.sweep_exec import metrics_frame
+
+    frame = metrics_frame(ds)
+    with atomic_path(path) as tmp:
+        if path.suffix.lower() == ".parquet":
+            try:
+                import pyarrow  # noqa: F401
+            except ImportError:  # pragma: no cover - depends on the environment
+                raise ValueError("--table: .parquet needs pyarrow (pip install 'tailload[parquet]')") from None
+            frame.to_parquet(tmp, engine="pyarrow", index=False)
+        else:
+            frame.to_csv(tmp, index=False, float_format="%.17g")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run ``tailload sweep``."""
+    from tailload.io import atomic_path, netcdf_engine
+    from tailload.sweep import generate_design, load_sweep, validate_design
+    from tailload.sweep_exec import default_workers, parts_directory, run_design
+
+    _check_output(args.out, "--out", (".nc",))
+    if args.table is not None:
+        _check_output(args.table, "--table", TABLE_SUFFIXES)
+    for name in ("workers", "chunk"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            raise ValueError(f"--{name}: must be >= 1, got {value}")
+    sweep = load_sweep(args.sweep)
+    design = generate_design(sweep)
+    validate_design(design)
+    exe = sweep.execution
+    scheduler = args.scheduler or exe.scheduler
+    workers = args.workers or exe.workers or default_workers()
+    chunk = args.chunk or exe.chunk
+    where = f"Dask scheduler {scheduler}" if scheduler else f"{workers} local worker(s)"
+    print(f"{sweep.name}: {design.n_cases} cases ({sweep.method}) on {where}", file=sys.stderr)
+    start = time.perf_counter()
+    with _progress_bar(design.n_cases) as progress:
+        ds = run_design(
+            design,
+            parts_dir=parts_directory(args.out),
+            series=args.series,
+            workers=workers,
+            chunk=chunk,
+            scheduler=scheduler,
+            resume=args.resume,
+            progress=progress,
+            keep_parts=True,
+        )
+    with atomic_path(args.out) as tmp:
+        ds.to_netcdf(tmp, engine=netcdf_engine())
+    if args.table is not None:
+        write_table(ds, args.table)
+    import shutil
+
+    shutil.rmtree(parts_directory(args.out), ignore_errors=True)
+    elapsed = time.perf_counter() - start
+    extra = f" and {args.table}" if args.table else ""
+    print(
+        f"{sweep.name}: {design.n_cases} cases in {elapsed:.1f} s "
+        f"({design.n_cases / max(elapsed, 1e-9):.1f} cases/s) -> {args.out}{extra}",
+        file=sys.stderr,
+    )
+    return 0
+
+
+class _progress_bar:
+    """A rich progress bar on stderr (rate and ETA); silent when stderr is not a terminal."""
+
+    def __init__(self, total: int) -> None:
+        self.total = total
+        self.progress: Any = None
+        self.task: Any = None
+        self.first = True
+
+    def __enter__(self) -> Any:
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            ProgressColumn,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+        from rich.text import Text
+
+        class RateColumn(ProgressColumn):
+            def render(self, task: Any) -> Text:
+                speed = task.finished_speed or task.speed
+                return Text("-- cases/s" if speed is None else f"{speed:.1f} cases/s")
+
+        console = Console(stderr=True)
+        self.progress = Progress(
+            TextColumn("sweep"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            RateColumn(),
+            TimeElapsedColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=console,
+            disable=not console.is_terminal,
+        )
+        self.progress.__enter__()
+        self.task = self.progress.add_task("sweep", total=self.total)
+        return self.update
+
+    def update(self, done: int, total: int) -> None:
+        if self.first:  # cases resumed from disk do not count toward the rate
+            self.first = False
+            self.progress.reset(self.task, total=total, completed=done)
+        else:
+            self.progress.update(self.task, completed=done, total=total)
+
+    def __exit__(self, *exc: Any) -> None:
+        self.progress.__exit__(*exc)
