@@ -180,6 +180,7 @@ def propagate(
     sigmas: list[Array],
     *,
     want_rotation: bool = False,
+    want_velocity: bool = True,
 ) -> list[FrameState]:
     """Kinematics at local arc lengths ``sigmas[i]`` of every segment ``i``.
 
@@ -193,6 +194,9 @@ def propagate(
         For each segment, local arc lengths ``0 <= sigma <= l_i`` [m].
     want_rotation : bool
         Also return the full rotation matrices.
+    want_velocity : bool
+        Compute the velocities at the nodes (else ``velocity`` holds zeros); the
+        segment-end velocities that later segments need are always computed.
 
     Returns
     -------
@@ -214,7 +218,11 @@ def propagate(
         w0b, wt0b = w0[:, None, :], wt0[:, None, :]
         w_rd = _cross(w0b, rd)
         position = p0[:, None, :] + rd
-        velocity = v0[:, None, :] + w_rd + rdt
+        if want_velocity:
+            velocity = v0[:, None, :] + w_rd + rdt
+        else:  # only the segment end is needed, for the next segment's start
+            velocity = np.zeros_like(rd)
+            velocity[:, -1] = v0 + w_rd[:, -1] + rdt[:, -1]
         acceleration = (
             a0[:, None, :] + _cross(wt0b, rd) + _cross(w0b, w_rd) + 2.0 * _cross(w0b, rdt) + rdtt
         )

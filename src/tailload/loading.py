@@ -57,7 +57,7 @@ class QuadratureOptions:
     nodes : int
         Gauss-Legendre nodes per piece, >= 2. Default 8: the error is at round-off
         level (below 1e-14 of the peak loads, even for segments bent by 3 pi;
-        ``tests/test_convergence.py`` asserts the exponential convergence).
+        ``tests/test_loading.py`` asserts the exponential convergence).
     chunk : int
         Time samples processed at once (bounds memory), >= 1. Default 4096.
     """
@@ -174,13 +174,20 @@ def _build_nodes(tail: Tail, k_max: Array, cuts: Array, options: QuadratureOptio
     )
 
 
-def _max_curvature(trajectory: Trajectory, state: CurvatureState) -> Array:
-    """Largest bending magnitude of each segment [1/m] over the run."""
+def _max_curvature(trajectory: Trajectory, t: Array, chunks: list[slice]) -> Array:
+    """Largest bending magnitude of each segment [1/m] over the run.
+
+    Exact for waypoint trajectories (the peak is at a waypoint); for any other
+    trajectory, the largest value over the sampled times.
+    """
     peak = getattr(trajectory, "max_curvature", None)
-    sampled = np.max(np.hypot(state.curvature[..., 0], state.curvature[..., 1]), axis=0)
     if callable(peak):
-        return np.maximum(np.asarray(peak(), dtype=float), sampled)
-    return np.asarray(sampled)
+        return np.asarray(peak(), dtype=float)
+    out = np.zeros(trajectory.n_segments)
+    for sl in chunks:
+        curv = trajectory.evaluate(t[sl]).curvature
+        out = np.maximum(out, np.max(np.hypot(curv[..., 0], curv[..., 1]), axis=0))
+    return out
 
 
 def _core_terms(
@@ -239,22 +246,18 @@ def _body_frames(tail: Tail, state: CurvatureState) -> tuple[list[FrameState], N
     return propagate(tail, state, sigmas, want_rotation=True), order
 
 
-def _prepare(tail: Tail, trajectory: Trajectory, t: ArrayLike) -> tuple[Array, CurvatureState]:
+def _check_times(tail: Tail, trajectory: Trajectory, t: ArrayLike) -> Array:
     check_trajectory(tail, trajectory)
     t_arr = np.atleast_1d(np.asarray(t, dtype=float))
     if t_arr.ndim != 1:
         raise ValueError(f"t: must be one-dimensional, got shape {t_arr.shape}")
     if not np.all(np.isfinite(t_arr)):
         raise ValueError("t: must be finite (no NaN or infinity)")
-    return t_arr, trajectory.evaluate(t_arr)
+    return t_arr
 
 
 def _chunks(n: int, size: int) -> list[slice]:
     return [slice(i, min(i + size, n)) for i in range(0, n, size)] or [slice(0, 0)]
-
-
-def _take(state: CurvatureState, sl: slice) -> CurvatureState:
-    return CurvatureState(state.curvature[sl], state.rate[sl], state.acceleration[sl])
 
 
 def base_loading(
@@ -339,13 +342,16 @@ def internal_loading(
         body sits there.
     """
     options = options or QuadratureOptions()
-    t_arr, state = _prepare(tail, trajectory, t)
+    t_arr = _check_times(tail, trajectory, t)
+    chunks = _chunks(t_arr.shape[0], options.chunk)
     s_arr = np.atleast_1d(np.asarray(s, dtype=float))
     if s_arr.ndim != 1:
         raise ValueError(f"s: must be one-dimensional, got shape {s_arr.shape}")
     tail.check_arc_lengths(s_arr)
     s_arr = np.minimum(s_arr, tail.length)
-    nodes = _build_nodes(tail, _max_curvature(trajectory, state), np.unique(s_arr), options)
+    nodes = _build_nodes(
+        tail, _max_curvature(trajectory, t_arr, chunks), np.unique(s_arr), options
+    )
     # a requested s gets the integral over pieces that start at or beyond it
     first_piece = np.searchsorted(nodes.piece_start, s_arr - 1e-15 * tail.length, side="left")
     seg_out = tail.segment_index(s_arr)
@@ -355,10 +361,10 @@ def internal_loading(
     c_rot = 0.25 * tail.radius**2
     n_t, n_s = t_arr.shape[0], s_arr.shape[0]
     result = {k: np.empty((n_t, n_s, 3)) for k in ("fg", "fi", "mg", "mi")}
-    for sl in _chunks(n_t, options.chunk):
-        part = _take(state, sl)
+    for sl in chunks:
+        part = trajectory.evaluate(t_arr[sl])
         m_t = part.curvature.shape[0]
-        frames = propagate(tail, part, nodes.sigma)
+        frames = propagate(tail, part, nodes.sigma, want_velocity=False)
         acc = np.zeros((4, m_t, nodes.n_pieces + 1, 3))  # per piece, +1 empty tail slot
         for frame, weight, piece in zip(frames, nodes.weight, nodes.piece):
             if weight.size == 0:
@@ -380,7 +386,7 @@ def internal_loading(
             big_grv = big_grv + np.einsum("sb,tbi->tsi", inc, bm_grv)
             big_inr = big_inr + np.einsum("sb,tbi->tsi", inc, bm_inr)
         if np.any(s_arr > 0.0):
-            oframes = propagate(tail, part, out_sigmas)
+            oframes = propagate(tail, part, out_sigmas, want_velocity=False)
             p_out = np.empty((m_t, n_s, 3))
             for i, frame in enumerate(oframes):
                 p_out[:, seg_out == i] = frame.position
