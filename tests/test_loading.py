@@ -254,7 +254,10 @@ def test_chunking_does_not_change_results():
     t = np.linspace(0, 1.2, 101)
     a = base_loading(tail, traj, t, options=QuadratureOptions(chunk=7))
     b = base_loading(tail, traj, t)
-    np.testing.assert_allclose(a.total.moment, b.total.moment, rtol=0, atol=1e-15)
+    # equal to round-off (BLAS may sum in another order for another block size)
+    scale = np.abs(b.total.moment).max()
+    np.testing.assert_allclose(a.total.moment, b.total.moment, rtol=0, atol=1e-14 * scale)
+    np.testing.assert_allclose(a.inertia.force, b.inertia.force, rtol=0, atol=1e-14 * scale)
 
 
 @settings(max_examples=25, deadline=None)

@@ -99,16 +99,38 @@ def _cross(a: Array, b: Array) -> Array:
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
-def _rotate(rotation: Array, v: Array) -> Array:
-    """``R v`` for ``R`` of shape (n_t, 3, 3) and ``v`` of shape (n_t, n, 3)."""
-    return np.matmul(v, rotation.transpose(0, 2, 1))
+Vec = tuple[Array, Array, Array]  # components of a vector field, each (n_t, n)
+Mat = tuple[Vec, Vec, Vec]  # rows of a matrix field
 
 
-def _local(sigma: Array, state: CurvatureState, seg: int, want_rotation: bool) -> dict[str, Array]:
+def _vcross(a: Vec, b: Vec) -> Vec:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _vrot(r: Mat, v: Vec) -> Vec:
+    """``R v`` with R given by rows."""
+    return tuple(row[0] * v[0] + row[1] * v[1] + row[2] * v[2] for row in r)  # type: ignore[return-value]
+
+
+def _vadd(*vs: Vec) -> Vec:
+    return tuple(sum(c) for c in zip(*vs))  # type: ignore[return-value]
+
+
+def _vend(v: Vec) -> Vec:
+    """The last node of every component, kept two-dimensional: (n_t, 1)."""
+    return (v[0][:, -1:], v[1][:, -1:], v[2][:, -1:])
+
+
+def _vhead(v: Vec) -> Vec:
+    """Every node but the appended segment end."""
+    return (v[0][:, :-1], v[1][:, :-1], v[2][:, :-1])
+
+
+def _local(sigma: Array, state: CurvatureState, seg: int, want_rotation: bool) -> dict[str, tuple]:
     """Segment-local kinematics at local arc lengths ``sigma`` (shape (n,)) [m].
 
-    Returns arrays of shape (n_t, n, 3) (``E``: (n_t, n, 3, 3)) in the frame of the
-    segment's start.
+    Returns component tuples of arrays (n_t, n) in the frame of the segment's
+    start (``E``: rows of the local rotation).
     """
     beta = state.curvature[:, seg, 0][:, None]
     gamma = state.curvature[:, seg, 1][:, None]
@@ -127,28 +149,24 @@ def _local(sigma: Array, state: CurvatureState, seg: int, want_rotation: bool) -
     x_t, x_tt = 2.0 * e, 2.0 * e_t
     f = angle_functions(x, 6)
     # first and second x-derivatives (see tailload._special)
-    d1 = [0.5 * (m * f[m + 2] - f[m + 1]) for m in range(4)]
+    f1_x = 0.5 * (f[3] - f[2])
+    f2_x = 0.5 * (2.0 * f[4] - f[3])
+    f3_x = 0.5 * (3.0 * f[5] - f[4])
     f1_xx = 0.25 * (f[3] - 3.0 * f[4] + 3.0 * f[5])
     f2_xx = 0.25 * (f[4] - 5.0 * f[5] + 8.0 * f[6])
     A, B, C = f[1], f[2], f[3]
-    A_t, B_t, C_t = d1[1] * x_t, d1[2] * x_t, d1[3] * x_t
-    A_tt = f1_xx * x_t * x_t + d1[1] * x_tt
-    B_tt = f2_xx * x_t * x_t + d1[2] * x_tt
+    A_t, B_t, C_t = f1_x * x_t, f2_x * x_t, f3_x * x_t
+    A_tt = f1_xx * x_t * x_t + f1_x * x_tt
+    B_tt = f2_xx * x_t * x_t + f2_x * x_tt
     # displacement d = sigma (B b, -B a, A) and its time derivatives
-    d = np.stack([B * b, -B * a, A], axis=-1) * sg[..., None]
-    d_t = np.stack([B_t * b + B * b_t, -(B_t * a + B * a_t), A_t], axis=-1) * sg[..., None]
+    d = (sg * (B * b), sg * (-B * a), sg * A)
+    d_t = (sg * (B_t * b + B * b_t), -sg * (B_t * a + B * a_t), sg * A_t)
     d_tt = (
-        np.stack(
-            [
-                B_tt * b + 2.0 * B_t * b_t + B * b_tt,
-                -(B_tt * a + 2.0 * B_t * a_t + B * a_tt),
-                A_tt,
-            ],
-            axis=-1,
-        )
-        * sg[..., None]
+        sg * (B_tt * b + 2.0 * B_t * b_t + B * b_tt),
+        -sg * (B_tt * a + 2.0 * B_t * a_t + B * a_tt),
+        sg * A_tt,
     )
-    tangent = np.stack([A * b, -A * a, f[0]], axis=-1)
+    tangent = (A * b, -A * a, f[0])
     # w_loc = J_l theta_t: theta x theta_t = (0, 0, c); theta x (theta x theta_t) = theta e - theta_t x
     c = a * b_t - b * a_t
     c_t = a * b_tt - b * a_tt
@@ -156,32 +174,51 @@ def _local(sigma: Array, state: CurvatureState, seg: int, want_rotation: bool) -
     gy = b * e - b_t * x
     gx_t = a_t * e + a * e_t - a_tt * x - a_t * x_t
     gy_t = b_t * e + b * e_t - b_tt * x - b_t * x_t
-    w = np.stack([a_t + C * gx, b_t + C * gy, B * c], axis=-1)
-    w_t = np.stack(
-        [a_tt + C_t * gx + C * gx_t, b_tt + C_t * gy + C * gy_t, B_t * c + B * c_t], axis=-1
-    )
-    out = {"d": d, "d_t": d_t, "d_tt": d_tt, "tangent": tangent, "w": w, "w_t": w_t}
+    w = (a_t + C * gx, b_t + C * gy, B * c)
+    w_t = (a_tt + C_t * gx + C * gx_t, b_tt + C_t * gy + C * gy_t, B_t * c + B * c_t)
+    out: dict[str, tuple] = {
+        "d": d,
+        "d_t": d_t,
+        "d_tt": d_tt,
+        "tangent": tangent,
+        "w": w,
+        "w_t": w_t,
+    }
     if want_rotation:
         ab = B * a * b
-        out["E"] = np.stack(
-            [
-                np.stack([1.0 - B * b * b, ab, A * b], axis=-1),
-                np.stack([ab, 1.0 - B * a * a, -A * a], axis=-1),
-                np.stack([-A * b, A * a, f[0]], axis=-1),
-            ],
-            axis=-2,
+        out["E"] = (
+            (1.0 - B * b * b, ab, A * b),
+            (ab, 1.0 - B * a * a, -A * a),
+            (-A * b, A * a, f[0]),
         )
     return out
 
 
-def propagate(
+@dataclass(frozen=True, slots=True)
+class NodeState:
+    """Kinematics at nodes as component tuples of arrays (n_t, n), base frame.
+
+    The hot path of :mod:`tailload.loading` works on these directly; ``rotation``
+    (rows of R) is ``None`` unless requested.
+    """
+
+    position: Vec
+    velocity: Vec | None
+    acceleration: Vec
+    angular_velocity: Vec
+    angular_acceleration: Vec
+    tangent: Vec
+    rotation: Mat | None
+
+
+def propagate_nodes(
     tail: Tail,
     state: CurvatureState,
     sigmas: list[Array],
     *,
     want_rotation: bool = False,
     want_velocity: bool = True,
-) -> list[FrameState]:
+) -> list[NodeState]:
     """Kinematics at local arc lengths ``sigmas[i]`` of every segment ``i``.
 
     Parameters
@@ -193,58 +230,114 @@ def propagate(
     sigmas : list of ndarray
         For each segment, local arc lengths ``0 <= sigma <= l_i`` [m].
     want_rotation : bool
-        Also return the full rotation matrices.
+        Also return the rotation matrices.
     want_velocity : bool
-        Compute the velocities at the nodes (else ``velocity`` holds zeros); the
-        segment-end velocities that later segments need are always computed.
+        Also return the velocities.
 
     Returns
     -------
-    list of FrameState
-        One per segment, arrays ``(n_t, len(sigmas[i]), ...)`` in the base frame.
+    list of NodeState
+        One per segment, components of shape ``(n_t, len(sigmas[i]))``, base frame.
+
+    Notes
+    -----
+    With the segment's start frame ``(R_i, p_i, v_i, a_i, w_i, w_t,i)`` and the local
+    quantities of :func:`_local`:
+    ``p = p_i + R_i d``, ``v = v_i + w_i x R_i d + R_i d_t``,
+    ``a = a_i + w_t,i x R_i d + w_i x (w_i x R_i d) + 2 w_i x R_i d_t + R_i d_tt``,
+    ``w = w_i + R_i w_loc``, ``w_t = w_t,i + w_i x R_i w_loc + R_i w_loc,t``,
+    ``R = R_i E``.
     """
     n_t = state.curvature.shape[0]
-    rot = np.broadcast_to(np.eye(3), (n_t, 3, 3))
-    zero = np.zeros((n_t, 3))
-    p0, v0, a0, w0, wt0 = zero, zero, zero, zero, zero
-    out: list[FrameState] = []
+    one, zero = np.ones((n_t, 1)), np.zeros((n_t, 1))
+    rot: Mat = ((one, zero, zero), (zero, one, zero), (zero, zero, one))
+    p0: Vec = (zero, zero, zero)
+    v0, a0, w0, wt0 = p0, p0, p0, p0
+    out: list[NodeState] = []
+    last = len(tail.segments) - 1
     for i, seg in enumerate(tail.segments):
         sigma = np.concatenate([np.asarray(sigmas[i], dtype=float), [seg.length]])
-        loc = _local(sigma, state, i, want_rotation or i < len(tail.segments) - 1)
-        rd = _rotate(rot, loc["d"])
-        rdt = _rotate(rot, loc["d_t"])
-        rdtt = _rotate(rot, loc["d_tt"])
-        rw = _rotate(rot, loc["w"])
-        w0b, wt0b = w0[:, None, :], wt0[:, None, :]
-        w_rd = _cross(w0b, rd)
-        position = p0[:, None, :] + rd
-        if want_velocity:
-            velocity = v0[:, None, :] + w_rd + rdt
-        else:  # only the segment end is needed, for the next segment's start
-            velocity = np.zeros_like(rd)
-            velocity[:, -1] = v0 + w_rd[:, -1] + rdt[:, -1]
-        acceleration = (
-            a0[:, None, :] + _cross(wt0b, rd) + _cross(w0b, w_rd) + 2.0 * _cross(w0b, rdt) + rdtt
-        )
-        angular_velocity = w0b + rw
-        angular_acceleration = wt0b + _cross(w0b, rw) + _rotate(rot, loc["w_t"])
-        tangent = _rotate(rot, loc["tangent"])
-        rotation = np.matmul(rot[:, None], loc["E"]) if "E" in loc else None
+        need_e = want_rotation or i < last
+        loc = _local(sigma, state, i, need_e)
+        if i == 0:  # the base frame: R = I, every velocity and acceleration zero
+            position, velocity, acceleration = loc["d"], loc["d_t"], loc["d_tt"]
+            angular_velocity, angular_acceleration = loc["w"], loc["w_t"]
+            tangent = loc["tangent"]
+        else:
+            rd = _vrot(rot, loc["d"])
+            rdt = _vrot(rot, loc["d_t"])
+            rw = _vrot(rot, loc["w"])
+            w_rd = _vcross(w0, rd)
+            w_rdt = _vcross(w0, rdt)
+            position = _vadd(p0, rd)
+            acceleration = _vadd(
+                a0,
+                _vcross(wt0, rd),
+                _vcross(w0, w_rd),
+                w_rdt,
+                w_rdt,
+                _vrot(rot, loc["d_tt"]),
+            )
+            velocity = _vadd(v0, w_rd, rdt)
+            angular_velocity = _vadd(w0, rw)
+            angular_acceleration = _vadd(wt0, _vcross(w0, rw), _vrot(rot, loc["w_t"]))
+            tangent = _vrot(rot, loc["tangent"])
+        rotation: Mat | None = None
+        if need_e and i == 0:
+            rotation = loc["E"]
+        elif need_e:
+            e_cols = tuple(zip(*loc["E"]))  # columns of E
+            rotation = tuple(  # type: ignore[assignment]
+                tuple(row[0] * col[0] + row[1] * col[1] + row[2] * col[2] for col in e_cols)
+                for row in rot
+            )
         out.append(
-            FrameState(
-                position[:, :-1],
-                velocity[:, :-1],
-                acceleration[:, :-1],
-                angular_velocity[:, :-1],
-                angular_acceleration[:, :-1],
-                tangent[:, :-1],
-                rotation[:, :-1] if (rotation is not None and want_rotation) else None,
+            NodeState(
+                _vhead(position),
+                _vhead(velocity) if want_velocity else None,
+                _vhead(acceleration),
+                _vhead(angular_velocity),
+                _vhead(angular_acceleration),
+                _vhead(tangent),
+                tuple(_vhead(row) for row in rotation) if (want_rotation and rotation) else None,  # type: ignore[misc]
             )
         )
         if rotation is not None:
-            rot = rotation[:, -1]
-        p0, v0, a0 = position[:, -1], velocity[:, -1], acceleration[:, -1]
-        w0, wt0 = angular_velocity[:, -1], angular_acceleration[:, -1]
+            rot = tuple(_vend(row) for row in rotation)  # type: ignore[assignment]
+        p0, v0, a0 = _vend(position), _vend(velocity), _vend(acceleration)
+        w0, wt0 = _vend(angular_velocity), _vend(angular_acceleration)
+    return out
+
+
+def _stack(v: Vec) -> Array:
+    return np.stack(v, axis=-1)
+
+
+def propagate(
+    tail: Tail,
+    state: CurvatureState,
+    sigmas: list[Array],
+    *,
+    want_rotation: bool = False,
+) -> list[FrameState]:
+    """:func:`propagate_nodes` with stacked arrays ``(n_t, n, 3)`` (``R``: ``(n_t, n, 3, 3)``)."""
+    out = []
+    for node in propagate_nodes(tail, state, sigmas, want_rotation=want_rotation):
+        assert node.velocity is not None
+        rotation = None
+        if node.rotation is not None:
+            rotation = np.stack([_stack(row) for row in node.rotation], axis=-2)
+        out.append(
+            FrameState(
+                _stack(node.position),
+                _stack(node.velocity),
+                _stack(node.acceleration),
+                _stack(node.angular_velocity),
+                _stack(node.angular_acceleration),
+                _stack(node.tangent),
+                rotation,
+            )
+        )
     return out
 
 

@@ -29,7 +29,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tailload.kinematics import FrameState, _cross, check_trajectory, propagate
+from tailload.kinematics import (
+    FrameState,
+    NodeState,
+    _cross,
+    _vcross,
+    check_trajectory,
+    propagate,
+    propagate_nodes,
+)
 from tailload.tail import Tail
 from tailload.trajectory import CurvatureState, Trajectory
 
@@ -59,12 +67,13 @@ class QuadratureOptions:
         level (below 1e-14 of the peak loads, even for segments bent by 3 pi;
         ``tests/test_loading.py`` asserts the exponential convergence).
     chunk : int
-        Time samples processed at once (bounds memory), >= 1. Default 4096.
+        Time samples processed at once (bounds memory, keeps the work in cache),
+        >= 1. Default 1024.
     """
 
     max_piece_angle: float = 1.6
     nodes: int = 8
-    chunk: int = 4096
+    chunk: int = 1024
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.max_piece_angle) and self.max_piece_angle > 0):
@@ -137,6 +146,17 @@ class _Nodes:
     piece_start: Array  # arc length where each piece starts [m], sorted
     n_pieces: int
 
+    def tail_matrices(self, first_piece: Array) -> list[Array]:
+        """Per segment, ``C[j, k] = weight_j`` if node j lies beyond output ``k``, else 0.
+
+        ``X @ C`` then gives, for every output arc length, the weighted integral of
+        ``X`` from there to the tip.
+        """
+        return [
+            np.where(piece[:, None] >= first_piece[None, :], weight[:, None], 0.0)
+            for weight, piece in zip(self.weight, self.piece)
+        ]
+
 
 def _build_nodes(tail: Tail, k_max: Array, cuts: Array, options: QuadratureOptions) -> _Nodes:
     """Gauss-Legendre nodes for ``rhoA``-weighted integrals over the whole tail.
@@ -190,31 +210,28 @@ def _max_curvature(trajectory: Trajectory, t: Array, chunks: list[slice]) -> Arr
     return out
 
 
-def _core_terms(
-    frame: FrameState, weight: Array, c_rot: float, gravity: float
-) -> tuple[Array, ...]:
-    """Weighted integrand values at nodes: ``q`` and ``p x q + h``, gravity and inertia.
+def _integrands(node: NodeState, c_rot: float) -> Array:
+    """Unweighted integrands at nodes, stacked ``(8, n_t, n)``.
 
-    Returns ``(q_grv, q_inr, mq_grv, mq_inr)`` each ``(n_t, n, 3)`` [N], [N m].
+    Rows: ``p_tt`` (3) [m/s^2]; ``p x p_tt + h / rhoA`` (3) [m^2/s^2], with
+    ``h / rhoA = r^2/4 [w_t + tau (tau . w_t) + (tau . w)(w x tau)]`` since
+    ``R rhoJ R^T = rhoA r^2/4 (I + tau tau^T)``; and ``p_y``, ``p_z`` [m] for the
+    gravity moment ``p x g x = g (0, p_z, -p_y)``. Multiplied by the quadrature
+    weights times ``rhoA`` they integrate to the loads.
     """
-    w = weight[None, :]
-    acc = frame.acceleration
-    q_inr = w[..., None] * acc
-    q_grv = np.zeros_like(q_inr)
-    q_grv[..., 0] = w * gravity
-    p = frame.position
-    # p x (w g x) = w g (0, p_z, -p_y)
-    mq_grv = np.zeros_like(q_inr)
-    mq_grv[..., 1] = (w * gravity) * p[..., 2]
-    mq_grv[..., 2] = -(w * gravity) * p[..., 1]
-    tau = frame.tangent
-    om, om_t = frame.angular_velocity, frame.angular_acceleration
-    # h = c rhoA [w_t + tau (tau . w_t) + (tau . w)(w x tau)],  rhoJ = rhoA r^2/4 (I + e3 e3^T)
-    tw_t = np.einsum("...i,...i->...", tau, om_t)[..., None]
-    tw = np.einsum("...i,...i->...", tau, om)[..., None]
-    h = (c_rot * w)[..., None] * (om_t + tau * tw_t + tw * _cross(om, tau))
-    mq_inr = _cross(p, q_inr) + h
-    return q_grv, q_inr, mq_grv, mq_inr
+    acc, pos, tau = node.acceleration, node.position, node.tangent
+    om, om_t = node.angular_velocity, node.angular_acceleration
+    tw_t = tau[0] * om_t[0] + tau[1] * om_t[1] + tau[2] * om_t[2]
+    tw = tau[0] * om[0] + tau[1] * om[1] + tau[2] * om[2]
+    w_tau = _vcross(om, tau)
+    p_acc = _vcross(pos, acc)
+    out = np.empty((8,) + acc[0].shape)
+    for k in range(3):
+        out[k] = acc[k]
+        out[3 + k] = p_acc[k] + c_rot * (om_t[k] + tau[k] * tw_t + tw * w_tau[k])
+    out[6] = pos[1]
+    out[7] = pos[2]
+    return out
 
 
 def _body_terms(tail: Tail, frames: list[FrameState], gravity: float) -> tuple[Array, ...]:
@@ -349,9 +366,7 @@ def internal_loading(
         raise ValueError(f"s: must be one-dimensional, got shape {s_arr.shape}")
     tail.check_arc_lengths(s_arr)
     s_arr = np.minimum(s_arr, tail.length)
-    nodes = _build_nodes(
-        tail, _max_curvature(trajectory, t_arr, chunks), np.unique(s_arr), options
-    )
+    nodes = _build_nodes(tail, _max_curvature(trajectory, t_arr, chunks), np.unique(s_arr), options)
     # a requested s gets the integral over pieces that start at or beyond it
     first_piece = np.searchsorted(nodes.piece_start, s_arr - 1e-15 * tail.length, side="left")
     seg_out = tail.segment_index(s_arr)
@@ -359,26 +374,30 @@ def internal_loading(
     out_sigmas = [s_arr[seg_out == i] - joints[i] for i in range(len(tail.segments))]
     body_s = np.array([b.s for b in tail.bodies])
     c_rot = 0.25 * tail.radius**2
+    g = tail.gravity
     n_t, n_s = t_arr.shape[0], s_arr.shape[0]
-    result = {k: np.empty((n_t, n_s, 3)) for k in ("fg", "fi", "mg", "mi")}
+    mats = nodes.tail_matrices(first_piece)
+    # gravity force beyond s: constant in time, -g x times the mass beyond s
+    mass_beyond = sum((m.sum(axis=0) for m in mats), np.zeros(n_s))
+    result = {k: np.zeros((n_t, n_s, 3)) for k in ("fg", "fi", "mg", "mi")}
+    result["fg"][..., 0] = -g * mass_beyond
     for sl in chunks:
         part = trajectory.evaluate(t_arr[sl])
         m_t = part.curvature.shape[0]
-        frames = propagate(tail, part, nodes.sigma, want_velocity=False)
-        acc = np.zeros((4, m_t, nodes.n_pieces + 1, 3))  # per piece, +1 empty tail slot
-        for frame, weight, piece in zip(frames, nodes.weight, nodes.piece):
-            if weight.size == 0:
-                continue
-            for k, term in enumerate(_core_terms(frame, weight, c_rot, tail.gravity)):
-                _accumulate(acc[k], piece, term)
-        # cumulative from the tip: tail_sum[j] = sum over pieces j..end
-        tail_sum = np.cumsum(acc[:, :, ::-1], axis=2)[:, :, ::-1]
-        at_s = tail_sum[:, :, first_piece]  # (4, m_t, n_s, 3)
-        n_grv, n_inr = -at_s[0], -at_s[1]
-        big_grv, big_inr = at_s[2], at_s[3]
+        sums = np.zeros((8, m_t, n_s))
+        frames = propagate_nodes(tail, part, nodes.sigma, want_velocity=False)
+        for node, mat in zip(frames, mats):
+            if mat.shape[0]:
+                sums += _integrands(node, c_rot) @ mat  # (8, m_t, n) @ (n, n_s)
+        n_grv = np.broadcast_to(result["fg"][sl], (m_t, n_s, 3))
+        n_inr = -np.moveaxis(sums[0:3], 0, -1)
+        big_inr = np.moveaxis(sums[3:6], 0, -1)
+        big_grv = np.zeros((m_t, n_s, 3))
+        big_grv[..., 1] = g * sums[7]
+        big_grv[..., 2] = -g * sums[6]
         if tail.bodies:
             bframes, order = _body_frames(tail, part)
-            bq_grv, bq_inr, bm_grv, bm_inr = _body_terms(tail, bframes, tail.gravity)
+            bq_grv, bq_inr, bm_grv, bm_inr = _body_terms(tail, bframes, g)
             include = body_s[order][None, :] >= s_arr[:, None] - 1e-15 * tail.length
             inc = include.astype(float)  # (n_s, n_b)
             n_grv = n_grv - np.einsum("sb,tbi->tsi", inc, bq_grv)
@@ -386,29 +405,21 @@ def internal_loading(
             big_grv = big_grv + np.einsum("sb,tbi->tsi", inc, bm_grv)
             big_inr = big_inr + np.einsum("sb,tbi->tsi", inc, bm_inr)
         if np.any(s_arr > 0.0):
-            oframes = propagate(tail, part, out_sigmas, want_velocity=False)
+            oframes = propagate_nodes(tail, part, out_sigmas, want_velocity=False)
             p_out = np.empty((m_t, n_s, 3))
             for i, frame in enumerate(oframes):
-                p_out[:, seg_out == i] = frame.position
-        else:
-            p_out = np.zeros((m_t, n_s, 3))
+                p_out[:, seg_out == i] = np.stack(frame.position, axis=-1)
+            mg = -big_grv - _cross(p_out, n_grv)
+            mi = -big_inr - _cross(p_out, n_inr)
+        else:  # the base: p(0) = 0
+            mg, mi = -big_grv, -big_inr
         # (+ 0.0 turns the negative zeros of negated sums into plain zeros)
         result["fg"][sl] = n_grv + 0.0
         result["fi"][sl] = n_inr + 0.0
-        result["mg"][sl] = -big_grv - _cross(p_out, n_grv) + 0.0
-        result["mi"][sl] = -big_inr - _cross(p_out, n_inr) + 0.0
+        result["mg"][sl] = mg + 0.0
+        result["mi"][sl] = mi + 0.0
     gravity = Wrench(result["fg"], result["mg"])
     inertia = Wrench(result["fi"], result["mi"])
     return InternalLoading(
         time=t_arr, s=s_arr, total=gravity + inertia, gravity=gravity, inertia=inertia
     )
-
-
-def _accumulate(target: Array, piece: Array, term: Array) -> None:
-    """``target[:, piece[j]] += term[:, j]`` for sorted, contiguous piece labels."""
-    if piece.size == 0:
-        return
-    change = np.flatnonzero(np.diff(piece)) + 1
-    starts = np.concatenate([[0], change])
-    sums = np.add.reduceat(term, starts, axis=1)
-    target[:, piece[starts]] += sums
