@@ -113,7 +113,8 @@ def _vrot(r: Mat, v: Vec) -> Vec:
 
 
 def _vadd(*vs: Vec) -> Vec:
-    return tuple(sum(c) for c in zip(*vs))  # type: ignore[return-value]
+    x, y, z = (sum(c[1:], c[0]) for c in zip(*vs))
+    return (x, y, z)
 
 
 def _vend(v: Vec) -> Vec:
@@ -124,6 +125,10 @@ def _vend(v: Vec) -> Vec:
 def _vhead(v: Vec) -> Vec:
     """Every node but the appended segment end."""
     return (v[0][:, :-1], v[1][:, :-1], v[2][:, :-1])
+
+
+def _mhead(m: Mat) -> Mat:
+    return (_vhead(m[0]), _vhead(m[1]), _vhead(m[2]))
 
 
 def _local(sigma: Array, state: CurvatureState, seg: int, want_rotation: bool) -> dict[str, tuple]:
@@ -299,7 +304,7 @@ def propagate_nodes(
                 _vhead(angular_velocity),
                 _vhead(angular_acceleration),
                 _vhead(tangent),
-                tuple(_vhead(row) for row in rotation) if (want_rotation and rotation) else None,  # type: ignore[misc]
+                _mhead(rotation) if (want_rotation and rotation is not None) else None,
             )
         )
         if rotation is not None:
