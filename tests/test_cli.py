@@ -89,3 +89,13 @@ def test_console_script_has_no_traceback(tmp_path):
         [sys.executable, "-m", "tailload.cli", "run"], capture_output=True, text=True
     )
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
+
+
+def test_netcdf_size_guard(tmp_path, capsys, monkeypatch):
+    import tailload.cli
+
+    monkeypatch.setattr(tailload.cli, "NETCDF_LIMIT", 1000)
+    out = tmp_path / "big.nc"
+    assert main_cli(["run", str(EXAMPLE), "--out", str(out)]) == 2
+    assert "--s-points: internal loads of 501 samples" in capsys.readouterr().err
+    assert not out.exists()

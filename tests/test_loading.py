@@ -306,3 +306,17 @@ def test_weightless_loading_rotates_with_the_bending_plane(psi, seed):
     scale = 1e-12 * (1 + np.abs(base.force).max() + np.abs(base.moment).max())
     np.testing.assert_allclose(rot.force, base.force @ Rz.T, atol=scale)
     np.testing.assert_allclose(rot.moment, base.moment @ Rz.T, atol=scale)
+
+
+def test_progress_callback_counts_every_sample():
+    tail, traj = _general_case()
+    seen = []
+    t = np.linspace(0, 1.2, 2500)
+    base_loading(
+        tail,
+        traj,
+        t,
+        options=QuadratureOptions(chunk=1000),
+        progress=lambda d, n: seen.append((d, n)),
+    )
+    assert seen == [(1000, 2500), (2000, 2500), (2500, 2500)]

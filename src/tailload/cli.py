@@ -9,9 +9,10 @@ stderr and exit status 2, never a traceback, never a partial output file.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from types import ModuleType
 
@@ -19,6 +20,11 @@ __all__ = ["main_cli", "build_parser"]
 
 #: Modules that provide sub-commands, in the order ``--help`` lists them.
 COMMAND_MODULES: tuple[str, ...] = ("tailload.cli", "tailload.sweep_cli", "tailload.sweep_plot")
+
+#: Sample counts from which `tailload run` shows a progress bar.
+PROGRESS_THRESHOLD = 100_000
+#: Largest internal-load array set `tailload run --out X.nc` builds in memory [bytes].
+NETCDF_LIMIT = 4_000_000_000
 
 COMMAND = "run"
 HELP = "compute the base loading of a case file; write CSV or NetCDF"
@@ -56,10 +62,53 @@ def main(args: argparse.Namespace) -> int:
         raise ValueError(f"--s-points: must be >= 2, got {args.s_points}")
     case = load_case(args.case)
     arc = default_arc_lengths(case, args.s_points) if suffix == ".nc" else None
-    solution = solve(case, arc_lengths=arc)
+    if arc is not None:
+        size = 6 * 3 * 8 * case.samples * arc.shape[0]  # six (time, s, 3) float64 arrays
+        if size > NETCDF_LIMIT:
+            raise ValueError(
+                f"--s-points: internal loads of {case.samples} samples x {arc.shape[0]} arc "
+                f"lengths would take {size / 1e9:.1f} GB (limit {NETCDF_LIMIT / 1e9:.0f} GB); "
+                "use fewer --s-points, fewer samples, or .csv for the base series only"
+            )
+    with progress_bar(f"{case.name}", enabled=case.samples >= PROGRESS_THRESHOLD) as update:
+        solution = solve(case, arc_lengths=arc, progress=update)
     write_solution(solution, args.out)
     print(f"{case.name}: {case.samples} samples -> {args.out}", file=sys.stderr)
     return 0
+
+
+@contextlib.contextmanager
+def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[int, int], None]]:
+    """A rich progress bar on stderr; yields ``update(done, total)``.
+
+    Disabled (a no-op) when ``enabled`` is false or stderr is not a terminal.
+    """
+    if not enabled or not sys.stderr.isatty():
+        yield lambda done, total: None
+        return
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    columns = (
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed:,}/{task.total:,} samples"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
+        task = bar.add_task(label, total=None)
+
+        def update(done: int, total: int) -> None:
+            bar.update(task, completed=done, total=total)
+
+        yield update
 
 
 class _Parser(argparse.ArgumentParser):

@@ -24,6 +24,7 @@ Memory is bounded by working through time in chunks (``QuadratureOptions``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -283,6 +284,7 @@ def base_loading(
     t: ArrayLike,
     *,
     options: QuadratureOptions | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> BaseLoading:
     """The wrench the tail exerts on the robot at times ``t``.
 
@@ -296,6 +298,8 @@ def base_loading(
         Times [s].
     options : QuadratureOptions, optional
         Numerical settings; the defaults give machine-precision results.
+    progress : callable, optional
+        Called as ``progress(done, total)`` after every chunk of time samples.
 
     Returns
     -------
@@ -319,7 +323,7 @@ def base_loading(
     >>> np.round(load.total.force[0], 4), np.round(load.total.moment[0], 6)
     (array([-22.0725,   0.    ,   0.    ]), array([ 0.      , -5.518125,  0.      ]))
     """
-    internal = internal_loading(tail, trajectory, t, [0.0], options=options)
+    internal = internal_loading(tail, trajectory, t, [0.0], options=options, progress=progress)
     return BaseLoading(
         time=internal.time,
         total=Wrench(internal.total.force[:, 0], internal.total.moment[:, 0]),
@@ -335,6 +339,7 @@ def internal_loading(
     s: ArrayLike,
     *,
     options: QuadratureOptions | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> InternalLoading:
     """Internal force ``n(s, t)`` and moment ``m(s, t)`` along the tail.
 
@@ -350,6 +355,8 @@ def internal_loading(
         Arc lengths [m] in ``[0, L]``, any order.
     options : QuadratureOptions, optional
         Numerical settings.
+    progress : callable, optional
+        Called as ``progress(done, total)`` after every chunk of time samples.
 
     Returns
     -------
@@ -418,6 +425,8 @@ def internal_loading(
         result["fi"][sl] = n_inr + 0.0
         result["mg"][sl] = mg + 0.0
         result["mi"][sl] = mi + 0.0
+        if progress is not None:
+            progress(sl.stop, n_t)
     gravity = Wrench(result["fg"], result["mg"])
     inertia = Wrench(result["fi"], result["mi"])
     return InternalLoading(

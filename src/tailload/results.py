@@ -7,6 +7,7 @@ a labelled ``xarray.Dataset`` (imported lazily, only when asked for).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -147,6 +148,7 @@ def solve(
     times: ArrayLike | None = None,
     arc_lengths: ArrayLike | None = None,
     options: QuadratureOptions | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Solution:
     """Solve a case: its base wrench and, if asked, the internal loads.
 
@@ -160,6 +162,9 @@ def solve(
         Arc lengths [m] for the internal loads; none computed when omitted.
     options : QuadratureOptions, optional
         Numerical settings.
+    progress : callable, optional
+        Called as ``progress(done, total)`` while the work proceeds (base series
+        first, then the internal loads; ``total`` counts both).
 
     Returns
     -------
@@ -173,8 +178,18 @@ def solve(
     (501, 3)
     """
     t = case.times() if times is None else np.atleast_1d(np.asarray(times, dtype=float))
-    base = base_loading(case.tail, case.trajectory, t, options=options)
+    n_t = t.shape[0]
+    parts = 1 if arc_lengths is None else 2
+
+    def report(offset: int) -> Callable[[int, int], None] | None:
+        if progress is None:
+            return None
+        return lambda done, _total: progress(offset + done, parts * n_t)
+
+    base = base_loading(case.tail, case.trajectory, t, options=options, progress=report(0))
     internal = None
     if arc_lengths is not None:
-        internal = internal_loading(case.tail, case.trajectory, t, arc_lengths, options=options)
+        internal = internal_loading(
+            case.tail, case.trajectory, t, arc_lengths, options=options, progress=report(n_t)
+        )
     return Solution(case=case, base=base, internal=internal)
