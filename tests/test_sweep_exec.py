@@ -1,0 +1,218 @@
+"""Sweep execution: independence of chunking and workers, resume after an interruption,
+a Dask LocalCluster, series output, the command line and plots."""
+
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from tailload import base_loading
+from tailload.case import parse_case
+from tailload.cli import main_cli
+from tailload.metrics import SERIES
+from tailload.sweep import SweepError, generate_design, parse_sweep, validate_design
+from tailload.sweep_exec import parts_directory, plan_chunks, run_design
+
+SWEEP = """
+name = "small"
+[base.tail]
+[[base.tail.segments]]
+length = 0.25
+mass = 1.125
+[[base.tail.segments]]
+length = 0.25
+mass = 1.125
+[base.trajectory]
+durations = [1.0, 1.0]
+samples = 41
+[[base.trajectory.segments]]
+beta = [0.0, 6.0, 0.0]
+[[base.trajectory.segments]]
+beta = [0.0, -3.0, 0.0]
+
+[parameters]
+"tail.segments.0.length" = [0.2, 0.25, 0.3]
+"trajectory.segments.1.beta.1" = [-3.0, 0.0, 3.0, 6.0]
+[derived]
+"tail.segments.1.length" = "0.5 - tail.segments.0.length"
+"""
+
+
+@pytest.fixture(scope="module")
+def design():
+    d = generate_design(parse_sweep(tomllib.loads(SWEEP)))
+    validate_design(d)
+    return d
+
+
+@pytest.fixture(scope="module")
+def reference(design, tmp_path_factory):
+    """Serial, one case per chunk: the baseline every other run must equal exactly."""
+    return run_design(design, parts_dir=tmp_path_factory.mktemp("ref") / "p", workers=1, chunk=1)
+
+
+def assert_identical(a: xr.Dataset, b: xr.Dataset) -> None:
+    assert set(a.data_vars) == set(b.data_vars)
+    for name in a.data_vars:
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+    xr.testing.assert_identical(a, b)
+
+
+def test_plan_chunks():
+    assert plan_chunks(7, 3) == [(0, 3), (3, 6), (6, 7)]
+    assert plan_chunks(10, 4, done=[(2, 5), (7, 8)]) == [(0, 2), (5, 7), (8, 10)]
+    assert plan_chunks(3, 5, done=[(0, 3)]) == []
+
+
+def test_grid_dataset(design, reference):
+    ds = reference
+    assert ds.sizes == {"tail.segments.0.length": 3, "trajectory.segments.1.beta.1": 4}
+    assert ds["tail.segments.0.length"].attrs["units"] == "m"
+    assert ds["tail.segments.1.length"].attrs["role"] == "derived"
+    assert ds["my_peak"].attrs["units"] == "N m" and ds["my_peak"].attrs["role"] == "metric"
+    np.testing.assert_allclose(ds["tail.segments.1.length"].values[:, 0], [0.3, 0.25, 0.2])
+    # one case checked against a direct call of the engine
+    case = parse_case(design.table(6))  # L1 = 0.25 (row 1), beta2 = 3 (column 2)
+    b = base_loading(case.tail, case.trajectory, case.times())
+    got = ds["my_min"].sel({"tail.segments.0.length": 0.25, "trajectory.segments.1.beta.1": 3.0})
+    assert float(got) == pytest.approx(b.total.moment[:, 1].min(), rel=1e-13)
+
+
+def test_independent_of_chunks_and_workers(design, reference, tmp_path):
+    for workers, chunk in ((1, 5), (2, 1), (2, 4), (3, 12)):
+        ds = run_design(design, parts_dir=tmp_path / f"p{workers}{chunk}", workers=workers, chunk=chunk)
+        assert_identical(ds, reference)
+        assert not (tmp_path / f"p{workers}{chunk}").exists()  # parts removed after success
+
+
+class Stop(Exception):
+    pass
+
+
+def test_resume_after_interruption(design, reference, tmp_path):
+    parts = tmp_path / "parts"
+
+    def kill_after_two(count):
+        if count == 2:
+            raise Stop
+
+    with pytest.raises(Stop):
+        run_design(design, parts_dir=parts, workers=2, chunk=3, on_chunk=kill_after_two)
+    stored = sorted(p.name for p in parts.glob("cases-*.nc"))
+    assert len(stored) >= 2
+    # without --resume the unfinished parts are an error, not silently overwritten
+    with pytest.raises(SweepError, match="--resume"):
+        run_design(design, parts_dir=parts, workers=1)
+    seen = []
+    ds = run_design(design, parts_dir=parts, workers=1, chunk=2, resume=True,
+                    progress=lambda done, total: seen.append(done))
+    assert seen[0] >= 6 and seen[-1] == design.n_cases  # finished cases were not recomputed
+    assert_identical(ds, reference)
+
+
+def test_resume_refuses_a_changed_design(design, tmp_path):
+    parts = tmp_path / "parts"
+
+    def stop(count):
+        raise Stop
+
+    with pytest.raises(Stop):
+        run_design(design, parts_dir=parts, workers=1, chunk=4, on_chunk=stop)
+    other = generate_design(parse_sweep(tomllib.loads(SWEEP.replace("0.3]", "0.31]"))))
+    with pytest.raises(SweepError, match="the design changed"):
+        run_design(other, parts_dir=parts, workers=1, resume=True)
+    with pytest.raises(SweepError, match="--series changed"):
+        run_design(design, parts_dir=parts, workers=1, resume=True, series=True)
+
+
+def test_dask_local_cluster(design, reference, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        ds = run_design(design, parts_dir=tmp_path / "p", chunk=2, scheduler=cluster.scheduler_address)
+        with distributed.Client(cluster) as client:  # a connected client works as well
+            ds2 = run_design(design, parts_dir=tmp_path / "q", chunk=5, scheduler=client)
+    assert_identical(ds, reference)
+    assert_identical(ds2, reference)
+
+
+def test_series(design, reference, tmp_path):
+    ds = run_design(design, parts_dir=tmp_path / "p", workers=2, chunk=5, series=True)
+    assert ds["fx"].dims == ("tail.segments.0.length", "trajectory.segments.1.beta.1", "sample")
+    assert ds["my_inr"].attrs["units"] == "N m"
+    case = parse_case(design.table(7))
+    b = base_loading(case.tail, case.trajectory, case.times())
+    direct = np.column_stack([b.total.force, b.total.moment, b.gravity.force, b.gravity.moment,
+                              b.inertia.force, b.inertia.moment])
+    got = np.stack([ds[name].values.reshape(design.n_cases, -1)[7] for name in SERIES], axis=1)
+    np.testing.assert_allclose(got, direct, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(ds["time"].values.reshape(design.n_cases, -1)[7], case.times())
+    for name in reference.data_vars:  # metrics unchanged by --series
+        np.testing.assert_array_equal(ds[name].values, reference[name].values)
+
+
+# -- command line ---------------------------------------------------------------------------
+def test_cli_sweep_table_and_plots(tmp_path, reference, capsys):
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(SWEEP)
+    out = tmp_path / "r.nc"
+    assert main_cli(["sweep", str(sweep), "--out", str(out), "--table", str(tmp_path / "r.csv"),
+                     "--workers", "2", "--chunk", "4"]) == 0
+    with xr.open_dataset(out) as ds:
+        assert_identical(ds.load(), reference)
+    import pandas as pd
+
+    table = pd.read_csv(tmp_path / "r.csv")
+    assert len(table) == 12 and "my_grv_range_pct" in table and "tail.segments.1.length" in table
+    row = table[(table["tail.segments.0.length"] == 0.3) & (table["trajectory.segments.1.beta.1"] == 6.0)]
+    assert float(row["joint1_moment_peak"].iloc[0]) == float(
+        reference["joint1_moment_peak"].sel({"tail.segments.0.length": 0.3,
+                                             "trajectory.segments.1.beta.1": 6.0}))
+    assert main_cli(["sweep", str(sweep), "--out", str(tmp_path / "r2.nc"), "--table",
+                     str(tmp_path / "r.parquet"), "--workers", "1"]) == 0
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "r.parquet"), table, check_exact=True, check_dtype=False)  # CSV reads -3.0 as -3
+    assert not parts_directory(out).exists()
+    # plots: heat map over the two grid dimensions, a line over one, a Pareto view
+    for extra, name in (
+        (["--metric", "my_peak"], "heat.png"),
+        (["--metric", "joint1_moment_peak", "--x", "trajectory.segments.1.beta.1"], "line.png"),
+        (["--metric", "my_peak", "--x", "tail.segments.0.length",
+          "--at", "trajectory.segments.1.beta.1=3"], "line1.png"),
+        (["--pareto", "my_inr_peak", "joint1_moment_peak"], "pareto.png"),
+    ):
+        assert main_cli(["plot", str(out), *extra, "--out", str(tmp_path / name)]) == 0
+        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
+    capsys.readouterr()
+    assert main_cli(["plot", str(out), "--metric", "my_peek", "--out", str(tmp_path / "x.png")]) == 2
+    assert "--metric: unknown metric 'my_peek'" in capsys.readouterr().err
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_cli_errors_before_any_work(tmp_path, capsys):
+    sweep = tmp_path / "bad.toml"
+    sweep.write_text(SWEEP.replace('"tail.segments.0.length" = [0.2, 0.25, 0.3]',
+                                   '"tail.segments.0.length" = [0.2, 0.6]'))
+    out = tmp_path / "r.nc"
+    assert main_cli(["sweep", str(sweep), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tailload: error: design 4 (tail.segments.0.length=0.6, "
+                          "trajectory.segments.1.beta.1=-3, tail.segments.1.length=-0.1): "
+                          "tail.segments[1].length:"), err
+    assert not out.exists() and not parts_directory(out).exists()
+    assert main_cli(["sweep", str(sweep), "--out", str(tmp_path / "r.csv")]) == 2
+    assert "--out: suffix must be one of .nc" in capsys.readouterr().err
+    assert main_cli(["sweep", str(sweep), "--out", str(out), "--table", str(tmp_path / "t.xlsx")]) == 2
+    assert "--table: suffix must be one of .csv, .parquet" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("example", ["tail-length.toml"])
+def test_cli_subprocess(example, tmp_path):
+    path = Path(__file__).resolve().parents[1] / "examples" / "sweeps" / example
+    result = subprocess.run([sys.executable, "-m", "tailload.cli", "sweep", str(path), "--out",
+                             str(tmp_path / "r.nc"), "--workers", "1"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert "5 cases" in result.stderr and "cases/s" in result.stderr
