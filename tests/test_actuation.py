@@ -17,6 +17,7 @@ from tailload.actuation import (
     actuators,
     moment_matrix,
     required_actuation,
+    shape_displacement,
 )
 from tailload.case import CaseError, read_case_table
 from tailload.material import Material
@@ -126,8 +127,10 @@ def test_weightless_constant_curvature_needs_the_tendon_moment_EI_k(kind):
     expected = ei * k / r * (np.array([1.0, 0.0, 0.0]) if kind == "cable" else 2 / 3 * np.cos(th))
     np.testing.assert_allclose(res.force, np.tile(expected, (2, 1)), rtol=1e-12, atol=1e-9)
     assert np.all(res.residual < 1e-12 * ei * k)
-    # displacement of the +x actuator: k r L (path-length change of the inner tendon)
-    assert res.displacement[0, 0] == pytest.approx(k * r * 0.5, rel=1e-14)
+    # displacement of the +x actuator: k r L from bending plus the core's shortening
+    # under the net pull (sum of tensions) / EA over the length
+    shortening = 0.5 * expected.sum() / STEEL.axial_stiffness
+    assert res.displacement[0, 0] == pytest.approx(k * r * 0.5 + shortening, rel=1e-12)
 
 
 def test_forces_solve_the_bounded_least_squares_problem():
@@ -176,15 +179,15 @@ def test_displacement_equals_the_path_length_change_of_the_routed_tendon():
     traj = WaypointTrajectory.from_beta(
         durations=[1.0], beta=[[0.0, 3.0], [0.0, -5.0]], gamma=[[0.0, 2.0], [0.0, 4.0]]
     )
-    res = required_actuation(tail, traj, [1.0], material=STEEL, actuation=act)
-    acts = res.actuators
+    acts = actuators(tail, act)
+    disp = shape_displacement(tail, acts, traj.evaluate([1.0]).curvature)
     for k in range(acts.count):
         s = np.linspace(0.0, acts.end[k], 20001)
         kin = compute_kinematics(tail, traj, [1.0], s)
         r = np.array([*acts.position[k], 0.0])
         path = kin.position[0] + np.einsum("sij,j->si", kin.rotation[0], r)
         length = np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))
-        assert res.displacement[0, k] == pytest.approx(acts.end[k] - length, abs=1e-9)
+        assert disp[0, k] == pytest.approx(acts.end[k] - length, abs=1e-9)
 
 
 def test_servo_angle_torque_and_infeasible_samples():

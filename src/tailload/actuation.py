@@ -31,9 +31,14 @@ the gravitational and inertial moment varies along a segment while the
 actuators' moment does not) is reported, as are the servo limits broken.
 
 Displacements follow from the path length of each routed actuator; with no
-torsion or strain ``|p_k,s| = 1 - (u x r_k) . e3``, so that
+torsion or shear ``|p_k,s| = 1 + eps - (u x r_k) . e3``, so that
 
-    delta_k = int_0^{s_end} (beta r_x + gamma r_y) ds.
+    delta_k = int_0^{s_end} (beta r_x + gamma r_y - eps) ds
+
+where ``eps = n_c,z / (E A)`` is the core's axial strain under the axial load it
+carries (the total axial force minus the actuators' pulls); without it a
+position-controlled servo would fight the core's compression (rigid actuators
+on a stiff core make the tension very sensitive to length errors).
 
 Servo: angle ``delta / r_p`` [rad], torque ``tau r_p`` [N m].
 """
@@ -424,7 +429,14 @@ def required_actuation(
             force[:, mask] += shift[:, None]
     resid = b_w - force @ a_w.T
     residual = np.sqrt(np.sum(resid**2, axis=1) / tail.length)
-    disp = shape_displacement(tail, acts, state.curvature)
+    # path-length change: bending, minus the core's axial strain under the load
+    # (eps = n_core,z / EA, with n_core = R^T n - sum of the actuators' pulls)
+    n_axial = np.einsum("tsj,tsj->ts", kin.rotation[..., 2], internal.total.force)
+    crossing = s[:, None] < acts.end[None, :] * (1.0 - 1e-12)  # (n_s, n_a): actuator crosses s
+    n_core = n_axial - force @ crossing.T.astype(float)
+    strain = n_core / material.axial_stiffness
+    upto = (seg[:, None] <= acts.segment[None, :]).astype(float)  # (n_s, n_a)
+    disp = shape_displacement(tail, acts, state.curvature) - (strain * w) @ upto
     angle = disp / servo.pulley_radius
     torque = force * servo.pulley_radius
     torque_ok = np.abs(torque) <= servo.max_torque

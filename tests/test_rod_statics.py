@@ -1,0 +1,165 @@
+"""Forward Cosserat statics by shooting: closed forms, tendon model, cross-checks."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tailload import (
+    FunctionTrajectory,
+    Segment,
+    Tail,
+    WaypointTrajectory,
+    base_loading,
+    compute_kinematics,
+)
+from tailload.actuation import Actuation, SegmentActuation, required_actuation
+from tailload.material import Material
+from tailload.rod import RodModel
+
+STEEL = dict(youngs_modulus=200e9, poisson_ratio=0.3)
+
+
+def weightless(length=0.5, mass=2.25, segments=1):
+    seg = Segment(length=length / segments, mass=mass / segments)
+    return Tail(segments=(seg,) * segments, gravity=0.0)
+
+
+def test_straight_weighted_tail_loads_the_robot_with_its_weight():
+    # MODEL.md check: f = (-M g, 0, 0); a stiff core barely sags, so m_y -> -M g L / 2.
+    tail = Tail.uniform(length=0.5, mass=2.25, segments=2)
+    rod = RodModel(tail=tail, material=Material(core_radius=0.02, **STEEL))
+    st = rod.statics().state
+    np.testing.assert_allclose(st.base_force, [-22.0725, 0.0, 0.0], atol=1e-9)
+    assert st.base_moment[1] == pytest.approx(-5.518125, rel=1e-5)
+
+
+def test_cantilever_tip_sag_matches_euler_bernoulli():
+    # Uniform load q on a cantilever: w(L) = q L^4 / (8 E I) (Gere, Mechanics of
+    # Materials, Table G-1, case 1). Small deflection (0.7 % of L); the difference
+    # left is shear (q L^2 / (2 G A) = 2.6e-4 of w) and geometric nonlinearity.
+    tail = Tail.uniform(length=0.5, mass=2.25)
+    mat = Material(core_radius=0.005, **STEEL)
+    rod = RodModel(tail=tail, material=mat, nodes=51)
+    st = rod.statics().state
+    q = 2.25 * 9.81 / 0.5
+    w = q * 0.5**4 / (8 * mat.bending_stiffness)
+    assert -st.position[-1, 0] == pytest.approx(w, rel=1e-3)
+    # the slope at the tip: q L^3 / (6 E I)
+    tangent = st.rotation[-1][:, 2]
+    assert -tangent[0] == pytest.approx(q * 0.5**3 / (6 * mat.bending_stiffness), rel=1e-3)
+
+
+def test_space_discretisation_is_second_order():
+    tail = Tail.uniform(length=0.5, mass=2.25)
+    mat = Material(core_radius=0.0025, **STEEL)  # a large sag (11 % of L): nonlinear
+    tips = [RodModel(tail=tail, material=mat, nodes=n).statics().state.position[-1] for n in (11, 21, 41, 81)]
+    err = [np.linalg.norm(t - tips[-1]) for t in tips[:-1]]
+    order = np.log2(err[0] / err[1]), np.log2(err[1] / err[2])
+    assert min(order) > 1.8
+
+
+@pytest.mark.parametrize("kind", ["rod", "cable"])
+def test_weightless_core_under_one_tendon_bends_to_F_r_over_EI(kind):
+    # Constant curvature kappa = F r / (E I) (Rucker & Webster 2011, Sec. IV: a straight
+    # tendon at offset r gives a pure moment F r); the arc has the tip at
+    # (1 - cos(k L), 0, sin(k L)) / k, with the core shortened by F / (E A).
+    mat = Material(core_radius=0.002, **STEEL)
+    r, force = 0.008, 300.0
+    act = Actuation(segments=(SegmentActuation(kind=kind, count=3, radius=r),))
+    rod = RodModel(tail=weightless(), material=mat, actuation=act, nodes=31)
+    st = rod.statics(forces=[force, 0.0, 0.0]).state
+    kappa = force * r / mat.bending_stiffness
+    np.testing.assert_allclose(st.curvature[:, 1], kappa, rtol=1e-10)
+    np.testing.assert_allclose(st.curvature[:, [0, 2]], 0.0, atol=1e-10)
+    np.testing.assert_allclose(st.strain[:, 2], 1.0 - force / mat.axial_stiffness, rtol=1e-12)
+    ell = 0.5 * (1.0 - force / mat.axial_stiffness)  # deformed length
+    kl = kappa * 0.5  # bending angle (per reference length)
+    tip = np.array([1 - math.cos(kl), 0.0, math.sin(kl)]) / kappa * ell / 0.5
+    # positions: Heun's O(h^2) error in p_s = R v (rotations are exact exponentials)
+    np.testing.assert_allclose(st.position[-1], tip, atol=3e-5)
+    # the tail's base wrench is zero: tendon pull and core push cancel
+    np.testing.assert_allclose(st.base_force, 0.0, atol=1e-8)
+    np.testing.assert_allclose(st.base_moment, 0.0, atol=1e-8)
+
+
+def test_displacement_control_reproduces_the_force_controlled_pose():
+    mat = Material(core_radius=0.002, **STEEL)
+    act = Actuation(segments=(SegmentActuation(kind="cable", count=3, radius=0.008),))
+    tail = Tail.uniform(length=0.5, mass=2.25)
+    rod = RodModel(tail=tail, material=mat, actuation=act, nodes=31)
+    by_force = rod.statics(forces=[400.0, 0.0, 50.0]).state
+    disp = act and (rod.actuator_set.end - by_force.actuator_length)
+    by_disp = rod.statics(displacements=disp).state
+    np.testing.assert_allclose(by_disp.actuator_force, [400.0, 0.0, 50.0], atol=1e-5)
+    np.testing.assert_allclose(by_disp.position, by_force.position, atol=1e-10)
+    # a cable pushed out (negative displacement) goes slack: zero tension
+    slack = rod.statics(displacements=[disp[0], -0.01, disp[2]]).state
+    assert slack.actuator_force[1] == pytest.approx(0.0, abs=1e-6)
+
+
+def _two_segment_pose(beta1, beta2):
+    return WaypointTrajectory.from_beta(durations=[1.0], beta=[[beta1, beta1], [beta2, beta2]])
+
+
+def test_required_actuation_of_a_static_pose_reproduces_it():
+    # The paper's M1 shape at its extreme (Table 2: pi/4L1, pi/2L2), weightless: the
+    # required forces (rods + cables) fed to the forward statics give back the shape.
+    mat = Material(core_radius=0.002, **STEEL)
+    tail = weightless(segments=2)
+    act = Actuation.paper()
+    traj = _two_segment_pose(math.pi, 2 * math.pi)
+    req = required_actuation(tail, traj, [0.0], material=mat, actuation=act)
+    rod = RodModel(tail=tail, material=mat, actuation=act, nodes=41)
+    st = rod.statics(forces=req.force[0]).state
+    kin = compute_kinematics(tail, traj, [0.0], rod.s)
+    beta = np.where(np.repeat(rod.s[1:], 2) <= 0.25, math.pi, 2 * math.pi)
+    np.testing.assert_allclose(st.curvature[:, 1], beta, rtol=1e-9)
+    np.testing.assert_allclose(st.curvature[:, [0, 2]], 0.0, atol=1e-9)
+    # positions differ by the core's axial compression under ~4 kN of cable pull
+    # (strain 1.6e-3, i.e. < 0.8 mm over 0.5 m)
+    np.testing.assert_allclose(st.position, kin.position[0], atol=8e-4)
+    # by displacements (position control): the same pose and the same forces
+    st2 = rod.statics(displacements=req.displacement[0]).state
+    np.testing.assert_allclose(st2.actuator_force, req.force[0], atol=1e-6 * np.abs(req.force).max())
+    np.testing.assert_allclose(st2.position, st.position, atol=1e-10)
+
+
+def test_required_actuation_with_gravity_gives_the_pose_approximately():
+    # With gravity the actuators' constant moment can only fit the varying gravity
+    # moment in the least-squares sense; the forward pose stays close.
+    mat = Material(core_radius=0.002, **STEEL)
+    tail = Tail.uniform(length=0.5, mass=2.25, segments=2)
+    act = Actuation.paper()
+    traj = _two_segment_pose(math.pi, 2 * math.pi)
+    req = required_actuation(tail, traj, [0.0], material=mat, actuation=act)
+    rod = RodModel(tail=tail, material=mat, actuation=act, nodes=41)
+    st = rod.statics(forces=req.force[0]).state
+    kin = compute_kinematics(tail, traj, [0.0], rod.s)
+    assert np.linalg.norm(st.position[-1] - kin.position[0, -1]) < 0.01  # m, of 0.5 m
+
+
+def test_static_base_wrench_equals_base_loading_on_the_same_shape():
+    # A soft core sagging under gravity (a strongly bent static shape). Rebuild that
+    # shape as a tail of one constant-curvature segment per rod interval (deformed
+    # length, mean curvature) and compute its base wrench with tailload.base_loading.
+    mat = Material(core_radius=0.0018, **STEEL)
+    tail = Tail.uniform(length=0.5, mass=2.25)
+    rod = RodModel(tail=tail, material=mat, nodes=161)
+    st = rod.statics().state
+    assert -st.position[-1, 0] > 0.1  # really bent
+    h = np.diff(rod.s)
+    u = 0.5 * (st.curvature[0::2] + st.curvature[1::2])
+    stretch = 0.5 * (st.strain[0::2, 2] + st.strain[1::2, 2])
+    segs = tuple(Segment(length=hj * sj, mass=2.25 * hj / 0.5) for hj, sj in zip(h, stretch))
+    piecewise = Tail(segments=segs, radius=tail.radius, gravity=9.81, blend=0.0)
+    beta_gamma = np.stack([u[:, 1] / stretch, -u[:, 0] / stretch], axis=-1)
+
+    def hold(t):
+        c = np.broadcast_to(beta_gamma, (t.size,) + beta_gamma.shape).copy()
+        return c, 0 * c, 0 * c
+
+    traj = FunctionTrajectory(function=hold, n_segments=len(segs), duration=1.0)
+    ref = base_loading(piecewise, traj, [0.0])
+    np.testing.assert_allclose(st.base_force, ref.total.force[0], atol=1e-9)
+    np.testing.assert_allclose(st.base_moment, ref.total.moment[0], rtol=2e-4, atol=1e-9)
