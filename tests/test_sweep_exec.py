@@ -199,7 +199,7 @@ def test_cli_errors_before_any_work(tmp_path, capsys):
     out = tmp_path / "r.nc"
     assert main_cli(["sweep", str(sweep), "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("tailload: error: design 4 (tail.segments.0.length=0.6, "
+    assert err.startswith("tailload: error: bad.toml: design 4 (tail.segments.0.length=0.6, "
                           "trajectory.segments.1.beta.1=-3, tail.segments.1.length=-0.1): "
                           "tail.segments[1].length:"), err
     assert not out.exists() and not parts_directory(out).exists()
@@ -216,3 +216,50 @@ def test_cli_subprocess(example, tmp_path):
                              str(tmp_path / "r.nc"), "--workers", "1"], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
     assert "5 cases" in result.stderr and "cases/s" in result.stderr
+
+
+def test_sampled_design_dataset_and_plots(tmp_path):
+    from tailload.sweep_plot import pareto_front
+
+    text = SWEEP.split("[parameters]")[0] + """
+[design]
+method = "lhs"
+size = 8
+seed = 3
+[parameters]
+"tail.segments.0.length" = {distribution = "uniform", low = 0.15, high = 0.35}
+"trajectory.durations" = {distribution = "uniform", low = 0.5, high = 2.0}
+[derived]
+"tail.segments.1.length" = "0.5 - tail.segments.0.length"
+"""
+    sweep = tmp_path / "lhs.toml"
+    sweep.write_text(text)
+    out = tmp_path / "lhs.nc"
+    assert main_cli(["sweep", str(sweep), "--out", str(out), "--workers", "1", "--series"]) == 0
+    with xr.open_dataset(out) as ds:
+        ds = ds.load()
+    assert ds["my_peak"].dims == ("case",) and ds.sizes["case"] == 8
+    assert ds["trajectory.durations"].attrs == {"units": "s", "long_name": "span duration", "role": "parameter"}
+    assert ds["fx"].dims == ("case", "sample") and ds["time"].shape == (8, 41)
+    np.testing.assert_allclose(ds["time"].values[:, -1], 2 * ds["trajectory.durations"].values)
+    # the Pareto front: no design is better in both metrics than a front member
+    a, b = ds["my_inr_peak"].values, ds["joint1_moment_peak"].values
+    front = pareto_front(a, b)
+    assert front.size >= 1
+    for i in front:
+        assert not np.any((a <= a[i]) & (b <= b[i]) & ((a < a[i]) | (b < b[i])))
+    for i in set(range(8)) - set(front.tolist()):
+        assert np.any((a <= a[i]) & (b <= b[i]) & ((a < a[i]) | (b < b[i])))
+    for extra in (["--pareto", "my_inr_peak", "joint1_moment_peak", "--metric", "tip_path_length"],
+                  ["--metric", "my_peak", "--x", "trajectory.durations"],
+                  ["--metric", "my_peak", "--x", "trajectory.durations", "--y", "tail.segments.0.length"]):
+        assert main_cli(["plot", str(out), *extra, "--out", str(tmp_path / "f.png")]) == 0
+    assert main_cli(["plot", str(out), "--metric", "my_peak", "--out", str(tmp_path / "g.png")]) == 2
+
+
+def test_pareto_front_by_hand():
+    from tailload.sweep_plot import pareto_front
+
+    a = [1.0, 2.0, 3.0, 2.0, 0.5, np.nan]
+    b = [3.0, 2.0, 1.0, 2.5, 4.0, 0.0]
+    np.testing.assert_array_equal(pareto_front(a, b), [4, 0, 1, 2])

@@ -63,7 +63,7 @@ def write_table(ds: Any, path: Path) -> None:
 def main(args: argparse.Namespace) -> int:
     """Run ``tailload sweep``."""
     from tailload.io import atomic_path, netcdf_engine
-    from tailload.sweep import generate_design, load_sweep, validate_design
+    from tailload.sweep import SweepError, generate_design, load_sweep, validate_design
     from tailload.sweep_exec import default_workers, parts_directory, run_design
 
     _check_output(args.out, "--out", (".nc",))
@@ -74,8 +74,11 @@ def main(args: argparse.Namespace) -> int:
         if value is not None and value < 1:
             raise ValueError(f"--{name}: must be >= 1, got {value}")
     sweep = load_sweep(args.sweep)
-    design = generate_design(sweep)
-    validate_design(design)
+    try:
+        design = generate_design(sweep)
+        validate_design(design)
+    except SweepError as exc:
+        raise SweepError(f"{args.sweep.name}: {exc}") from None
     exe = sweep.execution
     scheduler = args.scheduler or exe.scheduler
     workers = args.workers or exe.workers or default_workers()

@@ -1,0 +1,121 @@
+"""Benchmark of design-space sweeps: 10,000 two-segment designs x 501 samples, metrics only.
+
+Run from the repository root::
+
+    python benchmarks/bench_sweep.py            # everything (about 4 minutes on 2 cores)
+    python benchmarks/bench_sweep.py --quick    # smaller sizes, no full serial run
+
+Reports cases per second for: the engine alone (one case), serial execution, local
+process batches (all cores), and a 2-worker Dask LocalCluster; scaling with the number
+of cases and of time samples; the time to generate and validate the design.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from tailload.case import parse_case
+from tailload.metrics import case_metrics
+from tailload.sweep import generate_design, parse_sweep, validate_design
+from tailload.sweep_exec import default_workers, run_design
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SWEEP = """
+name = "bench"
+base = "{base}"
+[design]
+method = "lhs"
+size = {size}
+seed = 1
+[parameters]
+"tail.segments.0.length" = {{ distribution = "uniform", low = 0.15, high = 0.35 }}
+"tail.segments.0.mass" = {{ distribution = "uniform", low = 0.7, high = 1.6 }}
+"tail.segments.1.mass" = {{ distribution = "uniform", low = 0.3, high = 1.2 }}
+"trajectory.segments.0.beta.1" = {{ distribution = "uniform", low = -8.0, high = 8.0 }}
+"trajectory.segments.1.beta.1" = {{ distribution = "uniform", low = -8.0, high = 8.0 }}
+"trajectory.durations" = {{ distribution = "uniform", low = 0.5, high = 3.0 }}
+[derived]
+"tail.segments.1.length" = "0.5 - tail.segments.0.length"
+"trajectory.samples" = "{samples}"
+"""
+
+
+def design_of(size: int, samples: int = 501):
+    text = SWEEP.format(base=(ROOT / "examples" / "m4.toml").as_posix(), size=size, samples=samples)
+    return generate_design(parse_sweep(tomllib.loads(text)))
+
+
+def timed(fn, *args, **kwargs):
+    t0 = time.perf_counter()
+    out = fn(*args, **kwargs)
+    return time.perf_counter() - t0, out
+
+
+def run(design, **kwargs):
+    with tempfile.TemporaryDirectory() as tmp:
+        return timed(run_design, design, parts_dir=Path(tmp) / "parts", **kwargs)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cases", type=int, default=10_000)
+    parser.add_argument("--quick", action="store_true", help="smaller sizes, skip the full serial run")
+    parser.add_argument("--no-dask", action="store_true")
+    args = parser.parse_args()
+    n = args.cases
+    workers = default_workers()
+    print(f"machine: {os.cpu_count()} cores, {workers} usable; load average {os.getloadavg()[0]:.2f}")
+
+    # engine alone, one representative case
+    d1 = design_of(50)
+    case = parse_case(d1.table(0))
+    case_metrics(case)
+    per = min(timed(case_metrics, case)[0] for _ in range(20))
+    print(f"one case (501 samples, all metrics): {per * 1e3:.2f} ms  -> {1 / per:.0f} cases/s per core")
+
+    t_gen, design = timed(design_of, n)
+    t_val, _ = timed(validate_design, design)
+    print(f"generate {n} designs: {t_gen:.2f} s; validate every case (parse_case): {t_val:.2f} s")
+
+    serial_n = 500 if args.quick else 2000
+    t_ser, ref = run(design_of(serial_n), workers=1)
+    rate_ser = serial_n / t_ser
+    print(f"serial, {serial_n} cases: {t_ser:.1f} s  ({rate_ser:.1f} cases/s)")
+
+    t_loc, ds = run(design, workers=workers)
+    rate_loc = n / t_loc
+    print(f"local processes x{workers}, {n} cases: {t_loc:.1f} s  ({rate_loc:.1f} cases/s); "
+          f"speed-up vs serial {rate_loc / rate_ser:.2f}")
+    assert int(np.isnan(ds["my_peak"].values).sum()) == 0
+
+    if not args.no_dask:
+        from distributed import LocalCluster
+
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+            t_dask, ds_dask = run(design, scheduler=cl.scheduler_address)
+        rate_dask = n / t_dask
+        same = all(np.array_equal(ds[v].values, ds_dask[v].values, equal_nan=True) for v in ds.data_vars)
+        print(f"Dask LocalCluster 2 workers, {n} cases: {t_dask:.1f} s  ({rate_dask:.1f} cases/s); "
+              f"speed-up vs serial {rate_dask / rate_ser:.2f}; identical to local: {same}")
+
+    print("scaling with cases (local processes):")
+    sizes = (500, 1000, 2000) if args.quick else (1000, 2000, 4000, 8000)
+    for size in sizes:
+        t, _ = run(design_of(size), workers=workers)
+        print(f"  {size:6d} cases: {t:6.1f} s  {t / size * 1e3:6.2f} ms/case")
+    print("scaling with samples (local processes, 1000 cases):")
+    for samples in (101, 251, 501, 1001):
+        t, _ = run(design_of(1000, samples), workers=workers)
+        print(f"  {samples:5d} samples: {t:6.1f} s  {t / 1000 / samples * 1e6:6.2f} us/sample")
+
+
+if __name__ == "__main__":
+    main()
