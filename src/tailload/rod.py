@@ -631,8 +631,13 @@ class RodModel:
         hist_e: Array,
         hist_n: Array,
         ws: dict[str, Array],
+        taut: NDArray[np.bool_] | None = None,
     ) -> Callable[[Array], Array]:
-        """Scaled residual of the shooting unknowns ``x`` (base wrench [, tensions])."""
+        """Scaled residual of the shooting unknowns ``x`` (base wrench [, tensions]).
+
+        Under position control every rod and every ``taut`` cable must have its
+        prescribed length; a slack cable has zero tension instead.
+        """
         f_scale = self._force_scale()
         length = self.tail.length
         n_a = self.n_actuators
@@ -643,7 +648,7 @@ class RodModel:
             r2 = np.sum(acts.position**2, axis=1)
             k_len = self.material.bending_stiffness / (r2 * length) / f_scale
             ends = acts.end
-            cable = acts.cable
+            hold = ~acts.cable if taut is None else (~acts.cable | taut)
         out = np.empty(6 + (n_a if control == "position" else 0))
 
         def residual(xs: Array) -> Array:
@@ -657,10 +662,7 @@ class RodModel:
             out[3:6] = ws["res"][3:] / (f_scale * length)
             if control == "position":
                 gap = (ends - target) - ws["len"]  # available minus needed length [m]
-                a = xs[6:]
-                b = gap * k_len
-                fb = a + b - np.sqrt(a * a + b * b)  # Fischer-Burmeister: a >= 0, b >= 0, a b = 0
-                out[6:] = np.where(cable, fb, b)
+                out[6:] = np.where(hold, gap * k_len, xs[6:])
             return out.copy()
 
         residual.scale = scale_x  # type: ignore[attr-defined]
@@ -699,18 +701,38 @@ class RodModel:
         ws = self._workspace()
         hist_e = np.zeros((5, ws["e"].shape[1], 3))
         hist_n = np.zeros((3, self.s.size, 3))
-        fun = self._residual_fn(control, target, 0.0, hist_e, hist_n, ws)
         x0 = self._static_guess(control, target) if guess is None else np.asarray(guess, float)
-        xs0 = x0 / fun.scale[: x0.size]  # type: ignore[attr-defined]
-        sol = root(fun, xs0, method="hybr", tol=tol * 1e-2, options={"xtol": 1e-14})
-        if not np.all(np.abs(fun(sol.x)) < max(tol, 1e-10)):
-            sol2 = root(fun, sol.x, method="lm", options={"xtol": 1e-15, "ftol": 1e-15})
-            sol = sol2
-        res = fun(sol.x)
-        x = sol.x * fun.scale[: sol.x.size]  # type: ignore[attr-defined]
+        taut = None
+        if control == "position":
+            taut = x0[6:] > 0.0
+        nfev = 0
+        for _ in range(2 * self.n_actuators + 2):  # active set of the cables
+            fun = self._residual_fn(control, target, 0.0, hist_e, hist_n, ws, taut)
+            xs0 = x0 / fun.scale[: x0.size]  # type: ignore[attr-defined]
+            sol = root(fun, xs0, method="hybr", tol=tol * 1e-2, options={"xtol": 1e-14})
+            if not np.all(np.abs(fun(sol.x)) < max(tol, 1e-10)):
+                sol = root(fun, sol.x, method="lm", options={"xtol": 1e-15, "ftol": 1e-15})
+            nfev += int(sol.nfev)
+            res = fun(sol.x)
+            x0 = sol.x * fun.scale[: sol.x.size]  # type: ignore[attr-defined]
+            if control != "position":
+                break
+            new_taut = self._taut(x0[6:], target, ws["len"], taut)
+            if np.array_equal(new_taut, taut):
+                break
+            taut = new_taut
+        x = x0
         tau = x[6:] if control == "position" else target
         state = self._state(ws, tau, 0.0, hist_e, hist_n)
-        return StaticSolution(state=state, residual=float(np.max(np.abs(res))), iterations=int(sol.nfev))
+        return StaticSolution(state=state, residual=float(np.max(np.abs(res))), iterations=nfev)
+
+    def _taut(self, tau: Array, target: Array, lengths: Array, taut: NDArray[np.bool_] | None) -> NDArray[np.bool_]:
+        """Cables that must hold their length: pulling (tau > 0) or too short to be slack."""
+        assert self._acts is not None
+        gap = (self._acts.end - target) - lengths
+        scale = 1e-12 * self.tail.length
+        old = np.zeros(self.n_actuators, dtype=bool) if taut is None else taut
+        return np.where(old, tau > 0.0, gap < -scale)
 
     def _inputs(self, forces: ArrayLike | None, displacements: ArrayLike | None) -> tuple[str, Array]:
         n_a = self.n_actuators
@@ -863,6 +885,16 @@ class RodModel:
         hist_e = np.empty_like(y_e)
         hist_n = np.empty_like(y_n)
         jac: Array | None = None
+        # predictor: the core's share of the base wrench and the tensions, extrapolated
+        # (quadratic extrapolation over the last three steps)
+        tau0 = st0.actuator_force.copy()
+        core0 = x0[:6] - self._actuator_base_wrench(tau0, y_e[2, 0], y_e[3, 0])
+        past_core = [core0.copy(), core0.copy(), core0.copy()]  # newest first
+        past_tau = [tau0.copy(), tau0.copy(), tau0.copy()]
+        taut = None
+        if control == "position" and self._acts is not None:
+            gap0 = (self._acts.end - target_at(0.0)) - st0.actuator_length
+            taut = (st0.actuator_force > 0.0) | (gap0 < -1e-12 * self.tail.length)
         for i in range(1, steps + 1):
             t = times[i]
             # history terms y^h = c1 y(i-1) + c2 y(i-2) + d1 y_t(i-1)
@@ -871,13 +903,39 @@ class RodModel:
             np.multiply(c1, y_n, out=hist_n)
             hist_n += c2 * yprev_n + d1 * yt_n
             target = target_at(t)
-            fun = self._residual_fn(control, target, c0, hist_e, hist_n, ws)
-            xs = x0 / fun.scale[: x0.size]  # type: ignore[attr-defined]
-            xs, jac, calls = _newton(fun, xs, jac, tol, max_iterations, t)
+            tau_guess = (
+                3.0 * (past_tau[0] - past_tau[1]) + past_tau[2]
+                if control == "position"
+                else target
+            )
+            if control == "position" and self._acts is not None:
+                cab = self._acts.cable
+                tau_guess[cab] = np.maximum(tau_guess[cab], 0.0)
+            core_guess = 3.0 * (past_core[0] - past_core[1]) + past_core[2]
+            x0 = core_guess + self._actuator_base_wrench(tau_guess, y_e[2, 0], y_e[3, 0])
+            if control == "position":
+                x0 = np.concatenate([x0, tau_guess])
+            calls = 0
+            for _ in range(2 * n_a + 2):  # active set of the cables (position control)
+                fun = self._residual_fn(control, target, c0, hist_e, hist_n, ws, taut)
+                xs = x0 / fun.scale[: x0.size]  # type: ignore[attr-defined]
+                xs, jac, used = _newton(fun, xs, jac, tol, max_iterations, t)
+                calls += used
+                x_new = xs * fun.scale[: xs.size]  # type: ignore[attr-defined]
+                if control != "position":
+                    break
+                fun(xs)
+                new_taut = self._taut(x_new[6:], target, ws["len"], taut)
+                if np.array_equal(new_taut, taut):
+                    break
+                taut, jac = new_taut, None
+            x0 = x_new
             iters[i] = calls
-            x0 = xs * fun.scale[: xs.size]  # type: ignore[attr-defined]
             tau = x0[6:] if control == "position" else target
             fun(xs)  # leave the converged state in the workspace
+            core = x0[:6] - self._actuator_base_wrench(tau, ws["e"][2, 0], ws["e"][3, 0])
+            past_core = [core, past_core[0], past_core[1]]
+            past_tau = [np.array(tau, dtype=float), past_tau[0], past_tau[1]]
             # new values and their time derivatives (y_t = c0 y + y^h)
             yprev_e, yprev_n = y_e, y_n
             y_e = ws["e"].copy()
@@ -895,6 +953,15 @@ class RodModel:
             iterations=iters,
             **out,
         )
+
+    def _actuator_base_wrench(self, tau: Array, u: Array, v: Array) -> Array:
+        """The actuators' share ``sum_k tau_k (t_k, r_k x t_k)`` of the base wrench."""
+        if self._acts is None or tau.size == 0:
+            return np.zeros(6)
+        r = np.column_stack([self._acts.position, np.zeros(self.n_actuators)])
+        q = v[None, :] + np.cross(u[None, :], r)
+        t = q / np.linalg.norm(q, axis=1)[:, None] * tau[:, None]
+        return np.concatenate([t.sum(axis=0), np.cross(r, t).sum(axis=0)])
 
     def _record(
         self, out: dict[str, Array], i: int, ws: dict[str, Array], tau: Array, c0: float,
@@ -945,17 +1012,20 @@ def _newton(
     max_iterations: int,
     t: float,
 ) -> tuple[Array, Array, int]:
-    """Newton's method with a reused, Broyden-updated Jacobian (refreshed when stalling)."""
+    """Newton's method on the shooting residual, reusing the Jacobian between steps.
+
+    A step that reduces the residual by at least 3x keeps the Jacobian (chord
+    method; Broyden updates were tried and corrupted it with round-off near
+    convergence); otherwise the Jacobian is recomputed by forward differences at
+    the current point (full Newton). Steps that blow the residual
+    up by more than 10x are halved.
+    """
     calls = 0
-    r = fun(x)
-    calls += 1
-    fresh = False
 
     def fd_jacobian(x: Array, r: Array) -> Array:
         nonlocal calls
-        n = x.size
-        jm = np.empty((r.size, n))
-        for k in range(n):
+        jm = np.empty((r.size, x.size))
+        for k in range(x.size):
             step = 1e-7 * max(1.0, abs(x[k]))
             xp = x.copy()
             xp[k] += step
@@ -963,10 +1033,13 @@ def _newton(
             calls += 1
         return jm
 
+    r = fun(x)
+    calls += 1
+    norm = float(np.max(np.abs(r)))
+    fresh = False
     if jac is None or jac.shape != (r.size, x.size):
         jac = fd_jacobian(x, r)
         fresh = True
-    norm = float(np.max(np.abs(r)))
     for _ in range(max_iterations):
         if norm < tol:
             return x, jac, calls
@@ -975,15 +1048,26 @@ def _newton(
         r_new = fun(x_new)
         calls += 1
         norm_new = float(np.max(np.abs(r_new)))
-        if norm_new > 0.5 * norm and not fresh:
-            jac = fd_jacobian(x, r)  # stale Jacobian: refresh and retry from x
+        if norm_new < norm / 3.0:  # the Jacobian is good enough: keep it (chord method)
+            x, r, norm = x_new, r_new, norm_new
+            continue
+        if not fresh:  # stale Jacobian: recompute it here and retry
+            jac = fd_jacobian(x, r)
             fresh = True
             continue
-        # Broyden's ("good") rank-one update
-        dr = r_new - r
-        jac = jac + np.outer(dr - jac @ dx, dx) / float(dx @ dx)
-        fresh = False
+        halvings = 0
+        while not norm_new < 10.0 * norm and halvings < 12:
+            dx = 0.5 * dx
+            x_new = x + dx
+            r_new = fun(x_new)
+            calls += 1
+            norm_new = float(np.max(np.abs(r_new)))
+            halvings += 1
+        if not np.isfinite(norm_new):
+            break
         x, r, norm = x_new, r_new, norm_new
+        jac = fd_jacobian(x, r)
+        fresh = True
     if norm < tol:
         return x, jac, calls
     raise RuntimeError(f"rod: shooting did not converge at t = {t:g} s (residual {norm:.3g})")

@@ -1,0 +1,191 @@
+"""Forward Cosserat dynamics (BDF-alpha in time, shooting at every step)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tailload import Segment, Tail
+from tailload.actuation import Actuation, SegmentActuation
+from tailload.material import Material
+from tailload.rod import RodModel, bdf_alpha_coefficients
+
+STEEL = dict(youngs_modulus=200e9, poisson_ratio=0.3)
+ONE_CABLE = Actuation(segments=(SegmentActuation(kind="cable", count=3, radius=0.008),))
+
+
+def smooth_step(t, t_end):
+    x = min(max(t / t_end, 0.0), 1.0)
+    return 10 * x**3 - 15 * x**4 + 6 * x**5
+
+
+def test_bdf_alpha_coefficients():
+    # Till, Aloi & Rucker (2019), Eq. 5: alpha = 0 is BDF2, alpha = -1/2 trapezoidal.
+    dt = 0.01
+    assert bdf_alpha_coefficients(dt, 0.0) == pytest.approx((1.5 / dt, -2 / dt, 0.5 / dt, 0.0))
+    assert bdf_alpha_coefficients(dt, -0.5) == pytest.approx((2 / dt, -2 / dt, 0.0, -1.0))
+    c0, c1, c2, _ = bdf_alpha_coefficients(dt, -0.3)
+    assert c0 + c1 + c2 == pytest.approx(0.0, abs=1e-9)  # constants have zero rate
+    with pytest.raises(ValueError, match="alpha"):
+        bdf_alpha_coefficients(dt, 0.1)
+
+
+@pytest.fixture(scope="module")
+def free_vibration():
+    # A weightless steel cantilever bent by a cable, released smoothly over 50 ms,
+    # then vibrating freely with no damping (trapezoidal rule, alpha = -1/2).
+    mat = Material(core_radius=0.0025, **STEEL)
+    tail = Tail(segments=(Segment(length=0.5, mass=2.25),), gravity=0.0, radius=0.0025)
+    rod = RodModel(tail=tail, material=mat, actuation=ONE_CABLE, nodes=41)
+    initial = rod.statics(forces=[100.0, 0.0, 0.0])
+
+    def release(t):
+        return np.array([100.0 * (1.0 - smooth_step(t, 0.05)), 0.0, 0.0])
+
+    sol = rod.simulate(duration=2.0, time_step=0.005, alpha=-0.5, forces=release, initial=initial)
+    return rod, mat, sol
+
+
+def test_free_vibration_conserves_energy(free_vibration):
+    rod, _, sol = free_vibration
+    e = rod.energies(sol)
+    total = (e["kinetic"] + e["elastic"])[sol.time > 0.06]
+    assert np.ptp(total) < 5e-4 * total[0]  # measured 1.3e-4 over 2 s (5 periods)
+    assert e["kinetic"].max() > 0.5 * total[0]  # it really moves
+
+
+def test_first_bending_frequency_matches_beam_theory(free_vibration):
+    # f1 = 1.875^2 sqrt(EI / (rhoA L^4)) / (2 pi) (Euler-Bernoulli cantilever; e.g.
+    # Meirovitch, Fundamentals of Vibrations, Sec. 8.6). The trapezoidal rule's
+    # period error is (w dt)^2 / 12 = 5.6e-4; the grid's O(h^2) ~ 1e-3.
+    _, mat, sol = free_vibration
+    f1 = 1.875104**2 * math.sqrt(mat.bending_stiffness / (4.5 * 0.5**4)) / (2 * math.pi)
+    keep = sol.time > 0.06
+    x = sol.tip_position[keep, 0]
+    t = sol.time[keep]
+    xm = x - 0.5 * (x.max() + x.min())
+    up = np.flatnonzero((xm[:-1] < 0) & (xm[1:] >= 0))
+    crossings = t[up] - xm[up] / (xm[up + 1] - xm[up]) * (t[1] - t[0])
+    period = np.mean(np.diff(crossings))
+    assert 1 / period == pytest.approx(f1, rel=4e-3)
+
+
+def test_slow_actuation_is_quasi_static():
+    # A cable pulled over 8 s (20 bending periods) with some damping: at every time the
+    # base wrench is the static one for the force of that time.
+    mat = Material(core_radius=0.0025, damping=0.01, **STEEL)
+    tail = Tail.uniform(length=0.5, mass=2.25)
+    rod = RodModel(tail=tail, material=mat, actuation=ONE_CABLE, nodes=31)
+
+    def pull(t):
+        return np.array([400.0 * smooth_step(t, 8.0), 0.0, 0.0])
+
+    sol = rod.simulate(duration=8.0, time_step=0.02, alpha=0.0, forces=pull)
+    for k in (200, 300, 400):  # t = 4, 6, 8 s
+        st = rod.statics(forces=pull(sol.time[k])).state
+        scale = np.abs(st.base_moment).max()
+        # measured: <= 2e-4 of the weight and of the moment
+        np.testing.assert_allclose(sol.base_force[k], st.base_force, atol=1e-3 * 22.0725)
+        np.testing.assert_allclose(sol.base_moment[k], st.base_moment, atol=1e-3 * scale)
+        np.testing.assert_allclose(sol.position[k], st.position, atol=2e-4)
+
+
+@pytest.fixture(scope="module")
+def two_segment_motion():
+    # The paper's two-segment tail (Table 1) with rods and cables, driven by forces
+    # that rise and fall within 1 s, with a disk at the joint and one at the tip.
+    from tailload import Body
+
+    mat = Material(core_radius=0.002, damping=0.002, **STEEL)
+    seg = Segment(length=0.25, mass=1.0)
+    tail = Tail(
+        segments=(seg, seg),
+        bodies=(Body(s=0.25, mass=0.1, inertia=(2e-4, 2e-4, 4e-4)), Body(s=0.5, mass=0.05)),
+    )
+    rod = RodModel(tail=tail, material=mat, actuation=Actuation.paper(), nodes=41)
+
+    def forces(t):
+        a = math.sin(math.pi * min(t, 1.0)) ** 2
+        return np.array([300.0, -150.0, -150.0, 900.0, 0.0, 600.0]) * a
+
+    sol = rod.simulate(duration=1.0, time_step=0.004, alpha=0.0, forces=forces)
+    return rod, sol
+
+
+def test_base_force_is_the_momentum_rate_plus_the_weight(two_segment_motion):
+    # Newton: f(t) = -dP/dt - M g x, with P the tail's linear momentum.
+    rod, sol = two_segment_motion
+    g = rod._grid
+    wq = np.repeat(0.5 * g["h"], 2)
+    momentum = np.einsum("e,tec->tc", wq * g["rho_a"], sol.point_velocity)
+    momentum += np.einsum("j,tjc->tc", g["mass_n"], sol.velocity)
+    dt = sol.time[1] - sol.time[0]
+    weight = np.array([rod.tail.mass * rod.tail.gravity, 0.0, 0.0])
+    # (a) exactly, with the scheme's own derivative (BDF2): the discrete balance
+    c0, c1, c2, _ = bdf_alpha_coefficients(dt, 0.0)
+    rate = c0 * momentum[2:] + c1 * momentum[1:-1] + c2 * momentum[:-2]
+    np.testing.assert_allclose(sol.base_force[2:], -rate - weight, atol=1e-6)
+    # (b) with an independent central difference: to O(dt^2)
+    central = (momentum[2:] - momentum[:-2]) / (2 * dt)
+    amp = np.abs(sol.base_force + weight).max()
+    assert amp > 1.0  # dynamic loads of several newtons
+    np.testing.assert_allclose(sol.base_force[1:-1], -central - weight, atol=0.01 * amp)  # 2.6e-3
+
+
+def test_base_moment_is_the_angular_momentum_rate_plus_the_weight_moment(two_segment_motion):
+    # Euler: m(t) = -dH/dt - sum p x (dm g x), H = int (p x rhoA p_t + R rhoJ w) ds + bodies.
+    rod, sol = two_segment_motion
+    g = rod._grid
+    wq = np.repeat(0.5 * g["h"], 2)
+    # evaluation-point positions: the interval ends (the second one from Heun's predictor,
+    # here replaced by the node; the difference is O(h^2))
+    p_e = np.repeat(sol.position, 2, axis=1)[:, 1:-1]
+    r_e = np.repeat(sol.rotation, 2, axis=1)[:, 1:-1]
+    lin = np.cross(p_e, sol.point_velocity) * (wq * g["rho_a"])[None, :, None]
+    spin = np.einsum("teij,tej->tei", r_e, sol.point_angular_velocity * g["rho_j"][None])
+    h_mom = np.einsum("e,tec->tc", np.ones_like(wq), lin) + np.einsum("e,tec->tc", wq, spin)
+    h_mom += np.einsum("j,tjc->tc", g["mass_n"], np.cross(sol.position, sol.velocity))
+    h_mom += np.einsum(
+        "tjab,tjb->ta", sol.rotation, sol.angular_velocity * g["inertia_n"][None]
+    )
+    gx = np.array([rod.tail.gravity, 0.0, 0.0])
+    weight_moment = np.einsum("j,tjc->tc", g["mass_node_total"], np.cross(sol.position, gx))
+    dt = sol.time[1] - sol.time[0]
+    central = (h_mom[2:] - h_mom[:-2]) / (2 * dt)
+    predicted = -central - weight_moment[1:-1]
+    amp = np.abs(sol.base_moment).max()
+    np.testing.assert_allclose(sol.base_moment[1:-1], predicted, atol=0.005 * amp)  # 1.1e-3
+
+
+def test_position_control_follows_the_force_controlled_motion(two_segment_motion):
+    # Feeding the displacements of the force-driven run back as servo positions
+    # reproduces the motion (the tendon-length constraint solved with the rod).
+    rod, sol = two_segment_motion
+    t = sol.time
+    disp = sol.actuator_displacement
+
+    def positions(tt):
+        return np.array([np.interp(tt, t, disp[:, k]) for k in range(disp.shape[1])])
+
+    pos = rod.simulate(duration=0.6, time_step=0.004, alpha=0.0, displacements=positions)
+    k = pos.time.size
+    np.testing.assert_allclose(pos.tip_position, sol.tip_position[:k], atol=2e-4)
+    # cables stay taut where they pulled, and their tensions are recovered
+    np.testing.assert_allclose(pos.actuator_force[5:], sol.actuator_force[5:k], atol=0.02 * 900.0)
+
+
+def test_inputs_are_validated():
+    mat = Material(core_radius=0.0025, **STEEL)
+    rod = RodModel(tail=Tail.uniform(length=0.5, mass=2.25), material=mat, actuation=ONE_CABLE, nodes=11)
+    with pytest.raises(ValueError, match="cables cannot push"):
+        rod.statics(forces=[-1.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="forces: need shape"):
+        rod.statics(forces=[1.0])
+    with pytest.raises(ValueError, match="duration"):
+        rod.simulate(duration=-1.0)
+    with pytest.raises(ValueError, match="radius: must exceed"):
+        RodModel(
+            tail=Tail.uniform(length=0.5, mass=2.25),
+            material=Material(core_radius=0.01, **STEEL),
+            actuation=ONE_CABLE,
+        )
