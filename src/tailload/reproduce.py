@@ -1,0 +1,554 @@
+"""``tailload reproduce``: every study of the paper as figures, data and a report.
+
+Runs the studies of :mod:`tailload.studies`, checks the paper's claims in numbers
+(:mod:`tailload.report`) and writes into ``--out`` (default ``./tailload-results``):
+
+- ``figNN_*.png`` and ``.svg``: the paper's Figs. 5-13 and a 3D view of bending
+  out of the vertical plane;
+- ``figNN_*.csv``: the data of each figure, tidy (one row per sample, case and part);
+- ``tailload-results.nc``: everything in one NetCDF file (base wrench series of every
+  case, curvatures, shapes at maximum deformation, the case files, the claims);
+- ``report.md`` and ``report.html`` (self-contained): each figure beside the claims
+  about it and the numbers measured now;
+- ``cases/*.toml``: the case files of every study, ready for ``tailload run``.
+
+Every file is written atomically. See ``docs/reproduce.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from tailload.io import atomic_path, netcdf_engine
+from tailload.plotting import readable
+from tailload.report import Claim, FigureEntry, check_claims, render_html, render_markdown
+from tailload.studies import (
+    STUDY_NAMES,
+    CaseRun,
+    StudyRun,
+    case_path,
+    load_study,
+    run_study,
+    tail_shape,
+)
+
+if TYPE_CHECKING:
+    import pandas
+    import xarray
+
+__all__ = ["COMMAND", "HELP", "add_arguments", "main", "reproduce", "Reproduction", "prepare_out_dir"]
+
+COMMAND = "reproduce"
+HELP = "run every study of the paper: figures (PNG, SVG), data (CSV, NetCDF), report (MD, HTML)"
+
+DEFAULT_OUT = Path("tailload-results")
+NETCDF_NAME = "tailload-results.nc"
+_LOADING_COLUMNS = ("fx", "fy", "fz", "mx", "my", "mz")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Reproduction:
+    """What ``reproduce`` produced.
+
+    Attributes
+    ----------
+    out : Path
+        The output directory.
+    files : tuple of Path
+        Every file written.
+    claims : tuple of Claim
+        The measured claims.
+    figures : tuple of FigureEntry
+        The figures, in order.
+    runs : dict of str to StudyRun
+        The computed studies.
+    elapsed : float
+        Wall time of the whole reproduction [s].
+    """
+
+    out: Path
+    files: tuple[Path, ...]
+    claims: tuple[Claim, ...]
+    figures: tuple[FigureEntry, ...]
+    runs: dict[str, StudyRun]
+    elapsed: float
+
+
+# -- output directory ------------------------------------------------------------------
+def prepare_out_dir(out: str | Path, option: str = "--out") -> Path:
+    """Create the output directory if needed and check that it is a writable directory.
+
+    Raises
+    ------
+    ValueError
+        Naming ``option``: the path is a file, cannot be created, or is not writable.
+    """
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{option}: must be a directory, got the file {path}")
+    for parent in path.parents:
+        if parent.exists() and not parent.is_dir():
+            raise ValueError(f"{option}: {parent} is a file, so {path} cannot be a directory")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"{option}: cannot create directory {path} ({exc.strerror or exc})") from None
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".tailload-probe.", dir=path)
+    except OSError as exc:
+        raise ValueError(f"{option}: directory {path} is not writable ({exc.strerror or exc})") from None
+    os.close(fd)
+    os.unlink(probe)
+    return path
+
+
+# -- tidy tables -----------------------------------------------------------------------
+def loading_frame(runs: Sequence[CaseRun], study: str) -> pandas.DataFrame:
+    """Tidy base-wrench table: one row per sample, case and part.
+
+    Columns ``study, case, part, t [s], t_normalised [-], fx, fy, fz [N], mx, my, mz [N m]``
+    (base frame, the wrench the tail exerts on the robot; ``part`` is total, gravity or
+    inertia).
+    """
+    import pandas as pd
+
+    frames = []
+    for run in runs:
+        for part in ("total", "gravity", "inertia"):
+            w = run.part(part)
+            data = np.column_stack([w.force, w.moment]) + 0.0
+            df = pd.DataFrame(data, columns=list(_LOADING_COLUMNS))
+            df.insert(0, "t_normalised", run.time / run.duration)
+            df.insert(0, "t", run.time)
+            df.insert(0, "part", part)
+            df.insert(0, "case", run.name)
+            df.insert(0, "study", study)
+            frames.append(df)
+    return pd.concat(frames, ignore_index=True)
+
+
+def shape_frame(rows: Sequence[tuple[str, str, float, np.ndarray, np.ndarray]]) -> pandas.DataFrame:
+    """Tidy shape table from ``(study, case, t, s (n_s,), positions (n_s, 3))`` rows.
+
+    Columns ``study, case, t [s], s [m], x, y, z [m]`` (base frame).
+    """
+    import pandas as pd
+
+    frames = []
+    for study, case, t, s, pos in rows:
+        df = pd.DataFrame({"s": s, "x": pos[:, 0] + 0.0, "y": pos[:, 1] + 0.0, "z": pos[:, 2] + 0.0})
+        df.insert(0, "t", t)
+        df.insert(0, "case", case)
+        df.insert(0, "study", study)
+        frames.append(df)
+    return pd.concat(frames, ignore_index=True)
+
+
+def _peak_rows(run: StudyRun) -> list[tuple[str, str, float, np.ndarray, np.ndarray]]:
+    return [(run.name, r.name, r.peak_time, r.peak_s, r.peak_shape) for r in run.runs]
+
+
+def _write_csv(frame: pandas.DataFrame, path: Path) -> Path:
+    with atomic_path(path) as tmp:
+        frame.to_csv(tmp, index=False, float_format="%.10g")
+        readable(tmp)
+    return path
+
+
+def _write_text(text: str, path: Path) -> Path:
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+        readable(tmp)
+    return path
+
+
+# -- NetCDF ----------------------------------------------------------------------------
+def build_dataset(runs: Mapping[str, StudyRun], claims: Sequence[Claim]) -> xarray.Dataset:
+    """Everything in one labelled dataset.
+
+    Dimensions: ``case`` (every case of every study, named by its file), ``sample``
+    (time samples), ``part`` (total, gravity, inertia), ``component`` (x, y, z),
+    ``segment``, ``curvature_component`` (beta, gamma), ``shape_point``, ``claim``.
+    Units are attributes; the case files are stored verbatim in ``case_toml``.
+    """
+    import xarray as xr
+
+    import tailload
+
+    all_runs = [r for sr in runs.values() for r in sr.runs]
+    n_case = len(all_runs)
+    n_t = max(r.time.size for r in all_runs)
+    n_seg = max(r.curvature.shape[1] for r in all_runs)
+    n_s = max(r.peak_s.size for r in all_runs)
+    force = np.full((n_case, 3, n_t, 3), np.nan)
+    moment = np.full((n_case, 3, n_t, 3), np.nan)
+    t = np.full((n_case, n_t), np.nan)
+    curv = np.full((n_case, n_t, n_seg, 2), np.nan)
+    shape = np.full((n_case, n_s, 3), np.nan)
+    shape_s = np.full((n_case, n_s), np.nan)
+    for i, r in enumerate(all_runs):
+        k = r.time.size
+        t[i, :k] = r.time
+        for j, part in enumerate(("total", "gravity", "inertia")):
+            w = r.part(part)
+            force[i, j, :k] = w.force
+            moment[i, j, :k] = w.moment
+        curv[i, :k, : r.curvature.shape[1]] = r.curvature
+        shape[i, : r.peak_s.size] = r.peak_shape
+        shape_s[i, : r.peak_s.size] = r.peak_s
+    study_of = [sr.name for sr in runs.values() for _ in sr.runs]
+    files = [r.study.file for r in all_runs]
+    ds = xr.Dataset(
+        data_vars={
+            "base_force": (("case", "part", "sample", "component"), force,
+                           {"units": "N", "long_name": "force the tail exerts on the robot, base frame"}),
+            "base_moment": (("case", "part", "sample", "component"), moment,
+                            {"units": "N m", "long_name": "moment about the base point the tail exerts on the robot, base frame"}),
+            "time": (("case", "sample"), t, {"units": "s", "long_name": "time"}),
+            "curvature": (("case", "sample", "segment", "curvature_component"), curv,
+                          {"units": "1/m", "long_name": "segment curvature (beta, gamma), body frame"}),
+            "peak_time": (("case",), np.array([r.peak_time for r in all_runs]),
+                          {"units": "s", "long_name": "time of the largest deformation"}),
+            "peak_shape": (("case", "shape_point", "component"), shape,
+                           {"units": "m", "long_name": "centre line at the largest deformation, base frame"}),
+            "peak_s": (("case", "shape_point"), shape_s, {"units": "m", "long_name": "arc length of peak_shape"}),
+            "duration": (("case",), np.array([r.duration for r in all_runs]), {"units": "s"}),
+            "tail_mass": (("case",), np.array([r.study.case.tail.mass for r in all_runs]), {"units": "kg"}),
+            "tail_length": (("case",), np.array([r.study.case.tail.length for r in all_runs]), {"units": "m"}),
+            "parameter": (("case",), np.array([r.study.value for r in all_runs]),
+                          {"long_name": "the study's varied parameter (see study_parameter)"}),
+            "study": (("case",), np.array(study_of, dtype=object)),
+            "case_name": (("case",), np.array([r.name for r in all_runs], dtype=object)),
+            "case_label": (("case",), np.array([r.label for r in all_runs], dtype=object),
+                           {"long_name": "legend label (matplotlib mathtext)"}),
+            "study_parameter": (("case",), np.array([sr.study.parameter for sr in runs.values() for _ in sr.runs], dtype=object)),
+            "case_toml": (("case",), np.array([case_path(f).read_text(encoding="utf-8") for f in files], dtype=object),
+                          {"long_name": "the case file, verbatim"}),
+            "claim_figure": (("claim",), np.array([c.figure for c in claims], dtype=object)),
+            "claim_statement": (("claim",), np.array([c.statement for c in claims], dtype=object)),
+            "claim_measured": (("claim",), np.array([c.measured for c in claims], dtype=object)),
+            "claim_holds": (("claim",), np.array([int(c.holds) for c in claims], dtype=np.int8),
+                            {"long_name": "1 if the claim holds, else 0"}),
+        },
+        coords={
+            "case": ("case", np.array(files, dtype=object)),
+            "part": ("part", np.array(["total", "gravity", "inertia"], dtype=object),
+                     {"long_name": "total = gravity (Eq. 4) + inertia (Eq. 5)"}),
+            "component": ("component", np.array(["x", "y", "z"], dtype=object)),
+            "curvature_component": ("curvature_component", np.array(["beta", "gamma"], dtype=object)),
+            "claim": ("claim", np.array([c.id for c in claims], dtype=object)),
+        },
+    )
+    ds.attrs.update({
+        "title": "tailload reproduction of Rone & Ben-Tzvi, IDETC 2014 (DETC2014-34678)",
+        "frame": "base frame B: x up (gravity along -x), straight tail along +z",
+        "source": f"tailload {tailload.__version__}",
+        "references": "Rone & Ben-Tzvi, ASME IDETC 2014, DETC2014-34678",
+    })
+    return ds
+
+
+def _write_netcdf(ds: xarray.Dataset, path: Path) -> Path:
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine=netcdf_engine())
+        readable(tmp)
+    return path
+
+
+# -- figures ---------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _FigureJob:
+    entry: FigureEntry
+    draw: Callable[[], object]
+    tables: Callable[[], dict[str, pandas.DataFrame]]
+
+
+def _even_progress_times(span: float, count: int) -> np.ndarray:
+    """Times [s] in ``[0, span]`` at which a rest-to-rest quintic has covered equal steps of its path."""
+    from tailload.trajectory import quintic_blend
+
+    tau = np.linspace(0.0, 1.0, 4001)
+    h = quintic_blend(tau)[0]
+    return span * np.interp(np.linspace(0.0, 1.0, count), h, tau)
+
+
+def _time_lapse_data(run: CaseRun, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    from tailload.kinematics import compute_kinematics
+
+    case = run.study.case
+    s, pos = tail_shape(case, times, 101)
+    joints = compute_kinematics(case.tail, case.trajectory, times, case.tail.joints).position
+    return s, pos, joints
+
+
+def _figure_jobs(runs: Mapping[str, StudyRun]) -> list[_FigureJob]:
+    from tailload import plotting as pl
+
+    modes, speed = runs["modes"], runs["speed"]
+    angle, plane = runs["bending-angle"], runs["bending-plane"]
+    length, seglen = runs["length"], runs["segment-length"]
+    density, split = runs["density"], runs["mass-split"]
+    m4 = next(r for r in modes.runs if r.name == "M4")
+    lapse_t = _even_progress_times(m4.peak_time, 9)
+    lapse = _time_lapse_data(m4, lapse_t)
+    p3 = 2  # phi = pi/3
+    plane_case = plane.runs[p3]
+    plane_t = _even_progress_times(plane_case.peak_time, 7)
+    plane_s, plane_pos, _ = _time_lapse_data(plane_case, plane_t)
+
+    def lapse_rows(run: CaseRun, ts: np.ndarray, s: np.ndarray, pos: np.ndarray, study: str) -> pandas.DataFrame:
+        return shape_frame([(study, run.name, float(t), s, pos[k]) for k, t in enumerate(ts)])
+
+    def curvature_table() -> pandas.DataFrame:
+        import pandas as pd
+
+        c = m4.curvature
+        return pd.DataFrame({
+            "study": "modes", "case": m4.name, "t": m4.time,
+            "beta_1": c[:, 0, 0], "gamma_1": c[:, 0, 1] + 0.0, "beta_2": c[:, 1, 0], "gamma_2": c[:, 1, 1] + 0.0,
+        })
+
+    def pair(*frames: pandas.DataFrame) -> pandas.DataFrame:
+        import pandas as pd
+
+        return pd.concat(frames, ignore_index=True)
+
+    jobs = [
+        _FigureJob(
+            entry=FigureEntry(stem="fig05_mode_shapes", paper="Fig. 5", title="Mode shapes at maximum deformation",
+                              caption="Centre lines of S1 (one segment, beta = pi/2L) and M1-M4 (two segments, "
+                              "Table 2) at t = 2.5 s, in the vertical x-z plane (x up, gravity along -x). "
+                              "Circles mark the joint between the segments, squares the tip.",
+                              csv=("fig05_mode_shapes.csv",)),
+            draw=lambda: pl.figure_mode_shapes(modes),
+            tables=lambda: {"fig05_mode_shapes.csv": shape_frame(_peak_rows(modes))},
+        ),
+        _FigureJob(
+            entry=FigureEntry(stem="fig06_m4_time_lapse", paper="Fig. 6", title="Time-lapse of mode M4",
+                              caption="M4 from straight (t = 0) to its largest deformation (t = 2.5 s) in nine "
+                              "snapshots; the inset shows the segment curvatures beta_1, beta_2 over the whole "
+                              "5 s motion (rest-to-rest quintics, out and back).",
+                              csv=("fig06_m4_time_lapse.csv", "fig06_m4_curvature.csv")),
+            draw=lambda: pl.figure_time_lapse(lapse[0], lapse[1], lapse_t, lapse[2], m4.time, m4.curvature,
+                                              title="Mode M4: $\\beta_1 = \\pi/2L_1$, $\\beta_2 = -\\pi/4L_2$, out in 2.5 s"),
+            tables=lambda: {"fig06_m4_time_lapse.csv": lapse_rows(m4, lapse_t, lapse[0], lapse[1], "modes"),
+                            "fig06_m4_curvature.csv": curvature_table()},
+        ),
+        _FigureJob(
+            entry=FigureEntry(stem="fig07_mode_loading", paper="Fig. 7", title="Base loading of the five mode shapes",
+                              caption="Total force x- and z-components and moment y-component the tail exerts on the "
+                              "robot for S1 and M1-M4 (2.5 s out, 2.5 s back). The other three components are zero "
+                              "for motion in the vertical plane.",
+                              csv=("fig07_mode_loading.csv",)),
+            draw=lambda: pl.figure_loading(modes, ("fx", "fz", "my"), title="Mode shapes S1, M1-M4: total base loading",
+                                           ordered=False),
+            tables=lambda: {"fig07_mode_loading.csv": loading_frame(modes.runs, modes.name)},
+        ),
+        _FigureJob(
+            entry=FigureEntry(stem="fig08_gravity_inertia", paper="Fig. 8", title="Gravitational and inertial loading for 3-7 s spans",
+                              caption="S1 over total durations of 3, 4, 5, 6 and 7 s (two equal spans), against "
+                              "normalised time: the gravitational part (a-c, Eq. 4) is the same for every "
+                              "duration (the lines lie on top of each other), the inertial part (d-f, Eq. 5) "
+                              "grows as 1/T^2.",
+                              csv=("fig08_gravity_inertia.csv",)),
+            draw=lambda: pl.figure_gravity_inertia(speed),
+            tables=lambda: {"fig08_gravity_inertia.csv": loading_frame(speed.runs, speed.name)},
+        ),
+        _FigureJob(
+            entry=FigureEntry(stem="fig09_bending_angle", paper="Fig. 9", title="Gravitational moment for bending angles pi/6 to pi",
+                              caption="One segment (L = 0.5 m) bent to theta = beta L from pi/6 to pi and back; "
+                              "gravitational moment y-component (all other gravitational components are constant).",
+                              csv=("fig09_bending_angle.csv",)),
+            draw=lambda: pl.figure_loading(angle, ("my",), part="gravity",
+                                           title="Bending angle $\\theta = \\beta L$ (one segment, 0.5 m): gravitational $m_y$"),
+            tables=lambda: {"fig09_bending_angle.csv": loading_frame(angle.runs, angle.name)},
+        ),
+        _FigureJob(
+            entry=FigureEntry(stem="fig10_bending_plane", paper="Fig. 10", title="All six components for bending planes 0 to pi",
+                              caption="One segment bent to k = pi/2L in the plane phi = 0 (up) ... pi/2 (sideways) ... "
+                              "pi (down), total loading; dashed: phi > pi/2, the mirror images of the solid cases "
+                              "about the y-z plane. f_z is the same for every phi; m_z is symmetric about phi = pi/2.",
+                              csv=("fig10_bending_plane.csv",)),
+            draw=lambda: pl.figure_loading(plane, ("fx", "fy", "fz", "mx", "my", "mz"), ncols=3,
+                                           styles=["-" if r.study.value <= np.pi / 2 + 1e-9 else "--" for r in plane.runs],
+                                           title="Bending plane $\\phi$ from 0 to $\\pi$, $k = \\pi/2L$: total base loading"),
+            tables=lambda: {"fig10_bending_plane.csv": loading_frame(plane.runs, plane.name)},
+        ),
+        _FigureJob(
+            entry=FigureEntry(stem="fig11_length_shapes", paper="Fig. 11", title="Shapes at maximum curvature, length studies",
+                              caption="(a) One segment of L = 0.3-0.7 m bent to pi/2L (quarter circles); (b) two segments "
+                              "with L1 = 0.15-0.35 m, L2 = 0.5 m - L1, bent to pi/4L1 and pi/2L2.",
+                              csv=("fig11_length_shapes.csv",)),
+            draw=lambda: pl.figure_pair_shapes(length, seglen, titles=("one segment, $L$ varies", "two segments, $L_1$ varies"),
+                                               suptitle="Tail length studies at maximum curvature ($t$ = 2.5 s)"),
+            tables=lambda: {"fig11_length_shapes.csv": shape_frame(_peak_rows(length) + _peak_rows(seglen))},
+        ),
+        _FigureJob(
+            entry=FigureEntry(stem="fig12_length_moment", paper="Fig. 12", title="Gravitational moment, length studies",
+                              caption="Gravitational moment y-component: (a) one segment of 2.25 kg, L = 0.3-0.7 m; "
+                              "(b) two segments, L1 = 0.15-0.35 m, total 2.25 kg at uniform density.",
+                              csv=("fig12_length_moment.csv",)),
+            draw=lambda: pl.figure_pair_loading(length, seglen, titles=("one segment, $L$ varies", "two segments, $L_1$ varies"),
+                                                suptitle="Tail length: gravitational moment $m_y$"),
+            tables=lambda: {"fig12_length_moment.csv": pair(loading_frame(length.runs, length.name),
+                                                            loading_frame(seglen.runs, seglen.name))},
+        ),
+        _FigureJob(
+            entry=FigureEntry(stem="fig13_mass_moment", paper="Fig. 13", title="Gravitational moment, mass-distribution studies",
+                              caption="Gravitational moment y-component: (a) one segment with linear density "
+                              "Base%-to-Tip%; (b) two segments with 30-70 % of the mass in segment 1 (M1-type "
+                              "motion, density blended over +-0.01 m at the joint).",
+                              csv=("fig13_mass_moment.csv",)),
+            draw=lambda: pl.figure_pair_loading(density, split,
+                                                titles=("one segment, Base%-to-Tip% density", "two segments, mass share seg. 1-seg. 2"),
+                                                suptitle="Mass distribution: gravitational moment $m_y$"),
+            tables=lambda: {"fig13_mass_moment.csv": pair(loading_frame(density.runs, density.name),
+                                                          loading_frame(split.runs, split.name))},
+        ),
+        _FigureJob(
+            entry=FigureEntry(stem="fig_3d_bending_plane", paper="Extra (Fig. 10 cases)", title="3D view of bending out of the vertical plane",
+                              caption="(a) The phi = pi/3 case of the bending-plane study from straight to k = pi/2L in "
+                              "seven snapshots; (b) all seven bending planes at maximum curvature. Vertical axis: x "
+                              "(up, against gravity).",
+                              csv=("fig_3d_bending_plane.csv",)),
+            draw=lambda: pl.figure_3d(plane_pos, plane_t, [r.peak_shape for r in plane.runs],
+                                      [r.label for r in plane.runs], highlight=p3,
+                                      title="$\\phi = \\pi/3$, $k$ from 0 to $\\pi/2L$"),
+            tables=lambda: {"fig_3d_bending_plane.csv": pair(
+                lapse_rows(plane_case, plane_t, plane_s, plane_pos, plane.name), shape_frame(_peak_rows(plane)))},
+        ),
+    ]
+    return jobs
+
+
+# -- the whole reproduction ----------------------------------------------------------------
+def _progress(enabled: bool):  # type: ignore[no-untyped-def]
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    console = Console(stderr=True)
+    return Progress(
+        TextColumn("[bold]{task.description:<28}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+        disable=not (enabled and console.is_terminal),
+        transient=False,
+    )
+
+
+def reproduce(out: str | Path = DEFAULT_OUT, *, progress: bool = False, formats: Sequence[str] = ("png", "svg")) -> Reproduction:
+    """Run every study, check the claims and write figures, data and the report.
+
+    Parameters
+    ----------
+    out : str or Path
+        Output directory (created if missing).
+    progress : bool
+        Show a progress bar on stderr (only when stderr is a terminal).
+    formats : sequence of str
+        Image formats of every figure (PNG is always written: the report embeds it).
+
+    Returns
+    -------
+    Reproduction
+
+    Raises
+    ------
+    ValueError
+        If ``out`` is not a writable directory (the message names ``--out``).
+    """
+    start = time.perf_counter()
+    out_dir = prepare_out_dir(out)
+    formats = tuple(dict.fromkeys(("png", *formats)))
+    files: list[Path] = []
+    runs: dict[str, StudyRun] = {}
+    with _progress(progress) as bar:
+        task = bar.add_task("studies", total=len(STUDY_NAMES))
+        for name in STUDY_NAMES:
+            bar.update(task, description=f"study {name}")
+            runs[name] = run_study(load_study(name))
+            bar.advance(task)
+        bar.update(task, description="studies")
+        check = bar.add_task("claims", total=1)
+        claims = check_claims(runs)
+        bar.advance(check)
+        jobs = _figure_jobs(runs)
+        fig_task = bar.add_task("figures and data", total=len(jobs))
+        from tailload.plotting import save_figure
+
+        for job in jobs:
+            bar.update(fig_task, description=f"figure {job.entry.stem}")
+            files += save_figure(job.draw(), out_dir / job.entry.stem, formats)  # type: ignore[arg-type]
+            for fname, frame in job.tables().items():
+                files.append(_write_csv(frame, out_dir / fname))
+            bar.advance(fig_task)
+        bar.update(fig_task, description="figures and data")
+        write = bar.add_task("NetCDF, report, cases", total=3)
+        files.append(_write_netcdf(build_dataset(runs, claims), out_dir / NETCDF_NAME))
+        bar.advance(write)
+        cases_dir = out_dir / "cases"
+        cases_dir.mkdir(exist_ok=True)
+        for sr in runs.values():
+            for r in sr.runs:
+                files.append(_write_text(case_path(r.study.file).read_text(encoding="utf-8"),
+                                         cases_dir / f"{r.study.file}.toml"))
+        bar.advance(write)
+        entries = tuple(job.entry for job in jobs)
+        elapsed = time.perf_counter() - start
+        import tailload
+
+        meta = {
+            "tailload": tailload.__version__,
+            "cases": f"{sum(len(sr.runs) for sr in runs.values())} in {len(runs)} studies, "
+            f"{runs['modes'].runs[0].time.size} time samples each",
+            "run time (studies, claims, figures, data; report excluded)": f"{elapsed:.1f} s",
+            "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}",
+            "NetCDF with everything": NETCDF_NAME,
+            "case files of every study": "cases/*.toml (run any with `tailload run`)",
+        }
+        files.append(_write_text(render_markdown(entries, claims, meta), out_dir / "report.md"))
+        png = {e.stem: (out_dir / f"{e.stem}.png").read_bytes() for e in entries}
+        files.append(_write_text(render_html(entries, claims, meta, png.__getitem__), out_dir / "report.html"))
+        bar.advance(write)
+    return Reproduction(out=out_dir, files=tuple(files), claims=tuple(claims), figures=entries, runs=runs,
+                        elapsed=time.perf_counter() - start)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``tailload reproduce``."""
+    parser.add_argument(
+        "--out", type=Path, default=DEFAULT_OUT,
+        help=f"output directory (created if missing); default ./{DEFAULT_OUT}",
+    )
+    parser.add_argument(
+        "--no-svg", action="store_true", help="write PNG figures only (default: PNG and SVG)",
+    )
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run ``tailload reproduce``."""
+    result = reproduce(args.out, progress=True, formats=("png",) if args.no_svg else ("png", "svg"))
+    held = sum(c.holds for c in result.claims)
+    print(
+        f"{len(result.figures)} figures, {len(result.files)} files in {result.out} "
+        f"({result.elapsed:.1f} s); {held} of {len(result.claims)} claims hold; "
+        f"open {result.out / 'report.html'}",
+        file=sys.stderr,
+    )
+    for c in result.claims:
+        if not c.holds:
+            print(f"  does not hold: {c.id}: {c.measured}", file=sys.stderr)
+    return 0
