@@ -1,6 +1,7 @@
 """Forward Cosserat dynamics (BDF-alpha in time, shooting at every step)."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -189,3 +190,75 @@ def test_inputs_are_validated():
             material=Material(core_radius=0.01, **STEEL),
             actuation=ONE_CABLE,
         )
+
+
+# -- closing the paper's loop and tailload simulate -----------------------------------------
+@pytest.fixture(scope="module")
+def closed_m1():
+    from tailload.simulate import close_loop, paper_actuated_case
+
+    return close_loop(paper_actuated_case("M1"))
+
+
+def test_required_actuation_of_m1_reproduces_the_prescribed_motion_and_loading(closed_m1):
+    # The paper's M1 (2.5 s spans) on a 2 mm steel core: the open-loop servo positions
+    # from the required actuation give back the motion to about 1 cm (the actuators'
+    # constant moment per segment cannot fit the gravity moment exactly, and the
+    # core vibrates a little) and the base loading to a few percent of its swing.
+    s = closed_m1.summary()
+    assert s["tip_max"] < 0.02  # m; measured 0.0116
+    swing_m = np.ptp(closed_m1.prescribed_base_moment[:, 1])
+    swing_f = np.ptp(closed_m1.prescribed_base_force[:, 0])
+    assert s["moment_max"] < 0.1 * swing_m  # measured 0.036 of 1.54 N m
+    assert s["force_max"] < 0.2 * swing_f  # measured 0.10 of 0.55 N (vibration at the turn)
+    # out of the bending plane nothing happens
+    assert np.abs(closed_m1.forward.base_force[:, 1]).max() < 1e-6
+
+
+def test_closed_loop_figure(closed_m1, tmp_path):
+    from tailload.simulate import plot_closed_loop
+
+    fig = plot_closed_loop(closed_m1, tmp_path / "m1.png")
+    assert (tmp_path / "m1.png").stat().st_size > 10_000
+    assert len(fig.axes) == 4
+
+
+def _short_case(tmp_path, **simulation):
+    from tailload.case import dump_toml, read_case_table
+
+    raw = read_case_table(Path(__file__).resolve().parents[1] / "examples" / "actuated_m1.toml")
+    raw["trajectory"]["durations"] = [0.4, 0.4]
+    raw["simulation"].update({"nodes": 21, "time_step": 0.01, **simulation})
+    path = tmp_path / "short.toml"
+    path.write_text(dump_toml(raw))
+    return path
+
+
+def test_simulate_command_writes_netcdf(tmp_path):
+    import xarray as xr
+
+    from tailload.cli import main_cli
+
+    out = tmp_path / "sim.nc"
+    assert main_cli(["simulate", str(_short_case(tmp_path)), "--out", str(out)]) == 0
+    with xr.open_dataset(out) as ds:
+        assert ds["base_force"].dims == ("time", "component")
+        assert ds["position"].dims == ("time", "s", "component")
+        assert ds.sizes["time"] == 81 and ds.sizes["actuator"] == 6
+        assert ds["base_moment"].attrs["units"] == "N m"
+        # at rest at t = 0: the weight of the straight tail
+        assert float(ds["base_force"][0, 0]) == pytest.approx(-22.0725, rel=1e-9)
+
+
+def test_simulate_command_csv_and_bad_input(tmp_path, capsys):
+    from tailload.cli import main_cli
+
+    case = _short_case(tmp_path, control="force")
+    out = tmp_path / "sim.csv"
+    assert main_cli(["simulate", str(case), "--out", str(out), "--nodes", "15"]) == 0
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert data.shape == (81, 16)
+    bad = tmp_path / "bad.nc"
+    assert main_cli(["simulate", str(case), "--out", str(bad), "--alpha", "0.3"]) == 2
+    assert "alpha" in capsys.readouterr().err and not bad.exists()
+    assert main_cli(["simulate", str(case), "--out", str(tmp_path / "x.txt")]) == 2

@@ -1,0 +1,493 @@
+"""``tailload simulate`` and closing the paper's loop.
+
+The paper prescribes the tail's motion and computes the loading; it ends by
+asking for a model "that accounts for the specific actuation mechanism used,
+with inputs specifying cable or rod displacements" (Rone & Ben-Tzvi 2014,
+"Trajectory - Inertial effects"). This module closes that loop:
+
+1. the required actuation of the prescribed motion (``tailload.actuation``),
+2. fed open-loop to the forward Cosserat model (``tailload.rod``) as servo
+   displacements (position control) or forces,
+3. compared with the prescribed motion and its base loading
+   (``tailload.base_loading``).
+
+:func:`close_loop` returns both sides; :func:`plot_closed_loop` draws them
+(tip path, f_x, f_z, m_y); :func:`closed_loop_dataset` is the NetCDF layout that
+``tailload simulate`` writes. :func:`paper_actuated_case` builds the paper's
+two-segment tail (Table 1) with a mode of Table 2 on a stated core and layout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tailload.actuated_case import ActuatedCase, SimulationSettings
+from tailload.actuation import RequiredActuation, required_actuation
+from tailload.rod import DynamicSolution, RodModel
+
+if TYPE_CHECKING:
+    import xarray
+
+__all__ = [
+    "ClosedLoop",
+    "close_loop",
+    "closed_loop_dataset",
+    "plot_closed_loop",
+    "paper_actuated_case",
+    "COMMAND",
+    "HELP",
+]
+
+Array = NDArray[np.float64]
+
+COMMAND = "simulate"
+HELP = "forward Cosserat dynamics of an actuated case driven by its required actuation (NetCDF)"
+
+#: Maximal curvatures of the paper's two-segment modes (Table 2), in units of 1/L_i.
+PAPER_MODES = {
+    "M1": (math.pi / 4, math.pi / 2),
+    "M2": (math.pi / 2, math.pi / 4),
+    "M3": (math.pi / 4, -math.pi / 2),
+    "M4": (math.pi / 2, -math.pi / 4),
+}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ClosedLoop:
+    """Prescribed motion versus the forward model driven by its required actuation.
+
+    Attributes
+    ----------
+    actuated : ActuatedCase
+        The case.
+    control : str
+        ``"position"`` or ``"force"``.
+    required : RequiredActuation
+        Required actuation on the simulation's time steps.
+    forward : DynamicSolution
+        The forward simulation (time steps ``time``).
+    prescribed_base_force, prescribed_base_moment : ndarray, shape (n_t, 3)
+        ``tailload.base_loading`` of the prescribed motion [N], [N m], base frame.
+    prescribed_tip : ndarray, shape (n_t, 3)
+        Prescribed tip path [m], base frame.
+    """
+
+    actuated: ActuatedCase
+    control: str
+    required: RequiredActuation
+    forward: DynamicSolution
+    prescribed_base_force: Array
+    prescribed_base_moment: Array
+    prescribed_tip: Array
+
+    @property
+    def time(self) -> Array:
+        """Times [s], shape (n_t,)."""
+        return self.forward.time
+
+    def summary(self) -> dict[str, float]:
+        """RMS and peak differences forward - prescribed: tip [m], force [N], moment [N m]."""
+        tip = np.linalg.norm(self.forward.tip_position - self.prescribed_tip, axis=1)
+        df = np.linalg.norm(self.forward.base_force - self.prescribed_base_force, axis=1)
+        dm = np.linalg.norm(self.forward.base_moment - self.prescribed_base_moment, axis=1)
+        return {
+            "tip_rms": float(np.sqrt(np.mean(tip**2))),
+            "tip_max": float(tip.max()),
+            "force_rms": float(np.sqrt(np.mean(df**2))),
+            "force_max": float(df.max()),
+            "moment_rms": float(np.sqrt(np.mean(dm**2))),
+            "moment_max": float(dm.max()),
+        }
+
+
+def close_loop(
+    actuated: ActuatedCase,
+    *,
+    settings: SimulationSettings | None = None,
+    progress: Any = None,
+) -> ClosedLoop:
+    """Drive the forward model with the required actuation of the prescribed motion.
+
+    Parameters
+    ----------
+    actuated : ActuatedCase
+        Tail, prescribed trajectory, material, actuation, servo.
+    settings : SimulationSettings, optional
+        Nodes, time step, alpha, control; default ``actuated.simulation``.
+    progress : callable, optional
+        ``progress(step, steps)`` during the simulation.
+
+    Returns
+    -------
+    ClosedLoop
+        The forward run (from static rest at the trajectory's start) beside the
+        prescribed loading and tip path on the same time steps.
+    """
+    from tailload import base_loading, compute_kinematics
+
+    settings = settings or actuated.simulation
+    case = actuated.case
+    tail, traj = case.tail, case.trajectory
+    duration = traj.duration
+    steps = int(round(duration / settings.time_step))
+    t = np.arange(steps + 1) * settings.time_step
+    t = np.minimum(t, duration)
+    req = required_actuation(
+        tail, traj, t, material=actuated.material, actuation=actuated.actuation, servo=actuated.servo
+    )
+    rod = RodModel(
+        tail=tail, material=actuated.material, actuation=actuated.actuation, nodes=settings.nodes
+    )
+    table = req.displacement if settings.control == "position" else req.force
+
+    def inputs(tt: float) -> Array:
+        return np.array([np.interp(tt, t, table[:, k]) for k in range(table.shape[1])])
+
+    kw = {"displacements": inputs} if settings.control == "position" else {"forces": inputs}
+    forward = rod.simulate(
+        duration=t[-1], time_step=settings.time_step, alpha=settings.alpha, progress=progress, **kw
+    )
+    n = forward.time.size
+    base = base_loading(tail, traj, forward.time)
+    tip = compute_kinematics(tail, traj, forward.time, [tail.length]).position[:, 0]
+    return ClosedLoop(
+        actuated=actuated,
+        control=settings.control,
+        required=_take(req, n),
+        forward=forward,
+        prescribed_base_force=base.total.force,
+        prescribed_base_moment=base.total.moment,
+        prescribed_tip=tip,
+    )
+
+
+def _take(req: RequiredActuation, n: int) -> RequiredActuation:
+    from dataclasses import replace
+
+    return replace(
+        req,
+        time=req.time[:n],
+        force=req.force[:n],
+        displacement=req.displacement[:n],
+        servo_angle=req.servo_angle[:n],
+        servo_torque=req.servo_torque[:n],
+        residual=req.residual[:n],
+        torque_ok=req.torque_ok[:n],
+        angle_ok=req.angle_ok[:n],
+        feasible=req.feasible[:n],
+    )
+
+
+def closed_loop_dataset(result: ClosedLoop) -> xarray.Dataset:
+    """The NetCDF layout of ``tailload simulate``.
+
+    Dimensions ``time``, ``s`` (node arc length), ``component`` (x, y, z) and
+    ``actuator``. Variables: ``base_force``, ``base_moment`` (time, component), as
+    in ``tailload run`` (the wrench the tail exerts on the robot, base frame);
+    ``prescribed_base_force``, ``prescribed_base_moment`` (the prescribed motion's,
+    ``tailload.base_loading``); ``position`` (time, s, component), ``tip_position``
+    and ``prescribed_tip_position`` (time, component); ``internal_force``,
+    ``internal_moment`` (time, s, component); ``actuator_force``,
+    ``actuator_displacement`` (time, actuator, forward run) and
+    ``required_actuator_force``, ``required_actuator_displacement``,
+    ``servo_torque``, ``servo_angle`` (required actuation), ``feasible`` (time).
+    """
+    import xarray as xr
+
+    import tailload
+
+    fw = result.forward
+    req = result.required
+    comp = ("time", "component")
+    coords = {
+        "time": ("time", fw.time, {"units": "s", "long_name": "time"}),
+        "s": ("s", fw.s, {"units": "m", "long_name": "arc length of the rod nodes (reference)"}),
+        "component": ("component", np.array(["x", "y", "z"]), {"long_name": "base-frame axis"}),
+        "actuator": ("actuator", np.array(req.actuators.names), {"long_name": "actuator"}),
+    }
+    on_robot = "the tail exerts on the robot (forward model)"
+    data = {
+        "base_force": (comp, fw.base_force, {"units": "N", "long_name": f"force {on_robot}"}),
+        "base_moment": (
+            comp,
+            fw.base_moment,
+            {"units": "N m", "long_name": f"moment about the base point {on_robot}"},
+        ),
+        "prescribed_base_force": (
+            comp,
+            result.prescribed_base_force,
+            {"units": "N", "long_name": "base force of the prescribed motion (Eqs. 2-5)"},
+        ),
+        "prescribed_base_moment": (
+            comp,
+            result.prescribed_base_moment,
+            {"units": "N m", "long_name": "base moment of the prescribed motion (Eqs. 2-5)"},
+        ),
+        "position": (
+            ("time", "s", "component"),
+            fw.position,
+            {"units": "m", "long_name": "centre line p(s, t)"},
+        ),
+        "tip_position": (comp, fw.tip_position, {"units": "m", "long_name": "tip path"}),
+        "prescribed_tip_position": (
+            comp,
+            result.prescribed_tip,
+            {"units": "m", "long_name": "prescribed tip path"},
+        ),
+        "internal_force": (
+            ("time", "s", "component"),
+            fw.internal_force,
+            {"units": "N", "long_name": "total internal force n(s, t), proximal side"},
+        ),
+        "internal_moment": (
+            ("time", "s", "component"),
+            fw.internal_moment,
+            {"units": "N m", "long_name": "total internal moment m(s, t), proximal side"},
+        ),
+        "actuator_force": (
+            ("time", "actuator"),
+            fw.actuator_force,
+            {"units": "N", "long_name": "actuator tension in the forward run"},
+        ),
+        "actuator_displacement": (
+            ("time", "actuator"),
+            fw.actuator_displacement,
+            {"units": "m", "long_name": "actuator displacement in the forward run (pulled > 0)"},
+        ),
+        "required_actuator_force": (
+            ("time", "actuator"),
+            req.force,
+            {"units": "N", "long_name": "required actuator tension"},
+        ),
+        "required_actuator_displacement": (
+            ("time", "actuator"),
+            req.displacement,
+            {"units": "m", "long_name": "required actuator displacement"},
+        ),
+        "servo_torque": (("time", "actuator"), req.servo_torque, {"units": "N m"}),
+        "servo_angle": (("time", "actuator"), req.servo_angle, {"units": "rad"}),
+        "feasible": (
+            ("time",),
+            req.feasible.astype(np.int8),
+            {"long_name": "1 where the required actuation is within the servo limits"},
+        ),
+    }
+    ds = xr.Dataset(data_vars=data, coords=coords)
+    settings = result.actuated.simulation
+    ds.attrs.update(
+        {
+            "title": f"tailload forward simulation of case {result.actuated.case.name}",
+            "case": result.actuated.case.name,
+            "frame": "base frame B: x up (gravity along -x), straight tail along +z",
+            "control": result.control,
+            "time_step": settings.time_step,
+            "alpha": settings.alpha,
+            "source": f"tailload {tailload.__version__}",
+            "references": "Rone & Ben-Tzvi, DETC2014-34678; Rucker & Webster, IEEE T-RO 27(6) 2011; "
+            "Till, Aloi & Rucker, IJRR 38(6) 2019",
+        }
+    )
+    return ds
+
+
+def plot_closed_loop(result: ClosedLoop, path: str | Path | None = None) -> Any:
+    """Figure: prescribed vs forward tip path (x-z) and base f_x, f_z, m_y over time.
+
+    Parameters
+    ----------
+    result : ClosedLoop
+        From :func:`close_loop`.
+    path : str or Path, optional
+        Where to save the figure (any matplotlib format); not saved when omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = result.time
+    fw = result.forward
+    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), layout="constrained")
+    ax = axes[0, 0]
+    ax.plot(result.prescribed_tip[:, 2], result.prescribed_tip[:, 0], "k-", label="prescribed")
+    ax.plot(fw.tip_position[:, 2], fw.tip_position[:, 0], "C1--", label=f"forward ({result.control})")
+    peak = int(np.argmax(result.prescribed_tip[:, 0]))
+    ax.plot(fw.position[peak, :, 2], fw.position[peak, :, 0], "C1-", lw=0.8, alpha=0.7)
+    ax.set_xlabel("z [m]")
+    ax.set_ylabel("x [m]")
+    ax.set_aspect("equal")
+    ax.set_title("tip path (and the forward shape at the peak)")
+    ax.legend(fontsize=8)
+    panels = [
+        (axes[0, 1], result.prescribed_base_force[:, 0], fw.base_force[:, 0], "$f_x$ [N]"),
+        (axes[1, 0], result.prescribed_base_force[:, 2], fw.base_force[:, 2], "$f_z$ [N]"),
+        (axes[1, 1], result.prescribed_base_moment[:, 1], fw.base_moment[:, 1], "$m_y$ [N m]"),
+    ]
+    for ax, pres, forw, label in panels:
+        ax.plot(t, pres, "k-", label="prescribed (Eqs. 2-5)")
+        ax.plot(t, forw, "C1--", label="forward Cosserat")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0, 1].legend(fontsize=8)
+    fig.suptitle(f"{result.actuated.case.name}: required actuation fed to the forward model")
+    if path is not None:
+        fig.savefig(path, dpi=150)
+    return fig
+
+
+def paper_actuated_case(
+    mode: str = "M1",
+    *,
+    span: float = 2.5,
+    samples: int = 501,
+    core_radius: float = 0.002,
+    youngs_modulus: float = 200e9,
+    damping: float = 0.002,
+    routing_radius: float = 0.008,
+    settings: SimulationSettings | None = None,
+) -> ActuatedCase:
+    """The paper's two-segment tail (Table 1) in a mode of Table 2, actuated.
+
+    Rods on segment 1, cables on segment 2 (three each; cables turned by 60 deg),
+    a spring-steel core (the paper gives none: ``core_radius`` 2 mm, E = 200 GPa,
+    nu = 0.3 by default), servo pulleys of 10 mm. Out in ``span`` seconds and back.
+    """
+    from tailload import Tail, WaypointTrajectory
+    from tailload.actuation import Actuation, Servo
+    from tailload.case import Case
+    from tailload.material import Material
+
+    if mode not in PAPER_MODES:
+        raise ValueError(f"mode: must be one of {', '.join(PAPER_MODES)}, got {mode!r}")
+    tail = Tail.uniform(length=0.5, mass=2.25, segments=2)
+    k1, k2 = PAPER_MODES[mode]
+    traj = WaypointTrajectory.from_beta(
+        durations=[span, span], beta=[[0.0, k1 / 0.25, 0.0], [0.0, k2 / 0.25, 0.0]]
+    )
+    return ActuatedCase(
+        case=Case(tail=tail, trajectory=traj, samples=samples, name=f"actuated_{mode}"),
+        material=Material(youngs_modulus=youngs_modulus, poisson_ratio=0.3, core_radius=core_radius, damping=damping),
+        actuation=Actuation.paper(radius=routing_radius),
+        servo=Servo(pulley_radius=0.01),
+        simulation=settings or SimulationSettings(),
+    )
+
+
+# -- command line ------------------------------------------------------------------------
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``tailload simulate``."""
+    parser.add_argument("case", type=Path, help="actuated case file (TOML), see docs/actuation.md")
+    parser.add_argument(
+        "--out", type=Path, required=True, help="output: .nc (everything) or .csv (base series)"
+    )
+    parser.add_argument("--control", choices=("position", "force"), help="override [simulation].control")
+    parser.add_argument("--nodes", type=int, help="override [simulation].nodes")
+    parser.add_argument("--time-step", type=float, help="override [simulation].time_step [s]")
+    parser.add_argument("--alpha", type=float, help="override [simulation].alpha")
+    parser.add_argument("--figure", type=Path, help="also save the comparison figure (e.g. .png)")
+
+
+#: CSV columns of ``tailload simulate --out X.csv``.
+SIMULATE_CSV_COLUMNS = (
+    "t,fx,fy,fz,mx,my,mz,fx_prescribed,fy_prescribed,fz_prescribed,"
+    "mx_prescribed,my_prescribed,mz_prescribed,tip_x,tip_y,tip_z"
+).split(",")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run ``tailload simulate``."""
+    from dataclasses import replace
+
+    from tailload.actuated_case import load_actuated_case
+    from tailload.io import atomic_path, netcdf_engine, write_table_csv
+
+    suffix = args.out.suffix.lower()
+    if suffix not in (".nc", ".csv"):
+        raise ValueError(f"--out: suffix must be .nc or .csv, got '{suffix}'")
+    actuated = load_actuated_case(args.case)
+    overrides = {
+        name: value
+        for name, value in (
+            ("control", args.control),
+            ("nodes", args.nodes),
+            ("time_step", args.time_step),
+            ("alpha", args.alpha),
+        )
+        if value is not None
+    }
+    try:
+        settings = replace(actuated.simulation, **overrides)
+    except ValueError as exc:
+        raise ValueError(f"--{str(exc).replace('_', '-')}") from None
+    actuated = replace(actuated, simulation=settings)
+    steps = int(round(actuated.case.trajectory.duration / settings.time_step))
+    with _progress(steps, actuated.case.name) as progress:
+        result = close_loop(actuated, progress=progress)
+    if suffix == ".nc":
+        ds = closed_loop_dataset(result)
+        with atomic_path(args.out) as tmp:
+            ds.to_netcdf(tmp, engine=netcdf_engine())
+    else:
+        fw = result.forward
+        table = np.column_stack(
+            [
+                fw.time,
+                fw.base_force,
+                fw.base_moment,
+                result.prescribed_base_force,
+                result.prescribed_base_moment,
+                fw.tip_position,
+            ]
+        )
+        write_table_csv(args.out, SIMULATE_CSV_COLUMNS, table + 0.0)
+    if args.figure is not None:
+        fig = plot_closed_loop(result)
+        with atomic_path(args.figure) as tmp:
+            fig.savefig(tmp, format=args.figure.suffix.lstrip(".") or "png", dpi=150)
+    s = result.summary()
+    print(
+        f"{actuated.case.name}: {steps} steps ({settings.control} control) -> {args.out}; "
+        f"forward - prescribed: tip {1e3 * s['tip_rms']:.2f} mm RMS, "
+        f"force {s['force_rms']:.3g} N RMS, moment {s['moment_rms']:.3g} N m RMS",
+        file=sys.stderr,
+    )
+    return 0
+
+
+class _progress:
+    """A rich progress bar on stderr (silent when stderr is not a terminal)."""
+
+    def __init__(self, total: int, name: str) -> None:
+        self.total, self.name = total, name
+        self._bar: Any = None
+
+    def __enter__(self) -> Any:
+        if not sys.stderr.isatty():
+            return None
+        from rich.progress import Progress
+
+        self._bar = Progress(transient=True)
+        self._bar.start()
+        task = self._bar.add_task(f"simulate {self.name}", total=self.total)
+
+        def update(step: int, steps: int) -> None:
+            self._bar.update(task, completed=step)
+
+        return update
+
+    def __exit__(self, *exc: object) -> None:
+        if self._bar is not None:
+            self._bar.stop()
