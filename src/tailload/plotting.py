@@ -235,7 +235,7 @@ def figure_mode_shapes(run: StudyRun) -> Figure:
             straight=float(run.runs[0].joints[-1]),
         )
         ax.set_title("Mode shapes at maximum deformation ($t$ = 2.5 s); circles: joint, squares: tip")
-        ax.legend(loc="upper left", ncol=2)
+        ax.legend(loc="upper right", ncol=2)
     return fig
 
 
