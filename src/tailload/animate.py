@@ -18,6 +18,7 @@ import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -138,7 +139,7 @@ def _check_out(out: Path) -> str:
     return suffix
 
 
-def _writer(suffix: str, fps: float):  # type: ignore[no-untyped-def]
+def _writer(suffix: str, fps: float) -> Any:
     """A matplotlib movie writer that takes each frame from the canvas as drawn (blitted).
 
     The stock writers re-draw the whole figure for every frame (``savefig``); here the
@@ -149,17 +150,22 @@ def _writer(suffix: str, fps: float):  # type: ignore[no-untyped-def]
 
     class BlitPillowWriter(animation.PillowWriter):
         def grab_frame(self, **savefig_kwargs: object) -> None:
-            w, h = self.fig.canvas.get_width_height(physical=True)
-            rgba = bytes(self.fig.canvas.buffer_rgba())
-            self._frames.append(Image.frombuffer("RGBA", (w, h), rgba, "raw", "RGBA", 0, 1).convert("RGB"))
+            canvas: Any = self.fig.canvas
+            w, h = canvas.get_width_height(physical=True)
+            rgba = bytes(canvas.buffer_rgba())
+            frames: Any = self._frames  # type: ignore[attr-defined]
+            frames.append(Image.frombuffer("RGBA", (w, h), rgba, "raw", "RGBA", 0, 1).convert("RGB"))
 
     class BlitFFMpegWriter(animation.FFMpegWriter):
         def grab_frame(self, **savefig_kwargs: object) -> None:
-            self._proc.stdin.write(bytes(self.fig.canvas.buffer_rgba()))
+            canvas: Any = self.fig.canvas
+            proc: Any = self._proc  # type: ignore[attr-defined]
+            proc.stdin.write(bytes(canvas.buffer_rgba()))
 
+    rate: Any = fps  # matplotlib annotates fps as int; a float rate works for both writers
     if suffix == ".gif":
-        return BlitPillowWriter(fps=fps)
-    return BlitFFMpegWriter(fps=fps)  # frame_format "rgba": raw canvas bytes
+        return BlitPillowWriter(fps=rate)
+    return BlitFFMpegWriter(fps=rate)  # frame_format "rgba": raw canvas bytes
 
 
 def _check_rates(fps: float, dpi: float) -> None:
@@ -251,14 +257,16 @@ def render_animation(data: AnimationData, out: str | Path, *, fps: float = 20.0,
             dots.append(dot)
         fig.suptitle(f"{data.name}: tail shape and the wrench it exerts on the robot (base frame)")
 
-        def draw(k: int) -> list[object]:
+        def draw(k: int) -> list[Any]:
             p, jp = pos[k], data.joints[k]
+            line: Any = tail_line
+            dots_3d: Any = joint_dots
             if data.planar:
                 tail_line.set_data(p[:, 2], p[:, 0])
                 joint_dots.set_data(jp[1:, 2], jp[1:, 0])
             else:
-                tail_line.set_data_3d(p[:, 2], p[:, 1], p[:, 0])
-                joint_dots.set_data_3d(jp[1:, 2], jp[1:, 1], jp[1:, 0])
+                line.set_data_3d(p[:, 2], p[:, 1], p[:, 0])  # Line3D
+                dots_3d.set_data_3d(jp[1:, 2], jp[1:, 1], jp[1:, 0])
             title.set_text(f"$t$ = {data.frame_time[k]:.2f} s")
             for j, key in enumerate(keys):
                 field, index, _ = COMPONENTS[key]
@@ -273,7 +281,8 @@ def render_animation(data: AnimationData, out: str | Path, *, fps: float = 20.0,
         fig.set_dpi(dpi)
         fig.canvas.draw()  # lay out once, then freeze the layout: re-running it every frame is slow
         fig.set_layout_engine("none")
-        background = fig.canvas.copy_from_bbox(fig.bbox)
+        canvas: Any = fig.canvas  # Agg
+        background = canvas.copy_from_bbox(fig.bbox)
         writer = _writer(suffix, fps)
         parent = out.parent if str(out.parent) else Path(".")
         try:
@@ -282,7 +291,7 @@ def render_animation(data: AnimationData, out: str | Path, *, fps: float = 20.0,
                 writer.setup(fig, str(tmp), dpi)
                 try:
                     for k in range(len(data.frame_time)):
-                        fig.canvas.restore_region(background)
+                        canvas.restore_region(background)
                         for artist in draw(k):
                             fig.draw_artist(artist)
                         writer.grab_frame()

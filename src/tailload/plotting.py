@@ -17,7 +17,7 @@ import contextlib
 import os
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -90,7 +90,7 @@ _RC = {
 }
 
 
-def _mpl():  # type: ignore[no-untyped-def]
+def _mpl() -> tuple[Any, Any]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -370,7 +370,7 @@ def figure_gravity_inertia(run: StudyRun, keys: Sequence[str] = ("fx", "fz", "my
             for j, key in enumerate(keys):
                 ax = axes[row, j]
                 # identical gravity curves: drawn wide-to-thin so that every one stays visible
-                widths = np.linspace(6.0, 1.0, len(run.runs)) if part == "gravity" else None
+                widths = list(np.linspace(6.0, 1.0, len(run.runs))) if part == "gravity" else None
                 plot_component(ax, run.runs, key, part=part, normalise=True, colors=colors, widths=widths)
                 ax.set_title(f"({chr(97 + 3 * row + j)}) {_PART_NAMES[part]} {_NAMES[key]}")
         _legend_outside(fig, axes[0, 0], ncol=len(run.runs))

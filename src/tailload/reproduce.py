@@ -26,7 +26,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -36,6 +36,7 @@ from tailload.report import Claim, FigureEntry, check_claims, render_html, rende
 from tailload.studies import (
     STUDY_NAMES,
     CaseRun,
+    Part,
     StudyRun,
     case_path,
     load_study,
@@ -55,6 +56,7 @@ HELP = "run every study of the paper: figures (PNG, SVG), data (CSV, NetCDF), re
 DEFAULT_OUT = Path("tailload-results")
 NETCDF_NAME = "tailload-results.nc"
 _LOADING_COLUMNS = ("fx", "fy", "fz", "mx", "my", "mz")
+_PARTS: tuple[Part, ...] = ("total", "gravity", "inertia")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -125,7 +127,7 @@ def loading_frame(runs: Sequence[CaseRun], study: str) -> pandas.DataFrame:
 
     frames = []
     for run in runs:
-        for part in ("total", "gravity", "inertia"):
+        for part in _PARTS:
             w = run.part(part)
             data = np.column_stack([w.force, w.moment]) + 0.0
             df = pd.DataFrame(data, columns=list(_LOADING_COLUMNS))
@@ -200,7 +202,7 @@ def build_dataset(runs: Mapping[str, StudyRun], claims: Sequence[Claim]) -> xarr
     for i, r in enumerate(all_runs):
         k = r.time.size
         t[i, :k] = r.time
-        for j, part in enumerate(("total", "gravity", "inertia")):
+        for j, part in enumerate(_PARTS):
             w = r.part(part)
             force[i, j, :k] = w.force
             moment[i, j, :k] = w.moment
@@ -433,7 +435,7 @@ def _figure_jobs(runs: Mapping[str, StudyRun]) -> list[_FigureJob]:
 
 
 # -- the whole reproduction ----------------------------------------------------------------
-def _progress(enabled: bool):  # type: ignore[no-untyped-def]
+def _progress(enabled: bool) -> Any:
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
