@@ -1,8 +1,9 @@
 """The studies of Rone & Ben-Tzvi (IDETC 2014), as data: case files plus a small table.
 
 Every case of every study is a case file (TOML, ``docs/case-format.md``) shipped in
-this package, so that a user can run, copy or change it:
-``tailload run $(python -c "import tailload.studies as s; print(s.case_path('modes-M4'))") --out m4.csv``.
+this package, so that a user can run, copy or change it (``case_path("modes-M4")``;
+``tailload reproduce`` also copies every file to ``<out>/cases/``, e.g.
+``tailload run tailload-results/cases/modes-M4.toml --out m4.csv``).
 This module holds only what the files cannot: which files form a study, the
 legend label of each case, the parameter it varies and which part of the loading
 the paper's figure shows (``MODEL.md``, "The paper's studies").
