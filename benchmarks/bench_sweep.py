@@ -60,8 +60,15 @@ def timed(fn, *args, **kwargs):
 
 
 def run(design, **kwargs):
+    """Wall time [s], the dataset, and a description with worker CPU per case."""
+    stats: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
-        return timed(run_design, design, parts_dir=Path(tmp) / "parts", **kwargs)
+        t, ds = timed(run_design, design, parts_dir=Path(tmp) / "parts", stats=stats, **kwargs)
+    n = design.n_cases
+    info = (f"worker CPU {stats['cpu_seconds'] / n * 1e3:.2f} ms/case, {stats['chunks']} chunks of "
+            f"<= {stats['chunk']}, assembly {stats['assemble_seconds']:.2f} s, "
+            f"load avg {os.getloadavg()[0]:.1f}")
+    return t, ds, info
 
 
 def main() -> None:
@@ -86,35 +93,35 @@ def main() -> None:
     print(f"generate {n} designs: {t_gen:.2f} s; validate every case (parse_case): {t_val:.2f} s")
 
     serial_n = 500 if args.quick else 2000
-    t_ser, ref = run(design_of(serial_n), workers=1)
+    t_ser, ref, info = run(design_of(serial_n), workers=1)
     rate_ser = serial_n / t_ser
-    print(f"serial, {serial_n} cases: {t_ser:.1f} s  ({rate_ser:.1f} cases/s)")
+    print(f"serial, {serial_n} cases: {t_ser:.1f} s  ({rate_ser:.1f} cases/s); {info}")
 
-    t_loc, ds = run(design, workers=workers)
+    t_loc, ds, info = run(design, workers=workers)
     rate_loc = n / t_loc
     print(f"local processes x{workers}, {n} cases: {t_loc:.1f} s  ({rate_loc:.1f} cases/s); "
-          f"speed-up vs serial {rate_loc / rate_ser:.2f}")
+          f"speed-up vs serial {rate_loc / rate_ser:.2f}; {info}")
     assert int(np.isnan(ds["my_peak"].values).sum()) == 0
 
     if not args.no_dask:
         from distributed import LocalCluster
 
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
-            t_dask, ds_dask = run(design, scheduler=cl.scheduler_address)
+            t_dask, ds_dask, info = run(design, scheduler=cl.scheduler_address)
         rate_dask = n / t_dask
         same = all(np.array_equal(ds[v].values, ds_dask[v].values, equal_nan=True) for v in ds.data_vars)
         print(f"Dask LocalCluster 2 workers, {n} cases: {t_dask:.1f} s  ({rate_dask:.1f} cases/s); "
-              f"speed-up vs serial {rate_dask / rate_ser:.2f}; identical to local: {same}")
+              f"speed-up vs serial {rate_dask / rate_ser:.2f}; identical to local: {same}; {info}")
 
     print("scaling with cases (local processes):")
     sizes = (500, 1000, 2000) if args.quick else (1000, 2000, 4000, 8000)
     for size in sizes:
-        t, _ = run(design_of(size), workers=workers)
-        print(f"  {size:6d} cases: {t:6.1f} s  {t / size * 1e3:6.2f} ms/case")
+        t, _, info = run(design_of(size), workers=workers)
+        print(f"  {size:6d} cases: {t:6.1f} s  {t / size * 1e3:6.2f} ms/case; {info}")
     print("scaling with samples (local processes, 1000 cases):")
     for samples in (101, 251, 501, 1001):
-        t, _ = run(design_of(1000, samples), workers=workers)
-        print(f"  {samples:5d} samples: {t:6.1f} s  {t / 1000 / samples * 1e6:6.2f} us/sample")
+        t, _, info = run(design_of(1000, samples), workers=workers)
+        print(f"  {samples:5d} samples: {t:6.1f} s  {t / 1000 / samples * 1e6:6.2f} us/sample; {info}")
 
 
 if __name__ == "__main__":

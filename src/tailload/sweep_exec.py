@@ -25,6 +25,7 @@ import math
 import os
 import re
 import shutil
+import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -97,9 +98,11 @@ def run_chunk(task: ChunkTask) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``start``, ``stop``; ``metrics`` ``(n, n_metrics)``; with ``task.series``
-        also ``time`` ``(n, n_t)`` [s] and ``series`` ``(n, n_t, 18)`` [N], [N m].
+        ``start``, ``stop``; ``metrics`` ``(n, n_metrics)``; ``cpu_seconds`` (process
+        CPU time spent); with ``task.series`` also ``time`` ``(n, n_t)`` [s] and
+        ``series`` ``(n, n_t, 18)`` [N], [N m].
     """
+    cpu0 = time.process_time()
     rows, times, series = [], [], []
     for i, row in enumerate(task.values):
         table = apply_values(task.base, task.names, row)
@@ -109,7 +112,8 @@ def run_chunk(task: ChunkTask) -> dict[str, Any]:
         if task.series:
             times.append(result.time)
             series.append(result.series)
-    out: dict[str, Any] = {"start": task.start, "stop": task.stop, "metrics": np.stack(rows)}
+    out: dict[str, Any] = {"start": task.start, "stop": task.stop, "metrics": np.stack(rows),
+                           "cpu_seconds": time.process_time() - cpu0}
     if task.series:
         out["time"] = np.stack(times)
         out["series"] = np.stack(series)
@@ -190,6 +194,7 @@ def run_design(
     on_chunk: Callable[[int], None] | None = None,
     options: QuadratureOptions | None = None,
     keep_parts: bool = False,
+    stats: dict[str, Any] | None = None,
 ) -> xarray.Dataset:
     """Compute every case of a design and return the results as a dataset.
 
@@ -219,6 +224,9 @@ def run_design(
         Numerical settings of the engine.
     keep_parts : bool
         Keep ``parts_dir`` after success.
+    stats : dict, optional
+        Filled with ``cases_computed``, ``chunks``, ``chunk``, ``cpu_seconds`` (worker CPU
+        time of this run), ``compute_seconds`` and ``assemble_seconds`` (wall clock).
 
     Returns
     -------
@@ -269,18 +277,25 @@ def run_design(
             yield ChunkTask(base=base, names=keys, values=design.values[a:b], start=a,
                             series=series, options=options)
 
-    stored = 0
+    stored, cpu, computed = 0, 0.0, 0
+    t0 = time.perf_counter()
     for result in _execute(tasks(), len(todo), n_workers, scheduler):
         _write_part(parts, result, manifest["fingerprint"])
         done += result["stop"] - result["start"]
+        computed += result["stop"] - result["start"]
+        cpu += result["cpu_seconds"]
         stored += 1
         if progress is not None:
             progress(done, n)
         if on_chunk is not None:
             on_chunk(stored)
+    t1 = time.perf_counter()
     ds = build_dataset(design, *_assemble(parts, n, len(names), series), metric_list=names)
     if not keep_parts:
         shutil.rmtree(parts, ignore_errors=True)
+    if stats is not None:
+        stats.update(cases_computed=computed, chunks=stored, chunk=size, cpu_seconds=cpu,
+                     compute_seconds=t1 - t0, assemble_seconds=time.perf_counter() - t1)
     return ds
 
 
