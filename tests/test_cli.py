@@ -99,3 +99,15 @@ def test_netcdf_size_guard(tmp_path, capsys, monkeypatch):
     assert main_cli(["run", str(EXAMPLE), "--out", str(out)]) == 2
     assert "--s-points: internal loads of 501 samples" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_output_has_ordinary_permissions(tmp_path):
+    import os
+
+    out = tmp_path / "m4.csv"
+    umask = os.umask(0o022)
+    try:
+        assert main_cli(["run", str(EXAMPLE), "--out", str(out)]) == 0
+    finally:
+        os.umask(umask)
+    assert out.stat().st_mode & 0o777 == 0o644
