@@ -434,6 +434,9 @@ class RodState:
         Tensions [N].
     actuator_length : ndarray, shape (n_a,)
         Path length of each actuator from the base to its end [m].
+    points : ndarray, shape (5, 2 n_int, 3)
+        ``(p, p_t, u, v, w)`` at the evaluation points (the history of a simulation
+        started from this state).
     """
 
     s: Array
@@ -447,6 +450,7 @@ class RodState:
     strain: Array
     actuator_force: Array
     actuator_length: Array
+    points: Array = field(repr=False)
 
     @property
     def base_force(self) -> Array:
@@ -781,6 +785,7 @@ class RodModel:
             strain=ws["e"][3].copy(),
             actuator_force=np.array(tau, dtype=float),
             actuator_length=ws["len"].copy(),
+            points=ws["e"].copy(),
         )
 
     # -- dynamics -----------------------------------------------------------------------
@@ -858,13 +863,21 @@ class RodModel:
         x0 = np.concatenate([st0.base_force, st0.base_moment])
         if control == "position":
             x0 = np.concatenate([x0, st0.actuator_force])
-        # eval-point values of the initial state
-        hist0_e = np.zeros((5, n_e, 3))
+        # values of the initial state (at rest) at the evaluation points and nodes
+        if st0.points.shape != (5, n_e, 3) or st0.position.shape != (n_nodes, 3):
+            raise ValueError("initial: must be a state of a rod with the same grid")
         hist0_n = np.zeros((3, n_nodes, 3))
-        self._shoot(x0[:6], st0.actuator_force, 0.0, hist0_e, hist0_n, ws)
-        y_e = ws["e"].copy()  # (p, p_t, u, v, w) at eval points
+        y_e = st0.points.copy()  # (p, p_t, u, v, w) at eval points
         y_e[1] = 0.0
-        y_n = np.stack([ws["p"].copy(), np.zeros((n_nodes, 3)), ws["w"].copy()])
+        y_e[4] = 0.0
+        y_n = np.stack([st0.position.copy(), np.zeros((n_nodes, 3)), np.zeros((n_nodes, 3))])
+        ws["p"][:] = st0.position
+        ws["r"][:] = st0.rotation
+        ws["n"][:] = st0.internal_force
+        ws["m"][:] = st0.internal_moment
+        ws["w"][:] = 0.0
+        ws["e"][:] = y_e
+        ws["len"][:] = st0.actuator_length
         yprev_e, yprev_n = y_e.copy(), y_n.copy()
         yt_e = np.zeros_like(y_e)
         yt_n = np.zeros_like(y_n)
@@ -911,17 +924,22 @@ class RodModel:
             if control == "position" and self._acts is not None:
                 cab = self._acts.cable
                 tau_guess[cab] = np.maximum(tau_guess[cab], 0.0)
-            core_guess = 3.0 * (past_core[0] - past_core[1]) + past_core[2]
-            x0 = core_guess + self._actuator_base_wrench(tau_guess, y_e[2, 0], y_e[3, 0])
-            if control == "position":
-                x0 = np.concatenate([x0, tau_guess])
+            # guesses: quadratic, linear and constant extrapolation of the core's share
+            guesses = []
+            for core_guess, tau_g in (
+                (3.0 * (past_core[0] - past_core[1]) + past_core[2], tau_guess),
+                (2.0 * past_core[0] - past_core[1], tau_guess),
+                (past_core[0], past_tau[0] if control == "position" else target),
+            ):
+                xg = core_guess + self._actuator_base_wrench(tau_g, y_e[2, 0], y_e[3, 0])
+                guesses.append(np.concatenate([xg, tau_g]) if control == "position" else xg)
             calls = 0
             for _ in range(2 * n_a + 2):  # active set of the cables (position control)
                 fun = self._residual_fn(control, target, c0, hist_e, hist_n, ws, taut)
-                xs = x0 / fun.scale[: x0.size]  # type: ignore[attr-defined]
-                xs, jac, used = _newton(fun, xs, jac, tol, max_iterations, t)
+                scale = fun.scale[: guesses[0].size]  # type: ignore[attr-defined]
+                xs, jac, used = _newton(fun, [g / scale for g in guesses], jac, tol, max_iterations, t)
                 calls += used
-                x_new = xs * fun.scale[: xs.size]  # type: ignore[attr-defined]
+                x_new = xs * scale
                 if control != "position":
                     break
                 fun(xs)
@@ -929,6 +947,7 @@ class RodModel:
                 if np.array_equal(new_taut, taut):
                     break
                 taut, jac = new_taut, None
+                guesses = [x_new] + guesses
             x0 = x_new
             iters[i] = calls
             tau = x0[6:] if control == "position" else target
@@ -1006,7 +1025,7 @@ class RodModel:
 
 def _newton(
     fun: Callable[[Array], Array],
-    x: Array,
+    guesses: list[Array],
     jac: Array | None,
     tol: float,
     max_iterations: int,
@@ -1014,11 +1033,12 @@ def _newton(
 ) -> tuple[Array, Array, int]:
     """Newton's method on the shooting residual, reusing the Jacobian between steps.
 
-    A step that reduces the residual by at least 3x keeps the Jacobian (chord
-    method; Broyden updates were tried and corrupted it with round-off near
-    convergence); otherwise the Jacobian is recomputed by forward differences at
-    the current point (full Newton). Steps that blow the residual
-    up by more than 10x are halved.
+    The first guess whose residual is small is used (the others are tried only
+    when it is not: the best one starts). A step that reduces the residual by at
+    least 3x keeps the Jacobian (chord method; Broyden updates were tried and
+    corrupted it with round-off near convergence); otherwise the Jacobian is
+    recomputed by forward differences at the current point and the Newton step is
+    backtracked (halved) until the residual decreases.
     """
     calls = 0
 
@@ -1033,9 +1053,21 @@ def _newton(
             calls += 1
         return jm
 
+    def norm_of(r: Array) -> float:
+        value = float(np.max(np.abs(r)))
+        return value if math.isfinite(value) else math.inf
+
+    x = guesses[0]
     r = fun(x)
     calls += 1
-    norm = float(np.max(np.abs(r)))
+    norm = norm_of(r)
+    if norm > 1e-3:
+        for g in guesses[1:]:
+            rg = fun(g)
+            calls += 1
+            ng = norm_of(rg)
+            if ng < norm:
+                x, r, norm = g, rg, ng
     fresh = False
     if jac is None or jac.shape != (r.size, x.size):
         jac = fd_jacobian(x, r)
@@ -1047,7 +1079,7 @@ def _newton(
         x_new = x + dx
         r_new = fun(x_new)
         calls += 1
-        norm_new = float(np.max(np.abs(r_new)))
+        norm_new = norm_of(r_new)
         if norm_new < norm / 3.0:  # the Jacobian is good enough: keep it (chord method)
             x, r, norm = x_new, r_new, norm_new
             continue
@@ -1056,14 +1088,14 @@ def _newton(
             fresh = True
             continue
         halvings = 0
-        while not norm_new < 10.0 * norm and halvings < 12:
+        while not norm_new < norm and halvings < 16:
             dx = 0.5 * dx
             x_new = x + dx
             r_new = fun(x_new)
             calls += 1
-            norm_new = float(np.max(np.abs(r_new)))
+            norm_new = norm_of(r_new)
             halvings += 1
-        if not np.isfinite(norm_new):
+        if not norm_new < norm:
             break
         x, r, norm = x_new, r_new, norm_new
         jac = fd_jacobian(x, r)
