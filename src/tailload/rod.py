@@ -104,6 +104,36 @@ def _exp_rotate_py(rot, ux, uy, uz, h, out):  # pragma: no cover - jitted
         out[i, 2] = r0 * e02 + r1 * e12 + r2 * e22
 
 
+def _solve_small_py(a, b, x):  # pragma: no cover - jitted
+    """``x = -a^-1 b`` by Gaussian elimination with partial pivoting (a, b overwritten)."""
+    n = b.shape[0]
+    for col in range(n):
+        piv = col
+        big = abs(a[col, col])
+        for row in range(col + 1, n):
+            if abs(a[row, col]) > big:
+                big = abs(a[row, col])
+                piv = row
+        if piv != col:
+            for k in range(n):
+                a[col, k], a[piv, k] = a[piv, k], a[col, k]
+            b[col], b[piv] = b[piv], b[col]
+        inv = 1.0 / a[col, col]
+        for row in range(col + 1, n):
+            f = a[row, col] * inv
+            if f != 0.0:
+                for k in range(col, n):
+                    a[row, k] -= f * a[col, k]
+                b[row] -= f * b[col]
+    for row in range(n - 1, -1, -1):
+        acc = b[row]
+        for k in range(row + 1, n):
+            acc -= a[row, k] * x[k]
+        x[row] = acc / a[row, row]
+    for row in range(n):
+        x[row] = -x[row]
+
+
 def _rhs_py(
     p, rot, n, m, w, e, c0, g, hist_e, rho_a, rho_j, kse, kbt, bse, bbt,
     active, rpos, tau, d_p, u_out, v_out, d_n, d_m, d_w, d_len, vel_out,
@@ -139,8 +169,10 @@ def _rhs_py(
         if active[e, k] and tau[k] != 0.0:
             any_active = True
     iters = 0
+    converged = not any_active
     if any_active:
-        for it in range(100):
+        # fixed point on the tangents (fast when the tendons' coupling is weak) ...
+        for it in range(30):
             iters = it + 1
             tn0 = 0.0
             tn1 = 0.0
@@ -152,18 +184,15 @@ def _rhs_py(
                 if not active[e, k]:
                     continue
                 rx, ry = rpos[k, 0], rpos[k, 1]
-                # v + u x r, r = (rx, ry, 0)
-                q0 = v0 - u2 * ry
+                q0 = v0 - u2 * ry  # q = v + u x r, r = (rx, ry, 0)
                 q1 = v1 + u2 * rx
                 q2 = v2 + u0 * ry - u1 * rx
-                qn = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
-                f = tau[k] / qn
+                f = tau[k] / math.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
                 t0, t1, t2 = f * q0, f * q1, f * q2
                 tn0 += t0
                 tn1 += t1
                 tn2 += t2
-                # r x t
-                tm0 += ry * t2
+                tm0 += ry * t2  # r x t
                 tm1 += -rx * t2
                 tm2 += rx * t1 - ry * t0
             nv0 = (cv0 - tn0) / dv0
@@ -172,12 +201,85 @@ def _rhs_py(
             nu0 = (cu0 - tm0) / du0
             nu1 = (cu1 - tm1) / du1
             nu2 = (cu2 - tm2) / du2
-            change = (
+            step = (
                 abs(nv0 - v0) + abs(nv1 - v1) + abs(nv2 - v2)
-                + (abs(nu0 - u0) + abs(nu1 - u1) + abs(nu2 - u2)) * 1e-3
+                + abs(nu0 - u0) + abs(nu1 - u1) + abs(nu2 - u2)
             )
+            size = abs(nv0) + abs(nv1) + abs(nv2) + abs(nu0) + abs(nu1) + abs(nu2)
             v0, v1, v2, u0, u1, u2 = nv0, nv1, nv2, nu0, nu1, nu2
-            if change < 1e-15:
+            if step <= 1e-15 * (1.0 + size):
+                converged = True
+                break
+    if not converged:
+        # ... and Newton on (v, u) when it is not: (K + c0 B) v - c_v + T_n(v, u) = 0, same for u with T_m;
+        # d t_k / d q = (I - t t^T) / |q|, d q / d(v, u) = [I, -hat(r)]
+        jm = np.empty((6, 6))
+        rv = np.empty(6)
+        bq = np.zeros((3, 6))
+        pm = np.empty((3, 3))
+        dz = np.empty(6)
+        for it in range(50):
+            iters = it + 1
+            rv[0] = dv0 * v0 - cv0
+            rv[1] = dv1 * v1 - cv1
+            rv[2] = dv2 * v2 - cv2
+            rv[3] = du0 * u0 - cu0
+            rv[4] = du1 * u1 - cu1
+            rv[5] = du2 * u2 - cu2
+            for a in range(6):
+                for b in range(6):
+                    jm[a, b] = 0.0
+            jm[0, 0], jm[1, 1], jm[2, 2] = dv0, dv1, dv2
+            jm[3, 3], jm[4, 4], jm[5, 5] = du0, du1, du2
+            for k in range(n_act):
+                if not active[e, k]:
+                    continue
+                rx, ry = rpos[k, 0], rpos[k, 1]
+                q0 = v0 - u2 * ry  # q = v + u x r, r = (rx, ry, 0)
+                q1 = v1 + u2 * rx
+                q2 = v2 + u0 * ry - u1 * rx
+                qn = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
+                t0, t1, t2 = q0 / qn, q1 / qn, q2 / qn
+                f = tau[k]
+                rv[0] += f * t0
+                rv[1] += f * t1
+                rv[2] += f * t2
+                rv[3] += f * ry * t2  # r x t
+                rv[4] += -f * rx * t2
+                rv[5] += f * (rx * t1 - ry * t0)
+                c = f / qn
+                pm[0, 0] = c * (1.0 - t0 * t0)
+                pm[1, 1] = c * (1.0 - t1 * t1)
+                pm[2, 2] = c * (1.0 - t2 * t2)
+                pm[0, 1] = pm[1, 0] = -c * t0 * t1
+                pm[0, 2] = pm[2, 0] = -c * t0 * t2
+                pm[1, 2] = pm[2, 1] = -c * t1 * t2
+                # B = [I, -hat(r)], -hat(r) = [[0, 0, -ry], [0, 0, rx], [ry, -rx, 0]]
+                bq[0, 0], bq[1, 1], bq[2, 2] = 1.0, 1.0, 1.0
+                bq[0, 5] = -ry
+                bq[1, 5] = rx
+                bq[2, 3] = ry
+                bq[2, 4] = -rx
+                for b in range(6):
+                    g0 = pm[0, 0] * bq[0, b] + pm[0, 1] * bq[1, b] + pm[0, 2] * bq[2, b]
+                    g1 = pm[1, 0] * bq[0, b] + pm[1, 1] * bq[1, b] + pm[1, 2] * bq[2, b]
+                    g2 = pm[2, 0] * bq[0, b] + pm[2, 1] * bq[1, b] + pm[2, 2] * bq[2, b]
+                    jm[0, b] += g0
+                    jm[1, b] += g1
+                    jm[2, b] += g2
+                    jm[3, b] += ry * g2  # hat(r) (P B)
+                    jm[4, b] += -rx * g2
+                    jm[5, b] += rx * g1 - ry * g0
+            _solve_small(jm, rv, dz)  # dz = -jm^-1 rv
+            v0 += dz[0]
+            v1 += dz[1]
+            v2 += dz[2]
+            u0 += dz[3]
+            u1 += dz[4]
+            u2 += dz[5]
+            size = abs(v0) + abs(v1) + abs(v2) + abs(u0) + abs(u1) + abs(u2)
+            step = abs(dz[0]) + abs(dz[1]) + abs(dz[2]) + abs(dz[3]) + abs(dz[4]) + abs(dz[5])
+            if step <= 1e-14 * (1.0 + size):
                 break
     u_out[0], u_out[1], u_out[2] = u0, u1, u2
     v_out[0], v_out[1], v_out[2] = v0, v1, v2
@@ -357,6 +459,7 @@ def _shoot_py(
 
 
 _exp_rotate = _exp_rotate_py
+_solve_small = _solve_small_py
 _rhs = _rhs_py
 _body_jump = _body_jump_py
 _shoot: Callable[..., None] = _shoot_py
@@ -368,7 +471,7 @@ def _kernel() -> Callable[..., None]:
 
     Set the environment variable ``TAILLOAD_NO_NUMBA=1`` to run the plain-Python version.
     """
-    global _exp_rotate, _rhs, _body_jump, _shoot, _COMPILED
+    global _exp_rotate, _solve_small, _rhs, _body_jump, _shoot, _COMPILED
     if _COMPILED or os.environ.get("TAILLOAD_NO_NUMBA"):
         return _shoot
     try:
@@ -378,6 +481,7 @@ def _kernel() -> Callable[..., None]:
         return _shoot
     jit = numba.njit(cache=True, fastmath=False)
     _exp_rotate = jit(_exp_rotate_py)
+    _solve_small = jit(_solve_small_py)
     _rhs = jit(_rhs_py)
     _body_jump = jit(_body_jump_py)
     _shoot = jit(_shoot_py)
@@ -1030,6 +1134,7 @@ def _newton(
     tol: float,
     max_iterations: int,
     t: float,
+    accept: float = 1e-6,
 ) -> tuple[Array, Array, int]:
     """Newton's method on the shooting residual, reusing the Jacobian between steps.
 
@@ -1038,19 +1143,28 @@ def _newton(
     least 3x keeps the Jacobian (chord method; Broyden updates were tried and
     corrupted it with round-off near convergence); otherwise the Jacobian is
     recomputed by forward differences at the current point and the Newton step is
-    backtracked (halved) until the residual decreases.
+    backtracked (halved) until the residual decreases. When no step decreases it,
+    the Jacobian is recomputed once by central differences; if that stalls too (the
+    round-off floor of a badly conditioned shot), a residual below ``accept`` is
+    accepted, anything else is an error.
     """
     calls = 0
 
-    def fd_jacobian(x: Array, r: Array) -> Array:
+    def fd_jacobian(x: Array, r: Array, central: bool = False) -> Array:
         nonlocal calls
         jm = np.empty((r.size, x.size))
         for k in range(x.size):
-            step = 1e-7 * max(1.0, abs(x[k]))
+            step = (1e-5 if central else 1e-7) * max(1.0, abs(x[k]))
             xp = x.copy()
             xp[k] += step
-            jm[:, k] = (fun(xp) - r) / step
-            calls += 1
+            if central:
+                xm = x.copy()
+                xm[k] -= step
+                jm[:, k] = (fun(xp) - fun(xm)) / (2.0 * step)
+                calls += 2
+            else:
+                jm[:, k] = (fun(xp) - r) / step
+                calls += 1
         return jm
 
     def norm_of(r: Array) -> float:
@@ -1069,6 +1183,7 @@ def _newton(
             if ng < norm:
                 x, r, norm = g, rg, ng
     fresh = False
+    central = False
     if jac is None or jac.shape != (r.size, x.size):
         jac = fd_jacobian(x, r)
         fresh = True
@@ -1096,11 +1211,15 @@ def _newton(
             norm_new = norm_of(r_new)
             halvings += 1
         if not norm_new < norm:
-            break
+            if central:  # no descent even with central differences: round-off floor
+                break
+            jac = fd_jacobian(x, r, central=True)
+            central = True
+            continue
         x, r, norm = x_new, r_new, norm_new
         jac = fd_jacobian(x, r)
         fresh = True
-    if norm < tol:
+    if norm < tol or norm < accept:
         return x, jac, calls
     raise RuntimeError(f"rod: shooting did not converge at t = {t:g} s (residual {norm:.3g})")
 
