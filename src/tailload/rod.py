@@ -1081,10 +1081,15 @@ class RodModel:
         """The actuators' share ``sum_k tau_k (t_k, r_k x t_k)`` of the base wrench."""
         if self._acts is None or tau.size == 0:
             return np.zeros(6)
-        r = np.column_stack([self._acts.position, np.zeros(self.n_actuators)])
-        q = v[None, :] + np.cross(u[None, :], r)
-        t = q / np.linalg.norm(q, axis=1)[:, None] * tau[:, None]
-        return np.concatenate([t.sum(axis=0), np.cross(r, t).sum(axis=0)])
+        rx, ry = self._acts.position[:, 0], self._acts.position[:, 1]
+        q0 = v[0] - u[2] * ry  # q = v + u x r, r = (rx, ry, 0)
+        q1 = v[1] + u[2] * rx
+        q2 = v[2] + u[0] * ry - u[1] * rx
+        f = tau / np.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
+        t0, t1, t2 = f * q0, f * q1, f * q2
+        return np.array(
+            [t0.sum(), t1.sum(), t2.sum(), (ry * t2).sum(), -(rx * t2).sum(), (rx * t1 - ry * t0).sum()]
+        )
 
     def _record(
         self, out: dict[str, Array], i: int, ws: dict[str, Array], tau: Array, c0: float,
