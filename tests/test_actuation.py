@@ -227,3 +227,27 @@ def test_cli_rejects_bad_suffix_without_writing(tmp_path):
     with pytest.raises(ValueError, match="--out: suffix must be .csv"):
         _run([str(EXAMPLE), "--out", str(out)])
     assert not out.exists()
+
+
+def test_registered_command_and_errors(tmp_path, capsys):
+    from tailload.case import dump_toml
+    from tailload.cli import main_cli
+
+    out = tmp_path / "a.csv"
+    assert main_cli(["actuation", str(EXAMPLE), "--out", str(out)]) == 0
+    assert out.exists()
+    raw = read_case_table(EXAMPLE)
+    raw.pop("material")
+    bad = tmp_path / "bad.toml"
+    bad.write_text(dump_toml(raw))
+    out2 = tmp_path / "b.csv"
+    assert main_cli(["actuation", str(bad), "--out", str(out2)]) == 2
+    assert "material: required table is missing" in capsys.readouterr().err
+    assert not out2.exists()
+    # an infeasible motion is reported on stderr, the file is still written
+    raw = read_case_table(EXAMPLE)
+    raw["servo"]["max_torque"] = 1.0
+    tight = tmp_path / "tight.toml"
+    tight.write_text(dump_toml(raw))
+    assert main_cli(["actuation", str(tight), "--out", str(tmp_path / "c.csv")]) == 0
+    assert "infeasible at" in capsys.readouterr().err

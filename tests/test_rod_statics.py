@@ -163,3 +163,28 @@ def test_static_base_wrench_equals_base_loading_on_the_same_shape():
     ref = base_loading(piecewise, traj, [0.0])
     np.testing.assert_allclose(st.base_force, ref.total.force[0], atol=1e-9)
     np.testing.assert_allclose(st.base_moment, ref.total.moment[0], rtol=2e-4, atol=1e-9)
+
+
+@pytest.mark.parametrize(("shear_modulus", "coupling"), [(76.9e9, 0.05), (2.2e8, 0.8)])
+def test_constitutive_law_holds_at_every_section(shear_modulus, coupling):
+    # R^T n = K_se (v - e3) + sum tau t_k and R^T m = K_bt u + sum r_k x tau t_k
+    # (Rucker & Webster's tendon loads in total-wrench form), checked in numpy on the
+    # solution. A sideways bend under gravity twists the core; the tendons' torsional
+    # coupling sum tau r^2 is 0.05 or 0.8 G J: in the second case the fixed point on
+    # the tangents does not converge in its 30 iterations and the Newton fallback works.
+    mat = Material(youngs_modulus=200e9, shear_modulus=shear_modulus, core_radius=0.002)
+    act = Actuation(segments=(SegmentActuation(kind="cable", count=4, radius=0.008, offset=0.4),))
+    rod = RodModel(tail=Tail.uniform(length=0.5, mass=2.25), material=mat, actuation=act, nodes=31)
+    gj = mat.stiffness_bending_torsion()[2]
+    tau = np.array([1.0, 0.6, 0.2, 0.2]) * coupling * gj / (0.008**2 * 2.0)
+    st = rod.statics(forces=tau).state
+    assert abs(st.curvature[:, 2]).max() > 1e-4  # twisted
+    kse, kbt = mat.stiffness_shear_extension(), mat.stiffness_bending_torsion()
+    for j in range(rod.s.size - 1):  # node j and the evaluation point at its distal side
+        u, v = st.curvature[2 * j], st.strain[2 * j]
+        r = np.column_stack([rod.actuator_set.position, np.zeros(4)])
+        q = v + np.cross(u, r)
+        t = q / np.linalg.norm(q, axis=1)[:, None] * tau[:, None]
+        rot = st.rotation[j]
+        np.testing.assert_allclose(rot.T @ st.internal_force[j], kse * (v - [0, 0, 1]) + t.sum(0), atol=1e-7)
+        np.testing.assert_allclose(rot.T @ st.internal_moment[j], kbt * u + np.cross(r, t).sum(0), atol=1e-9)

@@ -826,7 +826,7 @@ class RodModel:
             if control != "position":
                 break
             new_taut = self._taut(x0[6:], target, ws["len"], taut)
-            if np.array_equal(new_taut, taut):
+            if taut is not None and np.array_equal(new_taut, taut):
                 break
             taut = new_taut
         x = x0
@@ -956,10 +956,12 @@ class RodModel:
                 )
 
         if initial is None:
-            kw = {"displacements": target_at(0.0)} if control == "position" else {"forces": target_at(0.0)}
-            initial = self.statics(**kw)
+            if control == "position":
+                initial = self.statics(displacements=target_at(0.0))
+            else:
+                initial = self.statics(forces=target_at(0.0))
         steps = int(round(duration / time_step))
-        times = np.arange(steps + 1) * time_step
+        times: Array = np.arange(steps + 1, dtype=float) * time_step
         st0 = initial.state
         n_nodes, n_e = self.s.size, st0.curvature.shape[0]
         # history: eval-point (p, p_t, u, v, w) and node (p, p_t, w), at rest
@@ -1048,7 +1050,7 @@ class RodModel:
                     break
                 fun(xs)
                 new_taut = self._taut(x_new[6:], target, ws["len"], taut)
-                if np.array_equal(new_taut, taut):
+                if taut is not None and np.array_equal(new_taut, taut):
                     break
                 taut, jac = new_taut, None
                 guesses = [x_new] + guesses

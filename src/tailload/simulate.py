@@ -151,9 +151,14 @@ def close_loop(
     def inputs(tt: float) -> Array:
         return np.array([np.interp(tt, t, table[:, k]) for k in range(table.shape[1])])
 
-    kw = {"displacements": inputs} if settings.control == "position" else {"forces": inputs}
+    position = settings.control == "position"
     forward = rod.simulate(
-        duration=t[-1], time_step=settings.time_step, alpha=settings.alpha, progress=progress, **kw
+        duration=float(t[-1]),
+        time_step=settings.time_step,
+        alpha=settings.alpha,
+        progress=progress,
+        displacements=inputs if position else None,
+        forces=None if position else inputs,
     )
     n = forward.time.size
     base = base_loading(tail, traj, forward.time)
