@@ -39,17 +39,34 @@ seed = 1
 "tail.segments.0.length" = {{ distribution = "uniform", low = 0.15, high = 0.35 }}
 "tail.segments.0.mass" = {{ distribution = "uniform", low = 0.7, high = 1.6 }}
 "tail.segments.1.mass" = {{ distribution = "uniform", low = 0.3, high = 1.2 }}
-"trajectory.segments.0.beta.1" = {{ distribution = "uniform", low = -8.0, high = 8.0 }}
-"trajectory.segments.1.beta.1" = {{ distribution = "uniform", low = -8.0, high = 8.0 }}
 "trajectory.durations" = {{ distribution = "uniform", low = 0.5, high = 3.0 }}
+{bend}
 [derived]
 "tail.segments.1.length" = "0.5 - tail.segments.0.length"
 "trajectory.samples" = "{samples}"
+{bend_derived}
 """
+
+#: The paper's range: each segment bends by at most pi/2 (modes S1, M1..M4), one angle per segment.
+PAPER_BEND = (
+    'theta0 = { distribution = "uniform", low = -1.5707963267948966, high = 1.5707963267948966 }\n'
+    'theta1 = { distribution = "uniform", low = -1.5707963267948966, high = 1.5707963267948966 }',
+    '"trajectory.segments.0.beta.1" = "theta0 / tail.segments.0.length"\n'
+    '"trajectory.segments.1.beta.1" = "theta1 / tail.segments.1.length"',
+)
+#: Strong bends: |beta| up to 8 1/m (up to 2.8 rad per segment: more quadrature pieces).
+STRONG_BEND = (
+    '"trajectory.segments.0.beta.1" = { distribution = "uniform", low = -8.0, high = 8.0 }\n'
+    '"trajectory.segments.1.beta.1" = { distribution = "uniform", low = -8.0, high = 8.0 }',
+    "",
+)
+BEND = PAPER_BEND
 
 
 def design_of(size: int, samples: int = 501):
-    text = SWEEP.format(base=(ROOT / "examples" / "m4.toml").as_posix(), size=size, samples=samples)
+    bend, bend_derived = BEND
+    text = SWEEP.format(base=(ROOT / "examples" / "m4.toml").as_posix(), size=size, samples=samples,
+                        bend=bend, bend_derived=bend_derived)
     return generate_design(parse_sweep(tomllib.loads(text)))
 
 
@@ -76,17 +93,22 @@ def main() -> None:
     parser.add_argument("--cases", type=int, default=10_000)
     parser.add_argument("--quick", action="store_true", help="smaller sizes, skip the full serial run")
     parser.add_argument("--no-dask", action="store_true")
+    parser.add_argument("--strong", action="store_true", help="bends up to 8 1/m instead of pi/2 per segment")
     args = parser.parse_args()
+    global BEND
+    BEND = STRONG_BEND if args.strong else PAPER_BEND
+    print(f"design: {'strong bends, |beta| <= 8 1/m' if args.strong else 'paper range, |beta L_i| <= pi/2'}")
     n = args.cases
     workers = default_workers()
     print(f"machine: {os.cpu_count()} cores, {workers} usable; load average {os.getloadavg()[0]:.2f}")
 
-    # engine alone, one representative case
+    # engine alone, 50 representative cases, in this process
     d1 = design_of(50)
-    case = parse_case(d1.table(0))
-    case_metrics(case)
-    per = min(timed(case_metrics, case)[0] for _ in range(20))
-    print(f"one case (501 samples, all metrics): {per * 1e3:.2f} ms  -> {1 / per:.0f} cases/s per core")
+    cases = [parse_case(d1.table(i)) for i in range(50)]
+    case_metrics(cases[0])
+    per = timed(lambda: [case_metrics(c) for c in cases])[0] / 50
+    print(f"case_metrics alone (501 samples, all metrics): {per * 1e3:.2f} ms/case "
+          f"-> {1 / per:.0f} cases/s per core")
 
     t_gen, design = timed(design_of, n)
     t_val, _ = timed(validate_design, design)

@@ -156,6 +156,30 @@ def test_derived_parameters_keep_constraints():
         assert c.trajectory.waypoints[1, 1, 0] == pytest.approx(np.pi / (2 * c.tail.segments[1].length))
 
 
+def test_auxiliary_variables():
+    d = generate_design(sweep_of("""
+[parameters]
+total = [0.4, 0.6]
+split = {start = 0.25, stop = 0.75, step = 0.25}
+[derived]
+"tail.segments.0.length" = "total * split"
+"tail.segments.1.length" = "total - tail.segments.0.length"
+mass_per_length = "(tail.segments.0.mass + tail.segments.1.mass) / total"
+"""))
+    assert d.dims == ("total", "split") and d.shape == (2, 3)
+    c = parse_case(d.table(5))  # total 0.6, split 0.75
+    assert c.tail.segments[0].length == pytest.approx(0.45) and c.tail.length == pytest.approx(0.6)
+    assert "total" not in d.table(5) and "mass_per_length" not in d.table(5)
+    assert d.values[5, d.names.index("mass_per_length")] == pytest.approx(2.25 / 0.6)
+    for bad, message in (
+        ("pi = [1.0]", "'pi' is a constant or function"),
+        ("tail = [1.0]", "names a table of the case"),
+        ("__p0 = [1.0]", "auxiliary variable needs a name"),
+    ):
+        with pytest.raises(SweepError, match=message):
+            sweep_of("[parameters]\n" + bad)
+
+
 def test_derived_from_base_values_and_integer_keys():
     d = generate_design(sweep_of("""
 [parameters]

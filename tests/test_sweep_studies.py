@@ -63,15 +63,18 @@ def test_bending_magnitude_study(tmp_path):
     # Fig. 9: theta = beta L = pi/6 .. pi. A uniform arc bent to theta has its centroid at
     # z = L (1 - cos theta) / theta^2, so m_y,grv = -M g L (1 - cos theta) / theta^2 there and the
     # range is 100 (1 - 2 (1 - cos theta) / theta^2) % of the straight value.
+    # theta is an auxiliary variable (no case key): both segments of the Table 1 tail get beta = theta / L
     sweep = parse_sweep(tomllib.loads(f"""
 base = "{(SWEEPS.parent / 'm4.toml').as_posix()}"
 [parameters]
-"trajectory.segments.0.beta.1" = {{start = {np.pi / 6 / L!r}, stop = {np.pi / L!r}, num = 6}}
+theta = {{start = {np.pi / 6!r}, stop = {np.pi!r}, num = 6}}
 [derived]
+"trajectory.segments.0.beta.1" = "theta / (tail.segments.0.length + tail.segments.1.length)"
 "trajectory.segments.1.beta.1" = "trajectory.segments.0.beta.1"
 """))
     ds = run(sweep, tmp_path)
-    theta = ds["trajectory.segments.0.beta.1"].values * L
+    theta = ds["theta"].values
+    np.testing.assert_allclose(ds["trajectory.segments.0.beta.1"] * L, theta, rtol=1e-14)
     np.testing.assert_allclose(theta, np.arange(1, 7) * np.pi / 6, rtol=1e-14)
     np.testing.assert_allclose(ds["my_grv_max"], -M * G * L * (1 - np.cos(theta)) / theta**2, rtol=1e-12)
     np.testing.assert_allclose(ds["my_grv_range_pct"], 100 * (1 - 2 * (1 - np.cos(theta)) / theta**2), rtol=1e-11)

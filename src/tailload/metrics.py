@@ -14,12 +14,12 @@ samples (``scipy.integrate.simpson``); the samples need not be uniform.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import simpson
 
-from tailload.case import Case
 from tailload.kinematics import compute_kinematics
 from tailload.loading import QuadratureOptions, internal_loading
 
@@ -33,6 +33,9 @@ __all__ = [
     "metric_attributes",
     "RANGE_PCT_ZERO",
 ]
+
+if TYPE_CHECKING:
+    from tailload.case import Case
 
 Array = NDArray[np.float64]
 

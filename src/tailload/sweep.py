@@ -48,6 +48,7 @@ __all__ = [
     "apply_values",
     "evaluate_expression",
     "parameter_unit",
+    "is_auxiliary",
     "DESIGN_METHODS",
     "DISTRIBUTIONS",
 ]
@@ -360,7 +361,7 @@ def parse_sweep(
         raise SweepError("parameters: a sweep needs at least one parameter")
     parameters = []
     for path, spec in specs:
-        _resolve(base, path, f"parameters.{path}")
+        _check_target(base, path, f"parameters.{path}")
         parameters.append(_parse_values(path, spec, method))
 
     derived_raw = raw.get("derived", {})
@@ -370,7 +371,7 @@ def parse_sweep(
     for path, expr in _flatten_specs(derived_raw, "", leaf=lambda v: not isinstance(v, dict)):
         if not isinstance(expr, str):
             raise SweepError(f"derived.{path}: must be an expression in a string, got {expr!r}")
-        _resolve(base, path, f"derived.{path}")
+        _check_target(base, path, f"derived.{path}")
         if path in {p.path for p in parameters}:
             raise SweepError(f"derived.{path}: is also a swept parameter; give it in one place only")
         derived.append(Derived(path=path, expression=expr))
@@ -455,6 +456,24 @@ def _flatten_specs(
         else:
             out.extend(_flatten_specs(value, path, leaf))
     return out
+
+
+def is_auxiliary(path: str) -> bool:
+    """A name without dots (``theta``, ``split``) is an auxiliary variable, not a case key."""
+    return "." not in path
+
+
+def _check_target(base: Mapping[str, Any], path: str, where: str) -> None:
+    """A parameter is a case path holding numbers, or an auxiliary variable name."""
+    if is_auxiliary(path):
+        if not re.fullmatch(r"[A-Za-z_]\w*", path) or path.startswith("__"):
+            raise SweepError(f"{where}: an auxiliary variable needs a name like theta or split_1")
+        if path in base:
+            raise SweepError(f"{where}: names a table of the case; give a path such as {path}.segments.0.length")
+        if path in _CONSTANTS or path in _FUNCTIONS:
+            raise SweepError(f"{where}: '{path}' is a constant or function of expressions; choose another name")
+        return
+    _resolve(base, path, where)
 
 
 def _resolve(table: Mapping[str, Any], path: str, where: str) -> tuple[list[str | int], Any]:
@@ -661,10 +680,9 @@ def _compile(expression: str, where: str) -> tuple[ast.Expression, dict[str, str
         if isinstance(node, ast.Name) and not (
             node.id in names or node.id in _CONSTANTS or node.id in _FUNCTIONS
         ):
-            raise SweepError(
-                f"{where}: references unknown parameter '{node.id}' "
-                f"(use a path such as tail.segments.0.length, or pi, e)"
-            )
+            if node.id.startswith("__"):
+                raise SweepError(f"{where}: references unknown parameter '{node.id}'")
+            names[node.id] = node.id  # an auxiliary variable
     return tree, names
 
 
@@ -701,7 +719,7 @@ def evaluate_expression(expression: str, variables: Mapping[str, Any], *, where:
         if isinstance(node, ast.Expression):
             return ev(node.body)
         if isinstance(node, ast.Constant):
-            return float(node.value)
+            return float(node.value)  # type: ignore[arg-type]  # numbers only (checked in _compile)
         if isinstance(node, ast.Name):
             if node.id in names:
                 return variables[names[node.id]]
@@ -741,6 +759,10 @@ def _order_derived(derived: Sequence[Derived], swept: Sequence[str], base: Mappi
         for ref in refs:
             if ref in swept or ref in by_path:
                 continue
+            if is_auxiliary(ref):
+                raise SweepError(
+                    f"{where}: references unknown parameter '{ref}' (not swept, derived or in the base case)"
+                )
             try:
                 _, value = _resolve(base, ref, where)
             except SweepError:
@@ -870,7 +892,8 @@ def apply_values(base: Mapping[str, Any], paths: Sequence[str], values: Sequence
     base : mapping
         A case table.
     paths : sequence of str
-        Parameter paths, applied in order (a later path overrides an earlier one).
+        Parameter paths, applied in order (a later path overrides an earlier one);
+        auxiliary variables (names without dots) are skipped.
     values : sequence of float
         One value per path. A path naming an array sets every element; a value at
         an integer key (``trajectory.samples``) must be integral.
@@ -882,6 +905,8 @@ def apply_values(base: Mapping[str, Any], paths: Sequence[str], values: Sequence
     """
     table = _copy(base)
     for path, value in zip(paths, values):
+        if is_auxiliary(path):
+            continue
         keys, old = _resolve(table, path, f"parameters.{path}")
         node: Any = table
         for k in keys[:-1]:
@@ -917,6 +942,8 @@ def validate_design(design: Design, *, progress: Callable[[int], None] | None = 
 
 def parameter_unit(path: str) -> tuple[str, str]:
     """``(units, long_name)`` of a parameter path, from its last named key."""
+    if is_auxiliary(path):
+        return "1", f"auxiliary sweep variable {path} (not a case key; units as used)"
     keys = [k for k in path.split(".") if not k.isdigit()]
     last = keys[-1] if keys else path
     unit = _UNITS.get(last, "1")

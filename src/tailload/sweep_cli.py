@@ -116,13 +116,18 @@ def main(args: argparse.Namespace) -> int:
 
 
 class _progress_bar:
-    """A rich progress bar on stderr (rate and ETA); silent when stderr is not a terminal."""
+    """A rich progress bar on stderr: cases, rate and ETA; silent when stderr is not a terminal.
+
+    The rate is the cases computed in this run over the time since it started (cases
+    resumed from disk do not count), so it is steady even when chunks finish in bursts.
+    """
 
     def __init__(self, total: int) -> None:
         self.total = total
         self.progress: Any = None
         self.task: Any = None
-        self.first = True
+        self.first_done: int | None = None
+        self.start = time.perf_counter()
 
     def __enter__(self) -> Any:
         from rich.console import Console
@@ -130,40 +135,40 @@ class _progress_bar:
             BarColumn,
             MofNCompleteColumn,
             Progress,
-            ProgressColumn,
             TextColumn,
             TimeElapsedColumn,
-            TimeRemainingColumn,
         )
-        from rich.text import Text
-
-        class RateColumn(ProgressColumn):
-            def render(self, task: Any) -> Text:
-                speed = task.finished_speed or task.speed
-                return Text("-- cases/s" if speed is None else f"{speed:.1f} cases/s")
 
         console = Console(stderr=True)
         self.progress = Progress(
             TextColumn("sweep"),
             BarColumn(),
             MofNCompleteColumn(),
-            RateColumn(),
+            TextColumn("{task.fields[rate]}"),
             TimeElapsedColumn(),
-            TextColumn("ETA"),
-            TimeRemainingColumn(),
+            TextColumn("ETA {task.fields[eta]}"),
             console=console,
             disable=not console.is_terminal,
         )
         self.progress.__enter__()
-        self.task = self.progress.add_task("sweep", total=self.total)
+        self.task = self.progress.add_task("sweep", total=self.total, rate="-- cases/s", eta="--:--")
+        self.start = time.perf_counter()
         return self.update
 
     def update(self, done: int, total: int) -> None:
-        if self.first:  # cases resumed from disk do not count toward the rate
-            self.first = False
-            self.progress.reset(self.task, total=total, completed=done)
+        if self.first_done is None:
+            self.first_done = done
+            self.start = time.perf_counter()
+        elapsed = time.perf_counter() - self.start
+        computed = done - self.first_done
+        rate = computed / elapsed if computed and elapsed > 0 else None
+        if rate is None:
+            text, eta = "-- cases/s", "--:--"
         else:
-            self.progress.update(self.task, completed=done, total=total)
+            seconds = int(round((total - done) / rate))
+            text = f"{rate:.1f} cases/s"
+            eta = f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
+        self.progress.update(self.task, completed=done, total=total, rate=text, eta=eta)
 
     def __exit__(self, *exc: Any) -> None:
         self.progress.__exit__(*exc)

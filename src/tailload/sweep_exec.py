@@ -103,11 +103,17 @@ def run_chunk(task: ChunkTask) -> dict[str, Any]:
         ``series`` ``(n, n_t, 18)`` [N], [N m].
     """
     cpu0 = time.process_time()
-    rows, times, series = [], [], []
+    rows: list[Any] = []
+    times: list[Any] = []
+    series: list[Any] = []
     for i, row in enumerate(task.values):
         table = apply_values(task.base, task.names, row)
         table["name"] = f"design-{task.start + i}"
-        result = case_metrics(parse_case(table), series=task.series, options=task.options)
+        try:
+            result = case_metrics(parse_case(table), series=task.series, options=task.options)
+        except (ValueError, ArithmeticError) as exc:  # name the design that failed
+            pairs = ", ".join(f"{n}={v:.6g}" for n, v in zip(task.names, row))
+            raise SweepError(f"design {task.start + i} ({pairs}): {exc}") from exc
         rows.append(result.values)
         if task.series:
             times.append(result.time)
@@ -312,12 +318,9 @@ def _execute(
         for task in tasks:
             yield run_chunk(task)
         return
-    import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    # forkserver: fresh, single-threaded workers (no fork of a process running threads)
-    ctx = multiprocessing.get_context("forkserver")
-    pool = ProcessPoolExecutor(max_workers=min(workers, n_tasks), mp_context=ctx)
+    pool = ProcessPoolExecutor(max_workers=min(workers, n_tasks), mp_context=_mp_context())
     try:
         pending = set()
         queue = iter(tasks)
@@ -334,6 +337,20 @@ def _execute(
                 yield fut.result()
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _mp_context() -> Any:
+    """``fork`` when this process runs no other thread (fast, no re-import of ``__main__``);
+    otherwise ``forkserver`` (never fork a process with running threads, e.g. a progress bar),
+    which, like ``spawn``, imports the main script again: guard it with ``if __name__ == "__main__"``.
+    """
+    import multiprocessing
+    import threading
+
+    methods = multiprocessing.get_all_start_methods()
+    if "fork" in methods and threading.active_count() == 1:
+        return multiprocessing.get_context("fork")
+    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
 
 def _execute_dask(tasks: Iterator[ChunkTask], scheduler: Any) -> Iterator[dict[str, Any]]:
@@ -386,23 +403,24 @@ def _assemble(parts: Path, n: int, n_metrics: int, series: bool) -> tuple[Any, .
     import xarray as xr
 
     metrics = np.full((n, n_metrics), np.nan)
-    time = series_arr = None
+    times: Any = None
+    series_arr: Any = None
     covered = np.zeros(n, dtype=bool)
     for a, b, path in _existing_parts(parts):
         with xr.open_dataset(path, engine=netcdf_engine()) as part:
             metrics[a:b] = part["metrics"].values
             if series:
-                if time is None:
+                if times is None:
                     n_t = part.sizes["sample"]
-                    time = np.empty((n, n_t))
+                    times = np.empty((n, n_t))
                     series_arr = np.empty((n, n_t, len(SERIES)))
-                time[a:b] = part["time"].values
+                times[a:b] = part["time"].values
                 series_arr[a:b] = part["series"].values
         covered[a:b] = True
     if not covered.all():  # pragma: no cover - guarded by plan_chunks
         missing = int(np.flatnonzero(~covered)[0])
         raise RuntimeError(f"sweep: case {missing} has no result in {parts}")
-    return metrics, time, series_arr
+    return metrics, times, series_arr
 
 
 # -- the result dataset ---------------------------------------------------------------------

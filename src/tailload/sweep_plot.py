@@ -207,7 +207,8 @@ def main(args: argparse.Namespace) -> int:
     if args.pareto:
         for name in args.pareto:
             _check_var(ds, name, "--pareto", ("metric",))
-        fig = pareto_figure(ds, *args.pareto, color=args.metric)
+        metric_a, metric_b = args.pareto
+        fig = pareto_figure(ds, metric_a, metric_b, color=args.metric)
     else:
         if args.metric is None:
             raise ValueError("--metric: required (or give --pareto METRIC_A METRIC_B)")
