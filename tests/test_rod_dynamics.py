@@ -262,3 +262,24 @@ def test_simulate_command_csv_and_bad_input(tmp_path, capsys):
     assert main_cli(["simulate", str(case), "--out", str(bad), "--alpha", "0.3"]) == 2
     assert "alpha" in capsys.readouterr().err and not bad.exists()
     assert main_cli(["simulate", str(case), "--out", str(tmp_path / "x.txt")]) == 2
+
+
+def test_simulate_command_driven_by_an_actuation_csv(tmp_path, capsys):
+    # tailload actuation -> CSV -> tailload simulate --inputs: the same run as the
+    # built-in required actuation (interpolated from the case's samples instead).
+    import xarray as xr
+
+    from tailload.cli import main_cli
+
+    case = _short_case(tmp_path)
+    act = tmp_path / "act.csv"
+    assert main_cli(["actuation", str(case), "--out", str(act)]) == 0
+    a, b = tmp_path / "a.nc", tmp_path / "b.nc"
+    assert main_cli(["simulate", str(case), "--out", str(a)]) == 0
+    assert main_cli(["simulate", str(case), "--out", str(b), "--inputs", str(act)]) == 0
+    with xr.open_dataset(a) as da, xr.open_dataset(b) as db:
+        np.testing.assert_allclose(db["tip_position"], da["tip_position"], atol=2e-4)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,force_s1_rod0\n0,1\n1,2\n")
+    assert main_cli(["simulate", str(case), "--out", str(tmp_path / "c.nc"), "--inputs", str(bad)]) == 2
+    assert "missing columns" in capsys.readouterr().err

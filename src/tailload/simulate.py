@@ -42,6 +42,7 @@ __all__ = [
     "closed_loop_dataset",
     "plot_closed_loop",
     "paper_actuated_case",
+    "read_inputs",
     "COMMAND",
     "HELP",
 ]
@@ -112,6 +113,7 @@ def close_loop(
     actuated: ActuatedCase,
     *,
     settings: SimulationSettings | None = None,
+    inputs: tuple[Array, Array] | None = None,
     progress: Any = None,
 ) -> ClosedLoop:
     """Drive the forward model with the required actuation of the prescribed motion.
@@ -122,6 +124,10 @@ def close_loop(
         Tail, prescribed trajectory, material, actuation, servo.
     settings : SimulationSettings, optional
         Nodes, time step, alpha, control; default ``actuated.simulation``.
+    inputs : (ndarray, ndarray), optional
+        Times ``(n,)`` [s] and actuator displacements [m] (position control) or
+        forces [N] (force control) ``(n, n_a)`` to drive the model with instead of
+        the required actuation (linear in between, held after the last time).
     progress : callable, optional
         ``progress(step, steps)`` during the simulation.
 
@@ -146,10 +152,16 @@ def close_loop(
     rod = RodModel(
         tail=tail, material=actuated.material, actuation=actuated.actuation, nodes=settings.nodes
     )
-    table = req.displacement if settings.control == "position" else req.force
+    t_in, table = (t, req.displacement if settings.control == "position" else req.force)
+    if inputs is not None:
+        t_in, table = np.asarray(inputs[0], dtype=float), np.asarray(inputs[1], dtype=float)
+        if table.shape != (t_in.size, rod.n_actuators):
+            raise ValueError(
+                f"inputs: need values of shape ({t_in.size}, {rod.n_actuators}), got {table.shape}"
+            )
 
-    def inputs(tt: float) -> Array:
-        return np.array([np.interp(tt, t, table[:, k]) for k in range(table.shape[1])])
+    def drive(tt: float) -> Array:
+        return np.array([np.interp(tt, t_in, table[:, k]) for k in range(table.shape[1])])
 
     position = settings.control == "position"
     forward = rod.simulate(
@@ -157,8 +169,8 @@ def close_loop(
         time_step=settings.time_step,
         alpha=settings.alpha,
         progress=progress,
-        displacements=inputs if position else None,
-        forces=None if position else inputs,
+        displacements=drive if position else None,
+        forces=None if position else drive,
     )
     n = forward.time.size
     base = base_loading(tail, traj, forward.time)
@@ -391,6 +403,46 @@ def paper_actuated_case(
     )
 
 
+def read_inputs(path: str | Path, names: tuple[str, ...], control: str) -> tuple[Array, Array]:
+    """Actuator inputs from a CSV with a header: ``t`` and, per actuator ``name``,
+    ``displacement_<name>`` [m] (position control) or ``force_<name>`` [N] (force
+    control); the CSV of ``tailload actuation`` qualifies.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        Times ``(n,)`` [s], strictly increasing, and values ``(n, n_a)``.
+    """
+    p = Path(path)
+    try:
+        with p.open() as fh:
+            header = fh.readline().strip().split(",")
+        data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
+    except FileNotFoundError:
+        raise ValueError(f"--inputs: {p}: file not found") from None
+    except ValueError as exc:
+        raise ValueError(f"--inputs: {p}: not a numeric CSV ({exc})") from None
+    prefix = "displacement_" if control == "position" else "force_"
+    wanted = ["t"] + [prefix + name for name in names]
+    missing = [c for c in wanted if c not in header]
+    if missing:
+        raise ValueError(f"--inputs: {p.name}: missing columns {', '.join(missing)} ({control} control)")
+    if data.shape[1] != len(header):
+        raise ValueError(f"--inputs: {p.name}: rows must have {len(header)} values")
+    cols = [header.index(c) for c in wanted]
+    table = data[:, cols]
+    if not np.all(np.isfinite(table)):
+        raise ValueError(f"--inputs: {p.name}: values must be finite")
+    t = table[:, 0]
+    if t.size < 2 or np.any(np.diff(t) <= 0):
+        raise ValueError(f"--inputs: {p.name}: t must be strictly increasing (>= 2 rows)")
+    if control == "force" and np.any(table[:, 1:] < 0):
+        cables = [i for i, name in enumerate(names) if "cable" in name]
+        if np.any(table[:, 1:][:, cables] < 0):
+            raise ValueError(f"--inputs: {p.name}: cables cannot push (force >= 0)")
+    return t, table[:, 1:]
+
+
 # -- command line ------------------------------------------------------------------------
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``tailload simulate``."""
@@ -403,6 +455,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-step", type=float, help="override [simulation].time_step [s]")
     parser.add_argument("--alpha", type=float, help="override [simulation].alpha")
     parser.add_argument("--figure", type=Path, help="also save the comparison figure (e.g. .png)")
+    parser.add_argument(
+        "--inputs",
+        type=Path,
+        help="drive with this CSV (t, displacement_<actuator> or force_<actuator> columns, "
+        "e.g. an edited output of tailload actuation) instead of the required actuation",
+    )
 
 
 #: CSV columns of ``tailload simulate --out X.csv``.
@@ -439,8 +497,14 @@ def main(args: argparse.Namespace) -> int:
         raise ValueError(f"--{str(exc).replace('_', '-')}") from None
     actuated = replace(actuated, simulation=settings)
     steps = int(round(actuated.case.trajectory.duration / settings.time_step))
+    inputs = None
+    if args.inputs is not None:
+        from tailload.actuation import actuators
+
+        names = actuators(actuated.case.tail, actuated.actuation).names
+        inputs = read_inputs(args.inputs, names, settings.control)
     with _progress(steps, actuated.case.name) as progress:
-        result = close_loop(actuated, progress=progress)
+        result = close_loop(actuated, inputs=inputs, progress=progress)
     if suffix == ".nc":
         ds = closed_loop_dataset(result)
         with atomic_path(args.out) as tmp:
