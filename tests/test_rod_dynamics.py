@@ -216,11 +216,13 @@ def test_required_actuation_of_m1_reproduces_the_prescribed_motion_and_loading(c
 
 
 def test_closed_loop_figure(closed_m1, tmp_path):
-    from tailload.simulate import plot_closed_loop
+    from tailload.simulate import paper_closed_loop_figure, plot_closed_loop
 
     fig = plot_closed_loop(closed_m1, tmp_path / "m1.png")
     assert (tmp_path / "m1.png").stat().st_size > 10_000
     assert len(fig.axes) == 4
+    summary = paper_closed_loop_figure(tmp_path / "m4.png", mode="M4", span=1.0)
+    assert (tmp_path / "m4.png").exists() and summary["tip_max"] < 0.03
 
 
 def _short_case(tmp_path, **simulation):

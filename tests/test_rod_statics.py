@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tailload import (
     FunctionTrajectory,
@@ -188,3 +190,24 @@ def test_constitutive_law_holds_at_every_section(shear_modulus, coupling):
         rot = st.rotation[j]
         np.testing.assert_allclose(rot.T @ st.internal_force[j], kse * (v - [0, 0, 1]) + t.sum(0), atol=1e-7)
         np.testing.assert_allclose(rot.T @ st.internal_moment[j], kbt * u + np.cross(r, t).sum(0), atol=1e-9)
+
+
+@given(
+    tensions=st.lists(st.floats(0.0, 600.0), min_size=6, max_size=6),
+    mass_split=st.floats(0.3, 0.7),
+)
+@settings(max_examples=15, deadline=None)
+def test_any_static_equilibrium_loads_the_robot_with_the_weight_only(tensions, mass_split):
+    # Property: actuators are internal, so whatever they pull, the static base force is
+    # the weight (-M g x) and the base moment the weight's moment about the base,
+    # -sum p x m g x, over the forward shape (trapezoid masses: O(h^2)).
+    mat = Material(core_radius=0.002, **STEEL)
+    tail = Tail(
+        segments=(Segment(length=0.25, mass=2.25 * mass_split), Segment(length=0.25, mass=2.25 * (1 - mass_split))),
+    )
+    rod = RodModel(tail=tail, material=mat, actuation=Actuation.paper(), nodes=81)
+    state = rod.statics(forces=tensions).state
+    np.testing.assert_allclose(state.base_force, [-2.25 * 9.81, 0.0, 0.0], atol=1e-8)
+    lumped = rod._grid["mass_node_total"]
+    moment = -np.cross(state.position, np.array([9.81, 0.0, 0.0])).T @ lumped
+    np.testing.assert_allclose(state.base_moment, moment, atol=2e-3 * 5.52)

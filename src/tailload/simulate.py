@@ -42,6 +42,7 @@ __all__ = [
     "closed_loop_dataset",
     "plot_closed_loop",
     "paper_actuated_case",
+    "paper_closed_loop_figure",
     "read_inputs",
     "COMMAND",
     "HELP",
@@ -441,6 +442,28 @@ def read_inputs(path: str | Path, names: tuple[str, ...], control: str) -> tuple
         if np.any(table[:, 1:][:, cables] < 0):
             raise ValueError(f"--inputs: {p.name}: cables cannot push (force >= 0)")
     return t, table[:, 1:]
+
+
+def paper_closed_loop_figure(
+    path: str | Path, *, mode: str = "M1", control: str = "position", span: float = 2.5
+) -> dict[str, float]:
+    """The reproduction report's figure: a paper mode's required actuation fed forward.
+
+    Builds :func:`paper_actuated_case` (``mode`` of Table 2, ``span`` seconds out and
+    back), runs :func:`close_loop` with ``control`` and saves :func:`plot_closed_loop`
+    to ``path``. Returns :meth:`ClosedLoop.summary` (tip [m], force [N], moment [N m]
+    differences) plus ``wall`` [s]. About 1.5 s for M1.
+    """
+    import time
+
+    start = time.perf_counter()
+    actuated = paper_actuated_case(mode, span=span, settings=SimulationSettings(control=control))
+    result = close_loop(actuated)
+    fig = plot_closed_loop(result, path)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return {**result.summary(), "wall": time.perf_counter() - start}
 
 
 # -- command line ------------------------------------------------------------------------
