@@ -46,7 +46,9 @@ def run(mode: str, **settings: object) -> dict[str, float]:
 
 
 def table(rows: list[tuple[str, dict[str, float]]]) -> None:
-    print("| case | wall [s] | real-time factor | shots/step | us/shot | tip RMS [mm] | m RMS [N m] |")
+    print(
+        "| case | wall [s] | real-time factor | shots/step | us/shot | tip RMS [mm] | m RMS [N m] |"
+    )
     print("|---|---|---|---|---|---|---|")
     for name, r in rows:
         print(
@@ -72,7 +74,9 @@ def pure_python_shot_time() -> float:
         "print((time.perf_counter() - t0) / 20)\n"
     )
     env = dict(os.environ, TAILLOAD_NO_NUMBA="1")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
+    )
     return float(out.stdout.strip())
 
 
@@ -100,8 +104,10 @@ def main() -> None:
     table(rows)
 
     shot = pure_python_shot_time()
-    print(f"\npure Python (TAILLOAD_NO_NUMBA=1): {1e3 * shot:.1f} ms per shot "
-          f"(vs {rows[0][1]['us_per_call']:.0f} us compiled)")
+    print(
+        f"\npure Python (TAILLOAD_NO_NUMBA=1): {1e3 * shot:.1f} ms per shot "
+        f"(vs {rows[0][1]['us_per_call']:.0f} us compiled)"
+    )
 
     if args.profile:
         prof = cProfile.Profile()

@@ -88,15 +88,39 @@ def _raw():
     ("edit", "match"),
     [
         (lambda r: r["material"].update(stiffness=1.0), r"material\.stiffness: unknown key"),
-        (lambda r: r["material"].update(youngs_modulus="steel"), r"material\.youngs_modulus: must be a number"),
-        (lambda r: r["material"].update(youngs_modulus=math.nan), r"material\.youngs_modulus: must be finite"),
-        (lambda r: r["material"].pop("core_radius"), r"material\.core_radius: required key is missing"),
+        (
+            lambda r: r["material"].update(youngs_modulus="steel"),
+            r"material\.youngs_modulus: must be a number",
+        ),
+        (
+            lambda r: r["material"].update(youngs_modulus=math.nan),
+            r"material\.youngs_modulus: must be finite",
+        ),
+        (
+            lambda r: r["material"].pop("core_radius"),
+            r"material\.core_radius: required key is missing",
+        ),
         (lambda r: r.pop("material"), r"material: required table is missing"),
-        (lambda r: r["actuation"]["segments"][1].update(type="chain"), r"actuation\.segments\[1\]\.type"),
-        (lambda r: r["actuation"]["segments"][0].update(count=2), r"actuation\.segments\[0\]\.count: must be >= 3"),
-        (lambda r: r["actuation"]["segments"][0].update(count=3.5), r"actuation\.segments\[0\]\.count: must be an integer"),
-        (lambda r: r["actuation"]["segments"][0].update(radius=0.001), r"actuation\.segments\[0\]\.radius: must exceed"),
-        (lambda r: r["actuation"]["segments"].pop(), r"actuation\.segments: need one per tail segment"),
+        (
+            lambda r: r["actuation"]["segments"][1].update(type="chain"),
+            r"actuation\.segments\[1\]\.type",
+        ),
+        (
+            lambda r: r["actuation"]["segments"][0].update(count=2),
+            r"actuation\.segments\[0\]\.count: must be >= 3",
+        ),
+        (
+            lambda r: r["actuation"]["segments"][0].update(count=3.5),
+            r"actuation\.segments\[0\]\.count: must be an integer",
+        ),
+        (
+            lambda r: r["actuation"]["segments"][0].update(radius=0.001),
+            r"actuation\.segments\[0\]\.radius: must exceed",
+        ),
+        (
+            lambda r: r["actuation"]["segments"].pop(),
+            r"actuation\.segments: need one per tail segment",
+        ),
         (lambda r: r["servo"].update(max_torque=-1.0), r"servo\.max_torque: must be > 0"),
         (lambda r: r["servo"].update(gear=2), r"servo\.gear: unknown key"),
         (lambda r: r["simulation"].update(alpha=0.5), r"simulation\.alpha"),
@@ -139,7 +163,11 @@ def test_forces_solve_the_bounded_least_squares_problem():
     case = ac.case
     t = np.array([0.7, 2.5, 3.9])
     res = required_actuation(
-        case.tail, case.trajectory, t, material=ac.material, actuation=ac.actuation,
+        case.tail,
+        case.trajectory,
+        t,
+        material=ac.material,
+        actuation=ac.actuation,
         points_per_segment=8,
     )
     assert np.all(res.force[:, res.actuators.cable] >= 0.0)
@@ -157,7 +185,9 @@ def test_forces_solve_the_bounded_least_squares_problem():
     tau_d = ac.material.damping
     bend = st.curvature + tau_d * st.rate  # K u + B u_t with B = tau_d K
     core = np.stack([-bend[:, seg, 1], bend[:, seg, 0]], axis=-1) * ei
-    a = (moment_matrix(res.actuators, s) * np.sqrt(w)[:, None, None]).reshape(-1, res.actuators.count)
+    a = (moment_matrix(res.actuators, s) * np.sqrt(w)[:, None, None]).reshape(
+        -1, res.actuators.count
+    )
     lo = np.where(res.actuators.cable, 0.0, -np.inf)
     for i in range(t.size):
         b = ((mb[i, :, :2] - core[i]) * np.sqrt(w)[:, None]).ravel()

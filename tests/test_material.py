@@ -16,7 +16,9 @@ def test_section_stiffnesses_of_a_solid_circle():
     g = e / (2 * (1 + nu))
     area, inertia = math.pi * r**2, math.pi * r**4 / 4
     assert mat.shear == pytest.approx(g, rel=1e-15)
-    np.testing.assert_allclose(mat.stiffness_shear_extension(), [g * area, g * area, e * area], rtol=1e-15)
+    np.testing.assert_allclose(
+        mat.stiffness_shear_extension(), [g * area, g * area, e * area], rtol=1e-15
+    )
     np.testing.assert_allclose(
         mat.stiffness_bending_torsion(), [e * inertia, e * inertia, g * 2 * inertia], rtol=1e-15
     )
@@ -32,8 +34,12 @@ def test_shear_modulus_given_directly_and_default_poisson():
 
 def test_damping_is_stiffness_proportional():
     mat = Material(youngs_modulus=200e9, core_radius=0.002, damping=0.01)
-    np.testing.assert_allclose(mat.damping_bending_torsion(), 0.01 * mat.stiffness_bending_torsion())
-    np.testing.assert_allclose(mat.damping_shear_extension(), 0.01 * mat.stiffness_shear_extension())
+    np.testing.assert_allclose(
+        mat.damping_bending_torsion(), 0.01 * mat.stiffness_bending_torsion()
+    )
+    np.testing.assert_allclose(
+        mat.damping_shear_extension(), 0.01 * mat.stiffness_shear_extension()
+    )
 
 
 @pytest.mark.parametrize(
@@ -44,7 +50,12 @@ def test_damping_is_stiffness_proportional():
         ({"youngs_modulus": 1e9, "core_radius": 0.002, "damping": -1.0}, "damping: must be >= 0"),
         ({"youngs_modulus": 1e9, "core_radius": 0.002, "poisson_ratio": 0.6}, "poisson_ratio"),
         (
-            {"youngs_modulus": 1e9, "core_radius": 0.002, "poisson_ratio": 0.3, "shear_modulus": 1e9},
+            {
+                "youngs_modulus": 1e9,
+                "core_radius": 0.002,
+                "poisson_ratio": 0.3,
+                "shear_modulus": 1e9,
+            },
             "not both",
         ),
         ({"youngs_modulus": float("nan"), "core_radius": 0.002}, "youngs_modulus"),

@@ -43,8 +43,15 @@ def run_pyelastica(n_elements, dt=2e-6, every=100):
     sim = Sim()
     density = MASS / (math.pi * RADIUS**2 * LENGTH)
     rod = ea.CosseratRod.straight_rod(
-        n_elements, np.zeros(3), np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]),
-        LENGTH, RADIUS, density, youngs_modulus=YOUNG, shear_modulus=MAT.shear,
+        n_elements,
+        np.zeros(3),
+        np.array([0.0, 0.0, 1.0]),
+        np.array([1.0, 0.0, 0.0]),
+        LENGTH,
+        RADIUS,
+        density,
+        youngs_modulus=YOUNG,
+        shear_modulus=MAT.shear,
     )
     sim.append(rod)
     sim.constrain(rod).using(
@@ -104,7 +111,9 @@ def runs():
     start = time.perf_counter()
     sol = ours.simulate(duration=DURATION, time_step=0.002, alpha=-0.3, initial=initial)
     wall = time.perf_counter() - start
-    print(f"\nrun times for {DURATION} s: tailload {wall:.2f} s, PyElastica(50) {pe50['wall']:.2f} s")
+    print(
+        f"\nrun times for {DURATION} s: tailload {wall:.2f} s, PyElastica(50) {pe50['wall']:.2f} s"
+    )
     return pe50, pe25, sol
 
 

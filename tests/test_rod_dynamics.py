@@ -146,9 +146,7 @@ def test_base_moment_is_the_angular_momentum_rate_plus_the_weight_moment(two_seg
     spin = np.einsum("teij,tej->tei", r_e, sol.point_angular_velocity * g["rho_j"][None])
     h_mom = np.einsum("e,tec->tc", np.ones_like(wq), lin) + np.einsum("e,tec->tc", wq, spin)
     h_mom += np.einsum("j,tjc->tc", g["mass_n"], np.cross(sol.position, sol.velocity))
-    h_mom += np.einsum(
-        "tjab,tjb->ta", sol.rotation, sol.angular_velocity * g["inertia_n"][None]
-    )
+    h_mom += np.einsum("tjab,tjb->ta", sol.rotation, sol.angular_velocity * g["inertia_n"][None])
     gx = np.array([rod.tail.gravity, 0.0, 0.0])
     weight_moment = np.einsum("j,tjc->tc", g["mass_node_total"], np.cross(sol.position, gx))
     dt = sol.time[1] - sol.time[0]
@@ -177,7 +175,9 @@ def test_position_control_follows_the_force_controlled_motion(two_segment_motion
 
 def test_inputs_are_validated():
     mat = Material(core_radius=0.0025, **STEEL)
-    rod = RodModel(tail=Tail.uniform(length=0.5, mass=2.25), material=mat, actuation=ONE_CABLE, nodes=11)
+    rod = RodModel(
+        tail=Tail.uniform(length=0.5, mass=2.25), material=mat, actuation=ONE_CABLE, nodes=11
+    )
     with pytest.raises(ValueError, match="cables cannot push"):
         rod.statics(forces=[-1.0, 0.0, 0.0])
     with pytest.raises(ValueError, match="forces: need shape"):
@@ -283,5 +283,8 @@ def test_simulate_command_driven_by_an_actuation_csv(tmp_path, capsys):
         np.testing.assert_allclose(db["tip_position"], da["tip_position"], atol=2e-4)
     bad = tmp_path / "bad.csv"
     bad.write_text("t,force_s1_rod0\n0,1\n1,2\n")
-    assert main_cli(["simulate", str(case), "--out", str(tmp_path / "c.nc"), "--inputs", str(bad)]) == 2
+    assert (
+        main_cli(["simulate", str(case), "--out", str(tmp_path / "c.nc"), "--inputs", str(bad)])
+        == 2
+    )
     assert "missing columns" in capsys.readouterr().err

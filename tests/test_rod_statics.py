@@ -55,7 +55,10 @@ def test_cantilever_tip_sag_matches_euler_bernoulli():
 def test_space_discretisation_is_second_order():
     tail = Tail.uniform(length=0.5, mass=2.25)
     mat = Material(core_radius=0.0025, **STEEL)  # a large sag (11 % of L): nonlinear
-    tips = [RodModel(tail=tail, material=mat, nodes=n).statics().state.position[-1] for n in (11, 21, 41, 81)]
+    tips = [
+        RodModel(tail=tail, material=mat, nodes=n).statics().state.position[-1]
+        for n in (11, 21, 41, 81)
+    ]
     err = [np.linalg.norm(t - tips[-1]) for t in tips[:-1]]
     order = np.log2(err[0] / err[1]), np.log2(err[1] / err[2])
     assert min(order) > 1.8
@@ -123,7 +126,9 @@ def test_required_actuation_of_a_static_pose_reproduces_it():
     np.testing.assert_allclose(st.position, kin.position[0], atol=8e-4)
     # by displacements (position control): the same pose and the same forces
     st2 = rod.statics(displacements=req.displacement[0]).state
-    np.testing.assert_allclose(st2.actuator_force, req.force[0], atol=1e-6 * np.abs(req.force).max())
+    np.testing.assert_allclose(
+        st2.actuator_force, req.force[0], atol=1e-6 * np.abs(req.force).max()
+    )
     np.testing.assert_allclose(st2.position, st.position, atol=1e-10)
 
 
@@ -188,8 +193,12 @@ def test_constitutive_law_holds_at_every_section(shear_modulus, coupling):
         q = v + np.cross(u, r)
         t = q / np.linalg.norm(q, axis=1)[:, None] * tau[:, None]
         rot = st.rotation[j]
-        np.testing.assert_allclose(rot.T @ st.internal_force[j], kse * (v - [0, 0, 1]) + t.sum(0), atol=1e-7)
-        np.testing.assert_allclose(rot.T @ st.internal_moment[j], kbt * u + np.cross(r, t).sum(0), atol=1e-9)
+        np.testing.assert_allclose(
+            rot.T @ st.internal_force[j], kse * (v - [0, 0, 1]) + t.sum(0), atol=1e-7
+        )
+        np.testing.assert_allclose(
+            rot.T @ st.internal_moment[j], kbt * u + np.cross(r, t).sum(0), atol=1e-9
+        )
 
 
 @given(
@@ -203,7 +212,10 @@ def test_any_static_equilibrium_loads_the_robot_with_the_weight_only(tensions, m
     # -sum p x m g x, over the forward shape (trapezoid masses: O(h^2)).
     mat = Material(core_radius=0.002, **STEEL)
     tail = Tail(
-        segments=(Segment(length=0.25, mass=2.25 * mass_split), Segment(length=0.25, mass=2.25 * (1 - mass_split))),
+        segments=(
+            Segment(length=0.25, mass=2.25 * mass_split),
+            Segment(length=0.25, mass=2.25 * (1 - mass_split)),
+        ),
     )
     rod = RodModel(tail=tail, material=mat, actuation=Actuation.paper(), nodes=81)
     state = rod.statics(forces=tensions).state

@@ -196,7 +196,9 @@ def _build(key: str, factory: Any, **kwargs: Any) -> Any:
 # -- the tables ----------------------------------------------------------------------------
 def _parse_material(raw: dict[str, Any]) -> Material:
     key = "material"
-    _check_keys(raw, key, {"youngs_modulus", "core_radius"}, {"shear_modulus", "poisson_ratio", "damping"})
+    _check_keys(
+        raw, key, {"youngs_modulus", "core_radius"}, {"shear_modulus", "poisson_ratio", "damping"}
+    )
     kwargs = {name: _number(value, f"{key}.{name}") for name, value in raw.items()}
     return _build(key, Material, **kwargs)
 

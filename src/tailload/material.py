@@ -68,9 +68,7 @@ class Material:
         check_positive("core_radius", self.core_radius)
         check_nonnegative("damping", self.damping)
         if self.shear_modulus is not None and self.poisson_ratio is not None:
-            raise ValueError(
-                "shear_modulus: give either shear_modulus or poisson_ratio, not both"
-            )
+            raise ValueError("shear_modulus: give either shear_modulus or poisson_ratio, not both")
         if self.shear_modulus is not None:
             check_positive("shear_modulus", self.shear_modulus)
         if self.poisson_ratio is not None:

@@ -135,8 +135,32 @@ def _solve_small_py(a, b, x):  # pragma: no cover - jitted
 
 
 def _rhs_py(
-    p, rot, n, m, w, e, c0, g, hist_e, rho_a, rho_j, kse, kbt, bse, bbt,
-    active, rpos, tau, d_p, u_out, v_out, d_n, d_m, d_w, d_len, vel_out,
+    p,
+    rot,
+    n,
+    m,
+    w,
+    e,
+    c0,
+    g,
+    hist_e,
+    rho_a,
+    rho_j,
+    kse,
+    kbt,
+    bse,
+    bbt,
+    active,
+    rpos,
+    tau,
+    d_p,
+    u_out,
+    v_out,
+    d_n,
+    d_m,
+    d_w,
+    d_len,
+    vel_out,
 ):  # pragma: no cover - jitted
     """Right-hand side at evaluation point ``e``; returns the fixed-point iterations used."""
     # body-frame total wrench
@@ -202,8 +226,12 @@ def _rhs_py(
             nu1 = (cu1 - tm1) / du1
             nu2 = (cu2 - tm2) / du2
             step = (
-                abs(nv0 - v0) + abs(nv1 - v1) + abs(nv2 - v2)
-                + abs(nu0 - u0) + abs(nu1 - u1) + abs(nu2 - u2)
+                abs(nv0 - v0)
+                + abs(nv1 - v1)
+                + abs(nv2 - v2)
+                + abs(nu0 - u0)
+                + abs(nu1 - u1)
+                + abs(nu2 - u2)
             )
             size = abs(nv0) + abs(nv1) + abs(nv2) + abs(nu0) + abs(nu1) + abs(nu2)
             v0, v1, v2, u0, u1, u2 = nv0, nv1, nv2, nu0, nu1, nu2
@@ -360,9 +388,31 @@ def _body_jump_py(p, rot, n, m, w, j, c0, g, hist_n, mass_n, inertia_n):  # prag
 
 
 def _shoot_py(
-    x0, tau, c0, g, hgrid, rho_a, rho_j, kse, kbt, bse, bbt, active, rpos,
-    mass_n, inertia_n, hist_e, hist_n,
-    out_p, out_r, out_n, out_m, out_w, out_e, out_len, res,
+    x0,
+    tau,
+    c0,
+    g,
+    hgrid,
+    rho_a,
+    rho_j,
+    kse,
+    kbt,
+    bse,
+    bbt,
+    active,
+    rpos,
+    mass_n,
+    inertia_n,
+    hist_e,
+    hist_n,
+    out_p,
+    out_r,
+    out_n,
+    out_m,
+    out_w,
+    out_e,
+    out_len,
+    res,
 ):  # pragma: no cover - jitted
     """Integrate base to tip from the base wrench ``x0 = (n(0), m(0))``; tip residual in ``res``."""
     n_int = hgrid.shape[0]
@@ -410,16 +460,68 @@ def _shoot_py(
         _body_jump(p, rot, n, m, w, j, c0, g, hist_n, mass_n, inertia_n)
         h = hgrid[j]
         e = 2 * j
-        _rhs(p, rot, n, m, w, e, c0, g, hist_e, rho_a, rho_j, kse, kbt, bse, bbt,
-             active, rpos, tau, ps1, u1, v1, dn1, dm1, dw1, dl1, vel1)
+        _rhs(
+            p,
+            rot,
+            n,
+            m,
+            w,
+            e,
+            c0,
+            g,
+            hist_e,
+            rho_a,
+            rho_j,
+            kse,
+            kbt,
+            bse,
+            bbt,
+            active,
+            rpos,
+            tau,
+            ps1,
+            u1,
+            v1,
+            dn1,
+            dm1,
+            dw1,
+            dl1,
+            vel1,
+        )
         for c in range(3):
             pp[c] = p[c] + h * ps1[c]
             np_[c] = n[c] + h * dn1[c]
             mp[c] = m[c] + h * dm1[c]
             wp[c] = w[c] + h * dw1[c]
         _exp_rotate(rot, u1[0], u1[1], u1[2], h, rp)
-        _rhs(pp, rp, np_, mp, wp, e + 1, c0, g, hist_e, rho_a, rho_j, kse, kbt, bse, bbt,
-             active, rpos, tau, ps2, u2, v2, dn2, dm2, dw2, dl2, vel2)
+        _rhs(
+            pp,
+            rp,
+            np_,
+            mp,
+            wp,
+            e + 1,
+            c0,
+            g,
+            hist_e,
+            rho_a,
+            rho_j,
+            kse,
+            kbt,
+            bse,
+            bbt,
+            active,
+            rpos,
+            tau,
+            ps2,
+            u2,
+            v2,
+            dn2,
+            dm2,
+            dw2,
+            dl2,
+            vel2,
+        )
         for c in range(3):
             out_e[0, e, c] = p[c]
             out_e[1, e, c] = vel1[c]
@@ -436,9 +538,7 @@ def _shoot_py(
             n[c] += 0.5 * h * (dn1[c] + dn2[c])
             m[c] += 0.5 * h * (dm1[c] + dm2[c])
             w[c] += 0.5 * h * (dw1[c] + dw2[c])
-        _exp_rotate(
-            rot, 0.5 * (u1[0] + u2[0]), 0.5 * (u1[1] + u2[1]), 0.5 * (u1[2] + u2[2]), h, rp
-        )
+        _exp_rotate(rot, 0.5 * (u1[0] + u2[0]), 0.5 * (u1[1] + u2[1]), 0.5 * (u1[2] + u2[2]), h, rp)
         for c in range(3):
             for d in range(3):
                 rot[c, d] = rp[c, d]
@@ -725,9 +825,30 @@ class RodModel:
     ) -> None:
         g = self._grid
         _kernel()(
-            x0, tau, c0, self.tail.gravity, g["h"], g["rho_a"], g["rho_j"], g["kse"], g["kbt"],
-            g["bse"], g["bbt"], g["active"], g["rpos"], g["mass_n"], g["inertia_n"],
-            hist_e, hist_n, ws["p"], ws["r"], ws["n"], ws["m"], ws["w"], ws["e"], ws["len"],
+            x0,
+            tau,
+            c0,
+            self.tail.gravity,
+            g["h"],
+            g["rho_a"],
+            g["rho_j"],
+            g["kse"],
+            g["kbt"],
+            g["bse"],
+            g["bbt"],
+            g["active"],
+            g["rpos"],
+            g["mass_n"],
+            g["inertia_n"],
+            hist_e,
+            hist_n,
+            ws["p"],
+            ws["r"],
+            ws["n"],
+            ws["m"],
+            ws["w"],
+            ws["e"],
+            ws["len"],
             ws["res"],
         )
 
@@ -750,7 +871,9 @@ class RodModel:
         length = self.tail.length
         n_a = self.n_actuators
         acts = self._acts
-        scale_x = np.concatenate([np.full(3, f_scale), np.full(3, f_scale * length), np.full(n_a, f_scale)])
+        scale_x = np.concatenate(
+            [np.full(3, f_scale), np.full(3, f_scale * length), np.full(n_a, f_scale)]
+        )
         if acts is not None and n_a:
             # tension per unit pulled length of a bending tendon: EI / (r^2 L)
             r2 = np.sum(acts.position**2, axis=1)
@@ -834,7 +957,9 @@ class RodModel:
         state = self._state(ws, tau, 0.0, hist_e, hist_n)
         return StaticSolution(state=state, residual=float(np.max(np.abs(res))), iterations=nfev)
 
-    def _taut(self, tau: Array, target: Array, lengths: Array, taut: NDArray[np.bool_] | None) -> NDArray[np.bool_]:
+    def _taut(
+        self, tau: Array, target: Array, lengths: Array, taut: NDArray[np.bool_] | None
+    ) -> NDArray[np.bool_]:
         """Cables that must hold their length: pulling (tau > 0) or too short to be slack."""
         assert self._acts is not None
         gap = (self._acts.end - target) - lengths
@@ -842,7 +967,9 @@ class RodModel:
         old = np.zeros(self.n_actuators, dtype=bool) if taut is None else taut
         return np.where(old, tau > 0.0, gap < -scale)
 
-    def _inputs(self, forces: ArrayLike | None, displacements: ArrayLike | None) -> tuple[str, Array]:
+    def _inputs(
+        self, forces: ArrayLike | None, displacements: ArrayLike | None
+    ) -> tuple[str, Array]:
         n_a = self.n_actuators
         if forces is not None and displacements is not None:
             raise ValueError("forces: give forces or displacements, not both")
@@ -990,11 +1117,18 @@ class RodModel:
         out = {
             k: np.zeros((steps + 1,) + shape)
             for k, shape in {
-                "position": (n_nodes, 3), "velocity": (n_nodes, 3), "rotation": (n_nodes, 3, 3),
-                "angular_velocity": (n_nodes, 3), "internal_force": (n_nodes, 3),
-                "internal_moment": (n_nodes, 3), "curvature": (n_e, 3), "strain": (n_e, 3),
-                "point_velocity": (n_e, 3), "point_angular_velocity": (n_e, 3),
-                "actuator_force": (n_a,), "actuator_displacement": (n_a,),
+                "position": (n_nodes, 3),
+                "velocity": (n_nodes, 3),
+                "rotation": (n_nodes, 3, 3),
+                "angular_velocity": (n_nodes, 3),
+                "internal_force": (n_nodes, 3),
+                "internal_moment": (n_nodes, 3),
+                "curvature": (n_e, 3),
+                "strain": (n_e, 3),
+                "point_velocity": (n_e, 3),
+                "point_angular_velocity": (n_e, 3),
+                "actuator_force": (n_a,),
+                "actuator_displacement": (n_a,),
             }.items()
         }
         iters = np.zeros(steps + 1, dtype=np.int64)
@@ -1023,9 +1157,7 @@ class RodModel:
             hist_n += c2 * yprev_n + d1 * yt_n
             target = target_at(t)
             tau_guess = (
-                3.0 * (past_tau[0] - past_tau[1]) + past_tau[2]
-                if control == "position"
-                else target
+                3.0 * (past_tau[0] - past_tau[1]) + past_tau[2] if control == "position" else target
             )
             if control == "position" and self._acts is not None:
                 cab = self._acts.cable
@@ -1043,7 +1175,9 @@ class RodModel:
             for _ in range(2 * n_a + 2):  # active set of the cables (position control)
                 fun = self._residual_fn(control, target, c0, hist_e, hist_n, ws, taut)
                 scale = fun.scale[: guesses[0].size]  # type: ignore[attr-defined]
-                xs, jac, used = _newton(fun, [g / scale for g in guesses], jac, tol, max_iterations, t)
+                xs, jac, used = _newton(
+                    fun, [g / scale for g in guesses], jac, tol, max_iterations, t
+                )
                 calls += used
                 x_new = xs * scale
                 if control != "position":
@@ -1090,11 +1224,23 @@ class RodModel:
         f = tau / np.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
         t0, t1, t2 = f * q0, f * q1, f * q2
         return np.array(
-            [t0.sum(), t1.sum(), t2.sum(), (ry * t2).sum(), -(rx * t2).sum(), (rx * t1 - ry * t0).sum()]
+            [
+                t0.sum(),
+                t1.sum(),
+                t2.sum(),
+                (ry * t2).sum(),
+                -(rx * t2).sum(),
+                (rx * t1 - ry * t0).sum(),
+            ]
         )
 
     def _record(
-        self, out: dict[str, Array], i: int, ws: dict[str, Array], tau: Array, c0: float,
+        self,
+        out: dict[str, Array],
+        i: int,
+        ws: dict[str, Array],
+        tau: Array,
+        c0: float,
         hist_n: Array,
     ) -> None:
         out["position"][i] = ws["p"]
@@ -1231,7 +1377,9 @@ def _newton(
     raise RuntimeError(f"rod: shooting did not converge at t = {t:g} s (residual {norm:.3g})")
 
 
-def _build_grid(tail: Tail, material: Material, acts: Actuators | None, nodes: int) -> dict[str, Array]:
+def _build_grid(
+    tail: Tail, material: Material, acts: Actuators | None, nodes: int
+) -> dict[str, Array]:
     """Nodes (uniform + joints + bodies), interval data at the evaluation points."""
     length = tail.length
     extra = [b.s for b in tail.bodies] + list(tail.joints)
@@ -1250,7 +1398,9 @@ def _build_grid(tail: Tail, material: Material, acts: Actuators | None, nodes: i
         inside = (mid >= p.start) & (mid <= p.end)
         for side, pos in ((0, s[:-1]), (1, s[1:])):
             frac = (pos[inside] - p.start) / (p.end - p.start)
-            rho_a[2 * np.flatnonzero(inside) + side] = p.rho_start + (p.rho_end - p.rho_start) * frac
+            rho_a[2 * np.flatnonzero(inside) + side] = (
+                p.rho_start + (p.rho_end - p.rho_start) * frac
+            )
     rho_j = rho_a[:, None] * (tail.radius**2 / 4.0) * np.array([1.0, 1.0, 2.0])[None, :]
     n_e = 2 * n_int
     kse = np.tile(material.stiffness_shear_extension(), (n_e, 1))

@@ -148,7 +148,12 @@ def close_loop(
     t = np.arange(steps + 1) * settings.time_step
     t = np.minimum(t, duration)
     req = required_actuation(
-        tail, traj, t, material=actuated.material, actuation=actuated.actuation, servo=actuated.servo
+        tail,
+        traj,
+        t,
+        material=actuated.material,
+        actuation=actuated.actuation,
+        servo=actuated.servo,
     )
     rod = RodModel(
         tail=tail, material=actuated.material, actuation=actuated.actuation, nodes=settings.nodes
@@ -340,7 +345,9 @@ def plot_closed_loop(result: ClosedLoop, path: str | Path | None = None) -> Any:
     fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), layout="constrained")
     ax = axes[0, 0]
     ax.plot(result.prescribed_tip[:, 2], result.prescribed_tip[:, 0], "k-", label="prescribed")
-    ax.plot(fw.tip_position[:, 2], fw.tip_position[:, 0], "C1--", label=f"forward ({result.control})")
+    ax.plot(
+        fw.tip_position[:, 2], fw.tip_position[:, 0], "C1--", label=f"forward ({result.control})"
+    )
     peak = int(np.argmax(result.prescribed_tip[:, 0]))
     ax.plot(fw.position[peak, :, 2], fw.position[peak, :, 0], "C1-", lw=0.8, alpha=0.7)
     ax.set_xlabel("z [m]")
@@ -397,7 +404,12 @@ def paper_actuated_case(
     )
     return ActuatedCase(
         case=Case(tail=tail, trajectory=traj, samples=samples, name=f"actuated_{mode}"),
-        material=Material(youngs_modulus=youngs_modulus, poisson_ratio=0.3, core_radius=core_radius, damping=damping),
+        material=Material(
+            youngs_modulus=youngs_modulus,
+            poisson_ratio=0.3,
+            core_radius=core_radius,
+            damping=damping,
+        ),
         actuation=Actuation.paper(radius=routing_radius),
         servo=Servo(pulley_radius=0.01),
         simulation=settings or SimulationSettings(),
@@ -427,7 +439,9 @@ def read_inputs(path: str | Path, names: tuple[str, ...], control: str) -> tuple
     wanted = ["t"] + [prefix + name for name in names]
     missing = [c for c in wanted if c not in header]
     if missing:
-        raise ValueError(f"--inputs: {p.name}: missing columns {', '.join(missing)} ({control} control)")
+        raise ValueError(
+            f"--inputs: {p.name}: missing columns {', '.join(missing)} ({control} control)"
+        )
     if data.shape[1] != len(header):
         raise ValueError(f"--inputs: {p.name}: rows must have {len(header)} values")
     cols = [header.index(c) for c in wanted]
@@ -473,7 +487,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--out", type=Path, required=True, help="output: .nc (everything) or .csv (base series)"
     )
-    parser.add_argument("--control", choices=("position", "force"), help="override [simulation].control")
+    parser.add_argument(
+        "--control", choices=("position", "force"), help="override [simulation].control"
+    )
     parser.add_argument("--nodes", type=int, help="override [simulation].nodes")
     parser.add_argument("--time-step", type=float, help="override [simulation].time_step [s]")
     parser.add_argument("--alpha", type=float, help="override [simulation].alpha")
