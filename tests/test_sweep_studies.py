@@ -80,6 +80,9 @@ theta = {{start = {np.pi / 6!r}, stop = {np.pi!r}, num = 6}}
     np.testing.assert_allclose(ds["my_grv_range_pct"], 100 * (1 - 2 * (1 - np.cos(theta)) / theta**2), rtol=1e-11)
     direct = gravity_my(Tail.uniform(length=L, mass=M, segments=2), [theta[2] / L] * 2)
     assert float(ds["my_grv_max"][2]) == pytest.approx(direct.max(), rel=1e-14)
+    # the example file: one segment, the same closed form
+    one = run(load_sweep(SWEEPS / "bending-magnitude.toml"), tmp_path / "one")
+    np.testing.assert_allclose(one["my_grv_max"], -M * G * L * (1 - np.cos(theta)) / theta**2, rtol=1e-12)
 
 
 def test_bending_plane_and_speed_studies(tmp_path):
@@ -140,16 +143,10 @@ beta = [0.0, {np.pi / (2 * L)!r}, 0.0]
 
 def test_mass_split_study(tmp_path):
     # Fig. 13(b): 30..70 % of the mass in segment 1, M1-type motion, density blended at the joint
-    sweep = parse_sweep(tomllib.loads(f"""
-base = "{(SWEEPS.parent / 'm4.toml').as_posix()}"
-[parameters]
-"tail.segments.0.mass" = {{start = 0.675, stop = 1.575, step = 0.225}}
-[derived]
-"tail.segments.1.mass" = "2.25 - tail.segments.0.mass"
-"trajectory.segments.0.beta.1" = "pi / (4 * tail.segments.0.length)"
-"trajectory.segments.1.beta.1" = "pi / (2 * tail.segments.1.length)"
-"""))
-    ds = run(sweep, tmp_path)
+    ds = run(load_sweep(SWEEPS / "mass-split.toml"), tmp_path)
+    np.testing.assert_allclose(ds["split"], [0.3, 0.4, 0.5, 0.6, 0.7], rtol=1e-14)
+    np.testing.assert_allclose(ds["tail.segments.0.mass"] + ds["tail.segments.1.mass"], M, rtol=1e-15)
+    ds = ds.swap_dims({"split": "tail.segments.0.mass"})
     masses = ds["tail.segments.0.mass"].values
     np.testing.assert_allclose(masses / M, [0.3, 0.4, 0.5, 0.6, 0.7], rtol=1e-14)
     for m1 in masses:
