@@ -136,8 +136,13 @@ def test_dask_local_cluster(design, reference, tmp_path):
         ds = run_design(design, parts_dir=tmp_path / "p", chunk=2, scheduler=cluster.scheduler_address)
         with distributed.Client(cluster) as client:  # a connected client works as well
             ds2 = run_design(design, parts_dir=tmp_path / "q", chunk=5, scheduler=client)
+        sweep = tmp_path / "s.toml"  # and the command line, address from [execution]
+        sweep.write_text(SWEEP + f'\n[execution]\nscheduler = "{cluster.scheduler_address}"\nchunk = 4\n')
+        assert main_cli(["sweep", str(sweep), "--out", str(tmp_path / "r.nc")]) == 0
     assert_identical(ds, reference)
     assert_identical(ds2, reference)
+    with xr.open_dataset(tmp_path / "r.nc") as ds3:
+        assert_identical(ds3.load(), reference)
 
 
 def test_series(design, reference, tmp_path):

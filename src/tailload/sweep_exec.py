@@ -247,7 +247,7 @@ def run_design(
     parts = Path(parts_dir)
     manifest = _manifest(design, series, names)
     existing = _existing_parts(parts) if parts.is_dir() else []
-    if parts.is_dir() and (existing or (parts / MANIFEST).exists()):
+    if existing:  # a directory with only a manifest holds nothing to lose: start afresh
         if not resume:
             raise SweepError(
                 f"--resume: {parts} holds chunks of an unfinished sweep; pass --resume to continue "
@@ -285,16 +285,21 @@ def run_design(
 
     stored, cpu, computed = 0, 0.0, 0
     t0 = time.perf_counter()
-    for result in _execute(tasks(), len(todo), n_workers, scheduler):
-        _write_part(parts, result, manifest["fingerprint"])
-        done += result["stop"] - result["start"]
-        computed += result["stop"] - result["start"]
-        cpu += result["cpu_seconds"]
-        stored += 1
-        if progress is not None:
-            progress(done, n)
-        if on_chunk is not None:
-            on_chunk(stored)
+    try:
+        for result in _execute(tasks(), len(todo), n_workers, scheduler):
+            _write_part(parts, result, manifest["fingerprint"])
+            done += result["stop"] - result["start"]
+            computed += result["stop"] - result["start"]
+            cpu += result["cpu_seconds"]
+            stored += 1
+            if progress is not None:
+                progress(done, n)
+            if on_chunk is not None:
+                on_chunk(stored)
+    except BaseException:
+        if not existing and stored == 0:  # nothing finished: leave no directory behind
+            shutil.rmtree(parts, ignore_errors=True)
+        raise
     t1 = time.perf_counter()
     ds = build_dataset(design, *_assemble(parts, n, len(names), series), metric_list=names)
     if not keep_parts:
