@@ -8,7 +8,16 @@ import pathlib
 import pytest
 
 SRC = pathlib.Path(__file__).resolve().parents[1] / "src" / "tailload"
-NUMERICAL = ["_special", "_validate", "tail", "trajectory", "kinematics", "loading"]
+NUMERICAL = [
+    "_special",
+    "_validate",
+    "tail",
+    "trajectory",
+    "kinematics",
+    "loading",
+    "material",
+    "actuation",
+]
 ALLOWED = {
     "numpy",
     "scipy",

@@ -163,3 +163,12 @@ def test_file_problems(tmp_path):
         load_case(write(tmp_path, "[[tail.segments]]\nlength = 1\nmass = 1\n"))
     with pytest.raises(CaseError, match="tail.segments: required key is missing"):
         load_case(write(tmp_path, "[trajectory]\ndurations = [1]\nsegments = []\n"))
+
+
+def test_actuated_tables_are_validated_and_accepted(tmp_path):
+    """`tailload run` reads actuated case files (docs/actuation.md) and checks their tables."""
+    extra = '\n[material]\nyoungs_modulus = 200e9\ncore_radius = 0.002\n'
+    case = load_case(write(tmp_path, BASE + extra))
+    assert case.name == "M1"
+    with pytest.raises(CaseError, match=r"material.youngs_modulus: must be a number, got string"):
+        load_case(write(tmp_path, BASE + extra.replace("200e9", '"stiff"')))

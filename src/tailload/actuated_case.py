@@ -45,8 +45,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from tailload._toml import CaseError, build, check_keys, integer, number, string, table
 from tailload.actuation import Actuation, SegmentActuation, Servo
-from tailload.case import Case, CaseError, parse_case, read_case_table
+from tailload.case import Case, parse_case, read_case_table
 from tailload.material import Material
 
 __all__ = [
@@ -54,6 +55,7 @@ __all__ = [
     "SimulationSettings",
     "ACTUATED_TABLES",
     "split_tables",
+    "validate_tables",
     "parse_actuated_case",
     "load_actuated_case",
 ]
@@ -140,85 +142,32 @@ class ActuatedCase:
                 )
 
 
-# -- helpers (same rules and messages as tailload.case) ---------------------------------
-def _type_name(value: Any) -> str:
-    return {bool: "boolean", str: "string", list: "array", dict: "table"}.get(
-        type(value), type(value).__name__
-    )
-
-
-def _number(value: Any, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise CaseError(f"{key}: must be a number, got {_type_name(value)}")
-    out = float(value)
-    if not math.isfinite(out):
-        raise CaseError(f"{key}: must be finite, got {value}")
-    return out
-
-
-def _integer(value: Any, key: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise CaseError(f"{key}: must be an integer, got {_type_name(value)}")
-    return value
-
-
-def _string(value: Any, key: str) -> str:
-    if not isinstance(value, str):
-        raise CaseError(f"{key}: must be a string, got {_type_name(value)}")
-    return value
-
-
-def _table(value: Any, key: str) -> dict[str, Any]:
-    if not isinstance(value, dict):
-        raise CaseError(f"{key}: must be a table, got {_type_name(value)}")
-    return value
-
-
-def _check_keys(table: Mapping[str, Any], key: str, required: set[str], optional: set[str]) -> None:
-    allowed = required | optional
-    for name in table:
-        if name not in allowed:
-            raise CaseError(f"{key}.{name}: unknown key; allowed: {', '.join(sorted(allowed))}")
-    for name in sorted(required):
-        if name not in table:
-            raise CaseError(f"{key}.{name}: required key is missing")
-
-
-def _build(key: str, factory: Any, **kwargs: Any) -> Any:
-    try:
-        return factory(**kwargs)
-    except CaseError:
-        raise
-    except ValueError as exc:
-        raise CaseError(f"{key}.{exc}") from None
-
-
 # -- the tables ----------------------------------------------------------------------------
 def _parse_material(raw: dict[str, Any]) -> Material:
     key = "material"
-    _check_keys(
+    check_keys(
         raw, key, {"youngs_modulus", "core_radius"}, {"shear_modulus", "poisson_ratio", "damping"}
     )
-    kwargs = {name: _number(value, f"{key}.{name}") for name, value in raw.items()}
-    return _build(key, Material, **kwargs)
+    kwargs = {name: number(value, f"{key}.{name}") for name, value in raw.items()}
+    return build(key, Material, **kwargs)
 
 
 def _parse_actuation(raw: dict[str, Any]) -> Actuation:
-    _check_keys(raw, "actuation", {"segments"}, set())
+    check_keys(raw, "actuation", {"segments"}, set())
     tables = raw["segments"]
     if not isinstance(tables, list) or not all(isinstance(v, dict) for v in tables):
         raise CaseError("actuation.segments: must be an array of tables ([[actuation.segments]])")
     layouts = []
     for i, seg in enumerate(tables):
         key = f"actuation.segments[{i}]"
-        _check_keys(seg, key, {"type", "count", "radius"}, {"offset"})
+        check_keys(seg, key, {"type", "count", "radius"}, {"offset"})
         kwargs: dict[str, Any] = {
-            "kind": _string(seg["type"], f"{key}.type"),
-            "count": _integer(seg["count"], f"{key}.count"),
-            "radius": _number(seg["radius"], f"{key}.radius"),
+            "kind": string(seg["type"], f"{key}.type"),
+            "count": integer(seg["count"], f"{key}.count"),
+            "radius": number(seg["radius"], f"{key}.radius"),
         }
         if "offset" in seg:
-            kwargs["offset"] = _number(seg["offset"], f"{key}.offset")
+            kwargs["offset"] = number(seg["offset"], f"{key}.offset")
         try:
             layouts.append(SegmentActuation(**kwargs))
         except ValueError as exc:
@@ -230,23 +179,23 @@ def _parse_actuation(raw: dict[str, Any]) -> Actuation:
 
 def _parse_servo(raw: dict[str, Any]) -> Servo:
     key = "servo"
-    _check_keys(raw, key, set(), {"pulley_radius", "max_torque", "max_angle"})
-    kwargs = {name: _number(value, f"{key}.{name}") for name, value in raw.items()}
-    return _build(key, Servo, **kwargs)
+    check_keys(raw, key, set(), {"pulley_radius", "max_torque", "max_angle"})
+    kwargs = {name: number(value, f"{key}.{name}") for name, value in raw.items()}
+    return build(key, Servo, **kwargs)
 
 
 def _parse_simulation(raw: dict[str, Any]) -> SimulationSettings:
     key = "simulation"
-    _check_keys(raw, key, set(), {"nodes", "time_step", "alpha", "control"})
+    check_keys(raw, key, set(), {"nodes", "time_step", "alpha", "control"})
     kwargs: dict[str, Any] = {}
     if "nodes" in raw:
-        kwargs["nodes"] = _integer(raw["nodes"], f"{key}.nodes")
+        kwargs["nodes"] = integer(raw["nodes"], f"{key}.nodes")
     for name in ("time_step", "alpha"):
         if name in raw:
-            kwargs[name] = _number(raw[name], f"{key}.{name}")
+            kwargs[name] = number(raw[name], f"{key}.{name}")
     if "control" in raw:
-        kwargs["control"] = _string(raw["control"], f"{key}.control")
-    return _build(key, SimulationSettings, **kwargs)
+        kwargs["control"] = string(raw["control"], f"{key}.control")
+    return build(key, SimulationSettings, **kwargs)
 
 
 def split_tables(raw: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -254,6 +203,24 @@ def split_tables(raw: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]
     rest = dict(raw)
     mine = {name: rest.pop(name) for name in ACTUATED_TABLES if name in rest}
     return rest, mine
+
+
+def validate_tables(mine: Mapping[str, Any]) -> None:
+    """Check the actuated tables that are present (for commands that do not use them).
+
+    Raises
+    ------
+    CaseError
+        Naming the offending key and the rule it breaks.
+    """
+    parsers = {
+        "material": _parse_material,
+        "actuation": _parse_actuation,
+        "servo": _parse_servo,
+        "simulation": _parse_simulation,
+    }
+    for name, value in mine.items():
+        parsers[name](table(value, name))
 
 
 def parse_actuated_case(raw: Mapping[str, Any], *, default_name: str = "case") -> ActuatedCase:
@@ -271,10 +238,10 @@ def parse_actuated_case(raw: Mapping[str, Any], *, default_name: str = "case") -
     for name in ("material", "actuation"):
         if name not in mine:
             raise CaseError(f"{name}: required table is missing for an actuated tail")
-    material = _parse_material(_table(mine["material"], "material"))
-    actuation = _parse_actuation(_table(mine["actuation"], "actuation"))
-    servo = _parse_servo(_table(mine.get("servo", {}), "servo"))
-    simulation = _parse_simulation(_table(mine.get("simulation", {}), "simulation"))
+    material = _parse_material(table(mine["material"], "material"))
+    actuation = _parse_actuation(table(mine["actuation"], "actuation"))
+    servo = _parse_servo(table(mine.get("servo", {}), "servo"))
+    simulation = _parse_simulation(table(mine.get("simulation", {}), "simulation"))
     case = parse_case(rest, default_name=default_name)
     try:
         return ActuatedCase(

@@ -8,7 +8,6 @@ values and every rule of the data types are errors that name the key, raised as
 
 from __future__ import annotations
 
-import math
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -18,16 +17,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from tailload._toml import CaseError, build, check_keys, number, numbers, table, tables, type_name
 from tailload.tail import Body, Segment, Tail
 from tailload.trajectory import WaypointTrajectory
 
 __all__ = ["Case", "CaseError", "load_case", "parse_case", "read_case_table"]
 
 DEFAULT_SAMPLES = 501
-
-
-class CaseError(ValueError):
-    """A case file or table breaks a rule; the message names the key."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -65,110 +61,41 @@ class Case:
         return np.linspace(0.0, self.trajectory.duration, self.samples)
 
 
-# -- parsing helpers --------------------------------------------------------------
-def _type_name(value: Any) -> str:
-    return {bool: "boolean", str: "string", list: "array", dict: "table"}.get(
-        type(value), type(value).__name__
-    )
-
-
-def _number(value: Any, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise CaseError(f"{key}: must be a number, got {_type_name(value)}")
-    out = float(value)
-    if not math.isfinite(out):
-        raise CaseError(f"{key}: must be finite, got {value}")
-    return out
-
-
-def _numbers(value: Any, key: str, length: int | None = None) -> list[float]:
-    if not isinstance(value, list):
-        raise CaseError(f"{key}: must be an array of numbers, got {_type_name(value)}")
-    if length is not None and len(value) != length:
-        raise CaseError(f"{key}: must have {length} values, got {len(value)}")
-    return [_number(v, f"{key}[{i}]") for i, v in enumerate(value)]
-
-
-def _table(value: Any, key: str) -> dict[str, Any]:
-    if not isinstance(value, dict):
-        raise CaseError(f"{key}: must be a table, got {_type_name(value)}")
-    return value
-
-
-def _tables(value: Any, key: str) -> list[dict[str, Any]]:
-    if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
-        raise CaseError(f"{key}: must be an array of tables ([[{key}]])")
-    return value
-
-
-def _check_keys(table: Mapping[str, Any], key: str, required: set[str], optional: set[str]) -> None:
-    allowed = required | optional
-    for name in table:
-        if name not in allowed:
-            where = f"{key}." if key else ""
-            hint = _closest(name, allowed)
-            extra = f" (did you mean '{hint}'?)" if hint else ""
-            raise CaseError(
-                f"{where}{name}: unknown key{extra}; allowed: {', '.join(sorted(allowed))}"
-            )
-    for name in sorted(required):
-        if name not in table:
-            where = f"{key}." if key else ""
-            raise CaseError(f"{where}{name}: required key is missing")
-
-
-def _closest(name: str, options: set[str]) -> str | None:
-    import difflib
-
-    match = difflib.get_close_matches(name, sorted(options), n=1, cutoff=0.6)
-    return match[0] if match else None
-
-
-def _build(key: str, factory: Any, **kwargs: Any) -> Any:
-    """Construct a data type, turning its ValueError into a CaseError under ``key``."""
-    try:
-        return factory(**kwargs)
-    except CaseError:
-        raise
-    except ValueError as exc:
-        raise CaseError(f"{key}.{exc}" if key else str(exc)) from None
-
-
 # -- the schema ------------------------------------------------------------------------
 def _parse_tail(raw: dict[str, Any]) -> Tail:
-    _check_keys(raw, "tail", {"segments"}, {"gravity", "radius", "blend", "bodies"})
+    check_keys(raw, "tail", {"segments"}, {"gravity", "radius", "blend", "bodies"})
     segments = []
-    seg_tables = _tables(raw["segments"], "tail.segments")
+    seg_tables = tables(raw["segments"], "tail.segments")
     if not seg_tables:
         raise CaseError("tail.segments: a tail needs at least one segment")
     for i, seg in enumerate(seg_tables):
         key = f"tail.segments[{i}]"
-        _check_keys(seg, key, {"length", "mass"}, {"density"})
+        check_keys(seg, key, {"length", "mass"}, {"density"})
         kwargs: dict[str, Any] = {
-            "length": _number(seg["length"], f"{key}.length"),
-            "mass": _number(seg["mass"], f"{key}.mass"),
+            "length": number(seg["length"], f"{key}.length"),
+            "mass": number(seg["mass"], f"{key}.mass"),
         }
         if "density" in seg:
-            kwargs["density"] = tuple(_numbers(seg["density"], f"{key}.density", 2))
-        segments.append(_build(key, Segment, **kwargs))
+            kwargs["density"] = tuple(numbers(seg["density"], f"{key}.density", 2))
+        segments.append(build(key, Segment, **kwargs))
     bodies = []
-    for i, body in enumerate(_tables(raw.get("bodies", []), "tail.bodies")):
+    for i, body in enumerate(tables(raw.get("bodies", []), "tail.bodies")):
         key = f"tail.bodies[{i}]"
-        _check_keys(body, key, {"s", "mass"}, {"inertia"})
-        kwargs = {"s": _number(body["s"], f"{key}.s"), "mass": _number(body["mass"], f"{key}.mass")}
+        check_keys(body, key, {"s", "mass"}, {"inertia"})
+        kwargs = {"s": number(body["s"], f"{key}.s"), "mass": number(body["mass"], f"{key}.mass")}
         if "inertia" in body:
-            kwargs["inertia"] = tuple(_numbers(body["inertia"], f"{key}.inertia", 3))
-        bodies.append(_build(key, Body, **kwargs))
+            kwargs["inertia"] = tuple(numbers(body["inertia"], f"{key}.inertia", 3))
+        bodies.append(build(key, Body, **kwargs))
     kwargs = {"segments": tuple(segments), "bodies": tuple(bodies)}
     for name in ("gravity", "radius", "blend"):
         if name in raw:
-            kwargs[name] = _number(raw[name], f"tail.{name}")
-    return _build("tail", Tail, **kwargs)
+            kwargs[name] = number(raw[name], f"tail.{name}")
+    return build("tail", Tail, **kwargs)
 
 
 def _parse_trajectory(raw: dict[str, Any], n_segments: int) -> tuple[WaypointTrajectory, int]:
-    _check_keys(raw, "trajectory", {"durations", "segments"}, {"samples"})
-    durations = _numbers(raw["durations"], "trajectory.durations")
+    check_keys(raw, "trajectory", {"durations", "segments"}, {"samples"})
+    durations = numbers(raw["durations"], "trajectory.durations")
     if not durations:
         raise CaseError("trajectory.durations: need at least one span")
     for i, d in enumerate(durations):
@@ -176,10 +103,10 @@ def _parse_trajectory(raw: dict[str, Any], n_segments: int) -> tuple[WaypointTra
             raise CaseError(f"trajectory.durations[{i}]: must be > 0, got {d:g}")
     samples = raw.get("samples", DEFAULT_SAMPLES)
     if isinstance(samples, bool) or not isinstance(samples, int):
-        raise CaseError(f"trajectory.samples: must be an integer, got {_type_name(samples)}")
+        raise CaseError(f"trajectory.samples: must be an integer, got {type_name(samples)}")
     if samples < 2:
         raise CaseError(f"trajectory.samples: must be >= 2, got {samples}")
-    seg_tables = _tables(raw["segments"], "trajectory.segments")
+    seg_tables = tables(raw["segments"], "trajectory.segments")
     if len(seg_tables) != n_segments:
         raise CaseError(
             f"trajectory.segments: need one per tail segment ({n_segments}), got {len(seg_tables)}"
@@ -193,13 +120,13 @@ def _parse_trajectory(raw: dict[str, Any], n_segments: int) -> tuple[WaypointTra
                 f"{key}: give either beta (with gamma) or curvature (with plane), not both"
             )
         if "curvature" in seg:
-            _check_keys(seg, key, {"curvature"}, {"plane"})
+            check_keys(seg, key, {"curvature"}, {"plane"})
             k = np.array(_points(seg["curvature"], f"{key}.curvature", n_points))
             plane = seg.get("plane", 0.0)
             if isinstance(plane, list):
                 phi = np.array(_points(plane, f"{key}.plane", n_points))
             else:
-                phi = np.full(n_points, _number(plane, f"{key}.plane"))
+                phi = np.full(n_points, number(plane, f"{key}.plane"))
             if np.any(k < 0):
                 raise CaseError(
                     f"{key}.curvature: bending magnitudes must be >= 0 (use plane to turn)"
@@ -207,18 +134,18 @@ def _parse_trajectory(raw: dict[str, Any], n_segments: int) -> tuple[WaypointTra
             waypoints[i, :, 0] = k * np.cos(phi)
             waypoints[i, :, 1] = k * np.sin(phi)
         else:
-            _check_keys(seg, key, {"beta"}, {"gamma"})
+            check_keys(seg, key, {"beta"}, {"gamma"})
             waypoints[i, :, 0] = _points(seg["beta"], f"{key}.beta", n_points)
             if "gamma" in seg:
                 waypoints[i, :, 1] = _points(seg["gamma"], f"{key}.gamma", n_points)
-    trajectory = _build(
+    trajectory = build(
         "trajectory", WaypointTrajectory, durations=tuple(durations), waypoints=waypoints
     )
     return trajectory, samples
 
 
 def _points(value: Any, key: str, n_points: int) -> list[float]:
-    values = _numbers(value, key)
+    values = numbers(value, key)
     if len(values) != n_points:
         raise CaseError(
             f"{key}: need one value per span boundary ({n_points} for {n_points - 1} spans), "
@@ -242,18 +169,22 @@ def parse_case(raw: Mapping[str, Any], *, default_name: str = "case") -> Case:
     CaseError
         Naming the offending key and the rule it breaks.
     """
-    raw = dict(_table(dict(raw), "case"))
-    _check_keys(raw, "", {"trajectory"}, {"name", "tail"})
+    raw = dict(table(dict(raw), "case"))
+    # the actuated-tail tables (docs/actuation.md) are checked here and used elsewhere
+    from tailload.actuated_case import ACTUATED_TABLES, validate_tables
+
+    validate_tables({name: raw.pop(name) for name in ACTUATED_TABLES if name in raw})
+    check_keys(raw, "", {"trajectory"}, {"name", "tail"})
     name = raw.get("name", default_name)
     if not isinstance(name, str) or not name.strip():
-        raise CaseError(f"name: must be a non-empty string, got {_type_name(name)}")
+        raise CaseError(f"name: must be a non-empty string, got {type_name(name)}")
     if "tail" not in raw:
         raise CaseError(
             "tail.segments: required key is missing (a tail needs at least one segment)"
         )
-    tail = _parse_tail(_table(raw["tail"], "tail"))
+    tail = _parse_tail(table(raw["tail"], "tail"))
     trajectory, samples = _parse_trajectory(
-        _table(raw["trajectory"], "trajectory"), len(tail.segments)
+        table(raw["trajectory"], "trajectory"), len(tail.segments)
     )
     return Case(tail=tail, trajectory=trajectory, samples=samples, name=name)
 
