@@ -26,6 +26,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
+    from tailload.simulate import ClosedLoop
     from tailload.studies import CaseRun, StudyRun
 
 __all__ = [
@@ -41,6 +42,7 @@ __all__ = [
     "figure_pair_loading",
     "figure_pair_shapes",
     "figure_3d",
+    "figure_closed_loop",
     "save_figure",
     "readable",
 ]
@@ -479,6 +481,88 @@ def figure_3d(
             ax.tick_params(labelsize=7, pad=0)
         ax1.legend(loc="upper left", fontsize=7)
         ax2.legend(loc="upper left", fontsize=7, ncol=2)
+    return fig
+
+
+def figure_closed_loop(
+    loops: Sequence[ClosedLoop],
+    labels: Sequence[str],
+    prescribed_shapes: Sequence[Array],
+    *,
+    colors: Sequence[object] | None = None,
+    title: str,
+) -> Figure:
+    """Closing the loop: prescribed motion vs the forward model driven by its actuation.
+
+    Top row: (a) tip paths in the x-z plane with both centre lines at the largest
+    deformation, (b-d) base ``f_x``, ``f_z``, ``m_y`` over time; bottom row: (e) tip
+    distance forward - prescribed [mm], (f-h) the differences of the base loading.
+    Prescribed: wide, light, solid; forward: thin, dashed, same colour.
+
+    Parameters
+    ----------
+    loops : sequence of ClosedLoop
+        :func:`tailload.simulate.close_loop` results, one per mode.
+    labels : sequence of str
+        One legend label per loop (the mode's name).
+    prescribed_shapes : sequence of ndarray, each (n_s, 3)
+        Prescribed centre line [m] of each loop at its largest tip height, base frame.
+    colors : sequence, optional
+        One colour per loop.
+    title : str
+        Figure title.
+    """
+    _, plt = _mpl()
+    colors = colors if colors is not None else case_colors(len(loops), ordered=False)
+    pres_kw: dict[str, Any] = {"lw": 3.2, "alpha": 0.35, "solid_capstyle": "butt"}
+    fw_kw: dict[str, Any] = {"lw": 1.2, "ls": "--"}
+    with style():
+        fig, axes = plt.subplots(2, 4, figsize=(11.0, 5.6))
+        ax = axes[0, 0]
+        for loop, shape, c in zip(loops, prescribed_shapes, colors, strict=True):
+            fw = loop.forward
+            peak = int(np.argmax(loop.prescribed_tip[:, 0]))
+            ax.plot(shape[:, 2], shape[:, 0], color=c, **pres_kw)
+            ax.plot(fw.position[peak, :, 2], fw.position[peak, :, 0], color=c, **fw_kw)
+            ax.plot(loop.prescribed_tip[:, 2], loop.prescribed_tip[:, 0], color=c, **pres_kw)
+            ax.plot(fw.tip_position[:, 2], fw.tip_position[:, 0], color=c, lw=0.9)
+        ax.plot([0.0], [0.0], "k^", ms=7, zorder=5)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("$z$ [m]")
+        ax.set_ylabel("$x$ (up) [m]")
+        ax.set_title("(a) tip paths; shapes at the highest tip")
+        panels = (
+            ("force", 0, "$f_x$ [N]", "force $f_x$", "$\\Delta f_x$ [N]"),
+            ("force", 2, "$f_z$ [N]", "force $f_z$", "$\\Delta f_z$ [N]"),
+            ("moment", 1, "$m_y$ [N m]", "moment $m_y$", "$\\Delta m_y$ [N m]"),
+        )
+        for j, (field, index, ylabel, name, dlabel) in enumerate(panels, start=1):
+            top, bottom = axes[0, j], axes[1, j]
+            for loop, label, c in zip(loops, labels, colors, strict=True):
+                pres = getattr(loop, f"prescribed_base_{field}")[:, index]
+                forw = getattr(loop.forward, f"base_{field}")[:, index]
+                top.plot(loop.time, pres, color=c, **pres_kw, label=f"{label} prescribed (Eqs. 2-5)")
+                top.plot(loop.time, forw, color=c, **fw_kw, label=f"{label} forward Cosserat")
+                bottom.plot(loop.time, forw - pres, color=c, lw=1.0)
+            top.set_title(f"({chr(97 + j)}) base {name}")
+            bottom.set_title(f"({chr(101 + j)}) {dlabel.split(' [')[0]} = forward $-$ prescribed")
+            top.set_ylabel(ylabel)
+            bottom.set_ylabel(dlabel)
+            for a in (top, bottom):
+                a.set_xlabel("time $t$ [s]")
+                a.margins(x=0)
+            bottom.axhline(0.0, color="0.5", lw=0.6)
+        ax = axes[1, 0]
+        for loop, c in zip(loops, colors, strict=True):
+            d = np.linalg.norm(loop.forward.tip_position - loop.prescribed_tip, axis=1)
+            ax.plot(loop.time, 1e3 * d, color=c, lw=1.0)
+        ax.set_xlabel("time $t$ [s]")
+        ax.set_ylabel("tip distance [mm]")
+        ax.set_title("(e) tip distance, forward to prescribed")
+        ax.margins(x=0)
+        ax.set_ylim(bottom=0.0)
+        _legend_outside(fig, axes[0, 1], ncol=2 * len(loops))
+        fig.suptitle(title)
     return fig
 
 

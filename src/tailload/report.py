@@ -8,6 +8,11 @@ value, the criterion and whether it holds. :func:`render_markdown` and
 :func:`render_html` lay the claims out beside the figures; the HTML page is
 self-contained (PNGs embedded as base64).
 
+:func:`check_closed_loop` measures tailload's own check of issue 5 (not a claim of
+the paper): the forward Cosserat model driven open loop by the required actuation of
+a paper mode follows the prescribed motion and its base loading. Those checks are
+kept apart from the paper's claims (their own table and count in the report).
+
 Tolerances: an identity that holds exactly in the model ("identical", "= 0") is
 judged against ``ROUND_OFF`` (1e-9 N or N m, about 1e-10 of the loads involved);
 the engine's quadrature is at round-off level (``tailload.loading``).
@@ -22,6 +27,7 @@ import math
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,12 +37,18 @@ from tailload.loading import base_loading
 from tailload.studies import CaseRun, StudyRun
 from tailload.trajectory import FunctionTrajectory, WaypointTrajectory
 
+if TYPE_CHECKING:
+    from tailload.simulate import ClosedLoop
+
 __all__ = [
     "ROUND_OFF",
     "QUARTER_CIRCLE_DROP",
     "Claim",
     "FigureEntry",
     "check_claims",
+    "check_closed_loop",
+    "LOOP_TOLERANCE",
+    "swing",
     "moment_range",
     "span_means",
     "render_markdown",
@@ -52,6 +64,12 @@ ROUND_OFF = 1e-9
 #: straight tail: the centre of mass moves from L/2 to 4L/pi^2 along z, so the moment
 #: falls by 1 - 8/pi^2 = 0.18943 (the paper's 18.94 %; MODEL.md's "1 - 4/pi^2" is a slip).
 QUARTER_CIRCLE_DROP = 1.0 - 8.0 / math.pi**2
+
+#: Closing the loop: the forward model "follows" the prescribed motion when the RMS
+#: difference of the tip path, the base force and the base moment are each below this
+#: fraction of the swing of the prescribed series (:func:`swing`). Our criterion: the
+#: paper states none (it only asks for a higher-fidelity model).
+LOOP_TOLERANCE = 0.05
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -106,6 +124,8 @@ class FigureEntry:
         What the figure shows.
     csv : tuple of str
         The data files of the figure.
+    note : str
+        An optional paragraph shown after the caption (e.g. the paper's own words).
     """
 
     stem: str
@@ -113,6 +133,7 @@ class FigureEntry:
     title: str
     caption: str
     csv: tuple[str, ...] = ()
+    note: str = ""
 
 
 # -- measurements ------------------------------------------------------------------------
@@ -558,6 +579,104 @@ def check_claims(runs: Mapping[str, StudyRun], *, gauss_nodes: int = 48) -> list
     return claims
 
 
+# -- closing the loop (issue 5) ------------------------------------------------------------
+def swing(series: Array) -> float:
+    """Largest distance between two values of a vector series.
+
+    Parameters
+    ----------
+    series : ndarray, shape (n_t, 3)
+        A tip path [m], base force [N] or base moment [N m] over time.
+
+    Returns
+    -------
+    float
+        ``max |series(t) - series(t')|`` over all sample pairs, in the series' unit; for a
+        series with one non-zero component (m_y of in-plane motion) its range.
+    """
+    from scipy.spatial.distance import pdist
+
+    return float(np.max(pdist(np.asarray(series, dtype=float))))
+
+
+#: Paper's own remark on what a higher-fidelity model is for (p. 5 and conclusion (d)).
+PAPER_INERTIA_REMARK = (
+    "The paper (p. 5): 'a higher accuracy mechanics model of the continuum tail is needed to "
+    "more accurately represent the inertial effects of the tail', one 'that accounts for the "
+    "specific actuation mechanism used, with inputs specifying cable or rod displacements'; and "
+    "conclusion (d): 'a higher fidelity mechanics model is required for further analysis of the "
+    "inertial effects'. The forward model here is such a model: its differences from the "
+    "prescribed motion and loading (the core's sag under gravity, the vibration excited by the "
+    "motion, the cables handing over) are effects the prescribed-shape model cannot show."
+)
+
+
+def check_closed_loop(loops: Mapping[str, ClosedLoop], *, figure: str = "fig_closed_loop") -> list[Claim]:
+    """Measure how closely the forward model follows each prescribed paper mode.
+
+    Parameters
+    ----------
+    loops : mapping of str to ClosedLoop
+        Mode name (``"M1"``) -> :func:`tailload.simulate.close_loop` result.
+    figure : str
+        Stored as :attr:`Claim.figure`: the stem of the figure the checks belong to.
+
+    Returns
+    -------
+    list of Claim
+        One check per mode, id ``loop-<mode>``. ``values`` holds, forward minus
+        prescribed, ``tip_rms_m``, ``tip_max_m``, ``force_rms_N``, ``force_max_N``,
+        ``moment_rms_Nm``, ``moment_max_Nm`` (RMS over time of the vector norm, as
+        :meth:`ClosedLoop.summary`), the swings of the prescribed series
+        ``tip_swing_m``, ``force_swing_N``, ``moment_swing_Nm`` (:func:`swing`) and the
+        ratios ``*_pct`` [%].
+
+    Notes
+    -----
+    Holds when each of the three RMS differences is below :data:`LOOP_TOLERANCE` of
+    the swing of the prescribed series.
+    """
+    checks = []
+    for mode, loop in loops.items():
+        s = loop.summary()
+        tip_sw = swing(loop.prescribed_tip)
+        force_sw = swing(loop.prescribed_base_force)
+        moment_sw = swing(loop.prescribed_base_moment)
+        pct = {
+            "tip": 100.0 * s["tip_rms"] / tip_sw,
+            "force": 100.0 * s["force_rms"] / force_sw,
+            "moment": 100.0 * s["moment_rms"] / moment_sw,
+        }
+        settings = loop.actuated.simulation
+        span = float(loop.actuated.case.trajectory.durations[0])
+        limit = 100.0 * LOOP_TOLERANCE
+        checks.append(Claim(
+            id=f"loop-{mode}",
+            figure=figure,
+            statement=f"Forward model driven by the required actuation follows the prescribed motion: "
+            f"mode {mode} ({span:g} s spans), the servo displacements the prescribed shape needs fed "
+            f"open loop ({loop.control} control) to the forward Cosserat rod (tailload's check, "
+            "issue 5; the paper makes no claim on it).",
+            measured=f"forward - prescribed, RMS over {loop.time.size} samples {settings.time_step * 1e3:g} ms apart: "
+            f"tip {1e3 * s['tip_rms']:.2f} mm ({pct['tip']:.2f} % of the {tip_sw:.3f} m tip swing; "
+            f"largest {1e3 * s['tip_max']:.2f} mm), base force {s['force_rms']:.4f} N ({pct['force']:.2f} % "
+            f"of the {force_sw:.3f} N swing; largest {s['force_max']:.4f} N), base moment "
+            f"{s['moment_rms']:.4f} N m ({pct['moment']:.2f} % of the {moment_sw:.3f} N m m_y swing; "
+            f"largest {s['moment_max']:.4f} N m)",
+            criterion=f"each RMS below {limit:g} % of the swing of the prescribed series (largest "
+            "distance between two of its values)",
+            holds=all(p < limit for p in pct.values()),
+            values={
+                "tip_rms_m": s["tip_rms"], "tip_max_m": s["tip_max"], "tip_swing_m": tip_sw,
+                "force_rms_N": s["force_rms"], "force_max_N": s["force_max"], "force_swing_N": force_sw,
+                "moment_rms_Nm": s["moment_rms"], "moment_max_Nm": s["moment_max"],
+                "moment_swing_Nm": moment_sw,
+                "tip_pct": pct["tip"], "force_pct": pct["force"], "moment_pct": pct["moment"],
+            },
+        ))
+    return checks
+
+
 # -- rendering -----------------------------------------------------------------------------
 _NOTES = (
     "Gravity-only figures (9, 12, 13) show the gravitational part (paper Eq. 4) of the full "
@@ -585,8 +704,24 @@ def _figure_claims(entry: FigureEntry, claims: Sequence[Claim]) -> list[Claim]:
     return [c for c in claims if c.figure in keys or c.figure.rstrip("ab") in keys]
 
 
+def _figure_checks(entry: FigureEntry, checks: Sequence[Claim]) -> list[Claim]:
+    return [c for c in checks if c.figure == entry.stem]
+
+
+def _summary_line(claims: Sequence[Claim], checks: Sequence[Claim]) -> str:
+    held = sum(c.holds for c in claims)
+    line = f"{held} of {len(claims)} claims hold."
+    if checks:
+        line += (f" Closing the loop (tailload's own check, not a claim of the paper): "
+                 f"{sum(c.holds for c in checks)} of {len(checks)} hold.")
+    return line
+
+
 def render_markdown(
-    figures: Sequence[FigureEntry], claims: Sequence[Claim], meta: Mapping[str, str]
+    figures: Sequence[FigureEntry],
+    claims: Sequence[Claim],
+    meta: Mapping[str, str],
+    checks: Sequence[Claim] = (),
 ) -> str:
     """The report as Markdown (images referenced by relative path).
 
@@ -595,15 +730,17 @@ def render_markdown(
     figures : sequence of FigureEntry
         The figures, in order.
     claims : sequence of Claim
-        The measured claims.
+        The measured claims of the paper.
     meta : mapping of str to str
         Header facts (version, run time, samples...), shown as a list.
+    checks : sequence of Claim, optional
+        tailload's own checks (closing the loop, :func:`check_closed_loop`): their own
+        table and count, and listed under the figure whose stem is their ``figure``.
     """
-    held = sum(c.holds for c in claims)
     lines = [
         "# tailload: reproduction of Rone & Ben-Tzvi, IDETC 2014 (DETC2014-34678)",
         "",
-        f"**{held} of {len(claims)} claims hold.**",
+        f"**{_summary_line(claims, checks)}**",
         "",
     ]
     lines += [f"- {k}: {v}" for k, v in meta.items()]
@@ -611,15 +748,24 @@ def render_markdown(
     for c in claims:
         mark = "holds" if c.holds else "**does not hold**"
         lines.append(f"| `{c.id}` | {c.figure} | {_md_cell(c.statement)} | {_md_cell(c.measured)} | {mark} |")
+    if checks:
+        lines += ["", "## Closing the loop (forward model)", "",
+                  "| id | check (tailload) | measured | criterion | verdict |", "|---|---|---|---|---|"]
+        for c in checks:
+            mark = "holds" if c.holds else "**does not hold**"
+            lines.append(f"| `{c.id}` | {_md_cell(c.statement)} | {_md_cell(c.measured)} | "
+                         f"{_md_cell(c.criterion)} | {mark} |")
     lines += ["", "## Notes and choices", ""]
     lines += [f"- {n}" for n in _NOTES]
     for entry in figures:
         lines += ["", f"## {entry.paper}: {entry.title}", "", f"![{entry.title}]({entry.stem}.png)", "",
                   entry.caption, ""]
+        if entry.note:
+            lines += [entry.note, ""]
         if entry.csv:
             lines.append("Data: " + ", ".join(f"[`{f}`]({f})" for f in entry.csv) + f"; vector image: [`{entry.stem}.svg`]({entry.stem}.svg)")
             lines.append("")
-        for c in _figure_claims(entry, claims):
+        for c in [*_figure_claims(entry, claims), *_figure_checks(entry, checks)]:
             lines.append(f"- **{c.verdict}** (`{c.id}`): {c.statement}  ")
             lines.append(f"  Measured: {c.measured}. Criterion: {c.criterion}.")
     return "\n".join(lines).rstrip() + "\n"
@@ -646,25 +792,25 @@ def render_html(
     claims: Sequence[Claim],
     meta: Mapping[str, str],
     images: Callable[[str], bytes],
+    checks: Sequence[Claim] = (),
 ) -> str:
     """The report as one self-contained HTML page (PNG figures embedded as base64).
 
     Parameters
     ----------
-    figures, claims, meta
+    figures, claims, meta, checks
         As for :func:`render_markdown`.
     images : callable
         ``images(stem) -> bytes``: the PNG of a figure.
     """
     e = html.escape
-    held = sum(c.holds for c in claims)
     out = [
         "<!DOCTYPE html>",
         '<html lang="en"><head><meta charset="utf-8">',
         "<title>tailload: reproduction of Rone &amp; Ben-Tzvi, IDETC 2014</title>",
         f"<style>{_CSS}</style></head><body>",
         "<h1>tailload: reproduction of Rone &amp; Ben-Tzvi, IDETC 2014 (DETC2014-34678)</h1>",
-        f'<p class="summary"><b>{held} of {len(claims)} claims hold.</b></p><ul>',
+        f'<p class="summary"><b>{e(_summary_line(claims, checks))}</b></p><ul>',
     ]
     out += [f"<li>{e(k)}: {e(v)}</li>" for k, v in meta.items()]
     out += ["</ul>", "<h2>Claims</h2>", "<table><tr><th>id</th><th>figure</th><th>claim (paper)</th>"
@@ -673,7 +819,16 @@ def render_html(
         cls = "holds" if c.holds else "fails"
         out.append(f"<tr><td><code>{e(c.id)}</code></td><td>{e(c.figure)}</td><td>{e(c.statement)}</td>"
                    f'<td>{e(c.measured)}</td><td class="{cls}">{e(c.verdict)}</td></tr>')
-    out += ["</table>", "<h2>Notes and choices</h2><ul>"]
+    out.append("</table>")
+    if checks:
+        out += ["<h2>Closing the loop (forward model)</h2>", "<table><tr><th>id</th><th>check (tailload)</th>"
+                "<th>measured</th><th>criterion</th><th>verdict</th></tr>"]
+        for c in checks:
+            cls = "holds" if c.holds else "fails"
+            out.append(f"<tr><td><code>{e(c.id)}</code></td><td>{e(c.statement)}</td><td>{e(c.measured)}</td>"
+                       f'<td>{e(c.criterion)}</td><td class="{cls}">{e(c.verdict)}</td></tr>')
+        out.append("</table>")
+    out += ["<h2>Notes and choices</h2><ul>"]
     out += [f"<li>{e(n)}</li>" for n in _NOTES]
     out.append("</ul>")
     for entry in figures:
@@ -681,10 +836,12 @@ def render_html(
         out += [f"<h2>{e(entry.paper)}: {e(entry.title)}</h2>",
                 f'<figure><img alt="{e(entry.title)}" src="data:image/png;base64,{data}">'
                 f"<figcaption>{e(entry.caption)}</figcaption></figure>"]
+        if entry.note:
+            out.append(f"<p>{e(entry.note)}</p>")
         if entry.csv:
             out.append("<p>Data: " + ", ".join(f'<a href="{e(f)}"><code>{e(f)}</code></a>' for f in entry.csv)
                        + f'; vector image: <a href="{e(entry.stem)}.svg"><code>{e(entry.stem)}.svg</code></a></p>')
-        items = _figure_claims(entry, claims)
+        items = [*_figure_claims(entry, claims), *_figure_checks(entry, checks)]
         if items:
             out.append('<ul class="claims">')
             for c in items:

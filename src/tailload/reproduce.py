@@ -5,6 +5,9 @@ Runs the studies of :mod:`tailload.studies`, checks the paper's claims in number
 
 - ``figNN_*.png`` and ``.svg``: the paper's Figs. 5-13 and a 3D view of bending
   out of the vertical plane;
+- ``fig_closed_loop.*``: closing the paper's loop (issue 5): the required actuation of
+  modes M1 and M4 fed open loop to the forward Cosserat model, its motion and base
+  loading against the prescribed ones (skipped with ``--no-forward``);
 - ``figNN_*.csv``: the data of each figure, tidy (one row per sample, case and part);
 - ``tailload-results.nc``: everything in one NetCDF file (base wrench series of every
   case, curvatures, shapes at maximum deformation, the case files, the claims);
@@ -24,7 +27,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -32,7 +35,15 @@ import numpy as np
 
 from tailload.io import atomic_path, netcdf_engine
 from tailload.plotting import readable
-from tailload.report import Claim, FigureEntry, check_claims, render_html, render_markdown
+from tailload.report import (
+    PAPER_INERTIA_REMARK,
+    Claim,
+    FigureEntry,
+    check_claims,
+    check_closed_loop,
+    render_html,
+    render_markdown,
+)
 from tailload.studies import (
     STUDY_NAMES,
     CaseRun,
@@ -48,7 +59,20 @@ if TYPE_CHECKING:
     import pandas
     import xarray
 
-__all__ = ["COMMAND", "HELP", "add_arguments", "main", "reproduce", "Reproduction", "prepare_out_dir"]
+    from tailload.simulate import ClosedLoop
+
+__all__ = [
+    "COMMAND",
+    "HELP",
+    "FORWARD_MODES",
+    "add_arguments",
+    "main",
+    "reproduce",
+    "Reproduction",
+    "prepare_out_dir",
+    "run_closed_loops",
+    "closed_loop_frame",
+]
 
 COMMAND = "reproduce"
 HELP = "run every study of the paper: figures (PNG, SVG), data (CSV, NetCDF), report (MD, HTML)"
@@ -57,6 +81,15 @@ DEFAULT_OUT = Path("tailload-results")
 NETCDF_NAME = "tailload-results.nc"
 _LOADING_COLUMNS = ("fx", "fy", "fz", "mx", "my", "mz")
 _PARTS: tuple[Part, ...] = ("total", "gravity", "inertia")
+
+#: Paper modes whose required actuation is fed to the forward model (closing the loop).
+FORWARD_MODES: tuple[str, ...] = ("M1", "M4")
+#: Span [s] of each half of the closed-loop motion (out, back): the paper's 2.5 s.
+LOOP_SPAN = 2.5
+LOOP_STEM = "fig_closed_loop"
+_LOOP_KINDS = ("prescribed", "forward")
+#: Colours of the modes in Figs. 5 and 7 (categorical, in the order S1, M1 ... M4).
+_MODE_INDEX = {"S1": 0, "M1": 1, "M2": 2, "M3": 3, "M4": 4}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -77,6 +110,13 @@ class Reproduction:
         The computed studies.
     elapsed : float
         Wall time of the whole reproduction [s].
+    checks : tuple of Claim
+        Closing the loop: one check per forward-simulated mode (empty with
+        ``forward=()``); not claims of the paper.
+    loops : dict of str to ClosedLoop
+        The closed-loop runs, keyed by mode.
+    loop_elapsed : float
+        Wall time of the closed-loop runs [s] (including numba's compile on first use).
     """
 
     out: Path
@@ -85,6 +125,9 @@ class Reproduction:
     figures: tuple[FigureEntry, ...]
     runs: dict[str, StudyRun]
     elapsed: float
+    checks: tuple[Claim, ...] = ()
+    loops: dict[str, ClosedLoop] = field(default_factory=dict)
+    loop_elapsed: float = 0.0
 
 
 # -- output directory ------------------------------------------------------------------
@@ -175,14 +218,162 @@ def _write_text(text: str, path: Path) -> Path:
     return path
 
 
+# -- closing the loop ------------------------------------------------------------------
+def run_closed_loops(
+    modes: Sequence[str] = FORWARD_MODES,
+    *,
+    span: float = LOOP_SPAN,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, ClosedLoop]:
+    """Feed the required actuation of paper modes to the forward model.
+
+    Each mode is :func:`tailload.simulate.paper_actuated_case` (the paper's tail,
+    Table 1, on its stated steel core with rods on segment 1 and cables on segment 2),
+    out in ``span`` seconds and back, run by :func:`tailload.simulate.close_loop` with
+    servo position control and the default simulation settings (51 nodes, 5 ms steps)
+    -- the same run as :func:`tailload.simulate.paper_closed_loop_figure`.
+
+    Parameters
+    ----------
+    modes : sequence of str
+        Two-segment modes of Table 2 (``"M1"`` ... ``"M4"``).
+    span : float
+        Duration [s] of each of the two spans.
+    progress : callable, optional
+        ``progress(done, total)``: time steps done over all modes.
+
+    Returns
+    -------
+    dict of str to ClosedLoop
+    """
+    from tailload.actuated_case import SimulationSettings
+    from tailload.simulate import close_loop, paper_actuated_case
+
+    cases = [paper_actuated_case(m, span=span, settings=SimulationSettings(control="position")) for m in modes]
+    steps = [int(round(c.case.trajectory.duration / c.simulation.time_step)) for c in cases]
+    total = sum(steps)
+    loops: dict[str, ClosedLoop] = {}
+    done = 0
+    for mode, actuated, n in zip(modes, cases, steps, strict=True):
+        offset = done
+
+        def report(step: int, _steps: int, offset: int = offset) -> None:
+            if progress is not None:
+                progress(offset + step, total)
+
+        loops[mode] = close_loop(actuated, progress=report)
+        done += n
+        if progress is not None:
+            progress(done, total)
+    return loops
+
+
+def _prescribed_peak_shape(loop: ClosedLoop, points: int = 101) -> np.ndarray:
+    """Prescribed centre line [m], (points, 3), at the sample of the highest prescribed tip."""
+    peak = int(np.argmax(loop.prescribed_tip[:, 0]))
+    _, pos = tail_shape(loop.actuated.case, [float(loop.time[peak])], points)
+    return np.asarray(pos[0])
+
+
+def closed_loop_frame(loops: Mapping[str, ClosedLoop]) -> pandas.DataFrame:
+    """Tidy closed-loop table: one row per time step, mode and kind.
+
+    Columns ``case`` (mode), ``kind`` (``prescribed`` or ``forward``), ``t [s]``,
+    ``tip_x, tip_y, tip_z [m]`` (tip position), ``fx, fy, fz [N]``, ``mx, my, mz [N m]``
+    (the wrench the tail exerts on the robot), all in the base frame.
+    """
+    import pandas as pd
+
+    frames = []
+    for mode, loop in loops.items():
+        fw = loop.forward
+        series = {
+            "prescribed": (loop.prescribed_tip, loop.prescribed_base_force, loop.prescribed_base_moment),
+            "forward": (fw.tip_position, fw.base_force, fw.base_moment),
+        }
+        for kind in _LOOP_KINDS:
+            tip, force, moment = series[kind]
+            df = pd.DataFrame(np.column_stack([tip, force, moment]) + 0.0,
+                              columns=["tip_x", "tip_y", "tip_z", *_LOADING_COLUMNS])
+            df.insert(0, "t", loop.time)
+            df.insert(0, "kind", kind)
+            df.insert(0, "case", mode)
+            frames.append(df)
+    return pd.concat(frames, ignore_index=True)
+
+
+def _loop_variables(loops: Mapping[str, ClosedLoop], checks: Sequence[Claim]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """NetCDF variables and coordinates of the closed-loop runs (dims ``loop_case``,
+    ``loop_kind``, ``loop_sample``, ``component``)."""
+    modes = list(loops)
+    n = max(loop.time.size for loop in loops.values())
+    shape = (len(modes), 2, n, 3)
+    tip, force, moment = np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, np.nan)
+    t = np.full((len(modes), n), np.nan)
+    for i, loop in enumerate(loops.values()):
+        k = loop.time.size
+        t[i, :k] = loop.time
+        fw = loop.forward
+        tip[i, 0, :k], tip[i, 1, :k] = loop.prescribed_tip, fw.tip_position
+        force[i, 0, :k], force[i, 1, :k] = loop.prescribed_base_force, fw.base_force
+        moment[i, 0, :k], moment[i, 1, :k] = loop.prescribed_base_moment, fw.base_moment
+    dims = ("loop_case", "loop_kind", "loop_sample", "component")
+    by_mode = {c.id.removeprefix("loop-"): c for c in checks}
+    chk = [by_mode[m] for m in modes]
+    first = next(iter(loops.values()))
+    mat, sim = first.actuated.material, first.actuated.simulation
+    model = (f"forward Cosserat rod (Rucker & Webster tendons, Till et al. implicit dynamics), "
+             f"{sim.nodes} nodes, {sim.time_step * 1e3:g} ms steps, alpha {sim.alpha:g}, "
+             f"{first.control} control; core radius {mat.core_radius * 1e3:g} mm, E {mat.youngs_modulus / 1e9:g} GPa")
+    data: dict[str, Any] = {
+        "loop_time": (("loop_case", "loop_sample"), t, {"units": "s", "long_name": "closed loop: time"}),
+        "loop_tip": (dims, tip, {"units": "m", "long_name": "closed loop: tip position, base frame"}),
+        "loop_base_force": (dims, force, {"units": "N",
+                                          "long_name": "closed loop: force the tail exerts on the robot, base frame"}),
+        "loop_base_moment": (dims, moment, {"units": "N m", "long_name": "closed loop: moment about the base point "
+                                            "the tail exerts on the robot, base frame"}),
+        "loop_statement": (("loop_case",), np.array([c.statement for c in chk], dtype=object)),
+        "loop_measured": (("loop_case",), np.array([c.measured for c in chk], dtype=object)),
+        "loop_criterion": (("loop_case",), np.array([c.criterion for c in chk], dtype=object)),
+        "loop_holds": (("loop_case",), np.array([int(c.holds) for c in chk], dtype=np.int8),
+                       {"long_name": "1 if the forward model follows the prescribed motion (criterion), else 0"}),
+    }
+    for quantity, unit in (("tip", "m"), ("force", "N"), ("moment", "N m")):
+        suffix = unit.replace(" ", "")
+        for stat, meaning in (("rms", "RMS over time of |forward - prescribed|"),
+                              ("max", "largest |forward - prescribed|"),
+                              ("swing", "largest distance between two prescribed values")):
+            data[f"loop_{quantity}_{stat}"] = (("loop_case",), np.array([c.values[f"{quantity}_{stat}_{suffix}"] for c in chk]),
+                                               {"units": unit, "long_name": f"closed loop: {quantity}, {meaning}"})
+        data[f"loop_{quantity}_pct"] = (("loop_case",), np.array([c.values[f"{quantity}_pct"] for c in chk]),
+                                        {"units": "%", "long_name": f"closed loop: {quantity} RMS as % of its swing"})
+    coords = {
+        "loop_case": ("loop_case", np.array(modes, dtype=object), {"long_name": model}),
+        "loop_kind": ("loop_kind", np.array(_LOOP_KINDS, dtype=object),
+                      {"long_name": "prescribed (Eqs. 2-5) or forward (driven by the required actuation)"}),
+    }
+    return data, coords
+
+
 # -- NetCDF ----------------------------------------------------------------------------
-def build_dataset(runs: Mapping[str, StudyRun], claims: Sequence[Claim]) -> xarray.Dataset:
+def build_dataset(
+    runs: Mapping[str, StudyRun],
+    claims: Sequence[Claim],
+    loops: Mapping[str, ClosedLoop] | None = None,
+    checks: Sequence[Claim] = (),
+) -> xarray.Dataset:
     """Everything in one labelled dataset.
 
     Dimensions: ``case`` (every case of every study, named by its file), ``sample``
     (time samples), ``part`` (total, gravity, inertia), ``component`` (x, y, z),
     ``segment``, ``curvature_component`` (beta, gamma), ``shape_point``, ``claim``.
     Units are attributes; the case files are stored verbatim in ``case_toml``.
+
+    With ``loops`` (closing the loop, :func:`run_closed_loops`) and their ``checks``
+    also ``loop_case`` (mode), ``loop_kind`` (prescribed, forward) and
+    ``loop_sample``: ``loop_time``, ``loop_tip``, ``loop_base_force``,
+    ``loop_base_moment``, the RMS, peak and swing figures (``loop_tip_rms`` ...) and
+    the verdicts (``loop_holds``).
     """
     import xarray as xr
 
@@ -252,6 +443,9 @@ def build_dataset(runs: Mapping[str, StudyRun], claims: Sequence[Claim]) -> xarr
             "claim": ("claim", np.array([c.id for c in claims], dtype=object)),
         },
     )
+    if loops:
+        data, coords = _loop_variables(loops, checks)
+        ds = ds.assign_coords(coords).assign(data)
     ds.attrs.update({
         "title": "tailload reproduction of Rone & Ben-Tzvi, IDETC 2014 (DETC2014-34678)",
         "frame": "base frame B: x up (gravity along -x), straight tail along +z",
@@ -292,6 +486,44 @@ def _time_lapse_data(run: CaseRun, times: np.ndarray) -> tuple[np.ndarray, np.nd
     s, pos = tail_shape(case, times, 101)
     joints = compute_kinematics(case.tail, case.trajectory, times, case.tail.joints).position
     return s, pos, joints
+
+
+def _loop_job(loops: Mapping[str, ClosedLoop]) -> _FigureJob:
+    from tailload import plotting as pl
+    from tailload.report import LOOP_TOLERANCE
+
+    modes = list(loops)
+    first = next(iter(loops.values()))
+    mat, sim = first.actuated.material, first.actuated.simulation
+    colors = pl.case_colors(len(_MODE_INDEX), ordered=False)
+    names = " and ".join(modes)
+    entry = FigureEntry(
+        stem=LOOP_STEM, paper="Closing the loop",
+        title="required actuation fed to the forward Cosserat model",
+        caption=f"Modes {names} (Table 2, {LOOP_SPAN:g} s out and {LOOP_SPAN:g} s back): the servo "
+        "displacements that the prescribed shape needs (tailload actuation: rods on segment 1, cables on "
+        f"segment 2, a {mat.core_radius * 1e3:g} mm steel core of E = {mat.youngs_modulus / 1e9:g} GPa, "
+        "the paper gives none) are fed open loop to the forward Cosserat rod (Rucker & Webster tendons, "
+        f"implicit dynamics of Till et al.; {sim.nodes} nodes, {sim.time_step * 1e3:g} ms steps, from static "
+        "rest). Wide light lines: the prescribed motion and its base loading (paper Eqs. 2-5); thin dashed: "
+        "the forward model. (a) tip paths and both centre lines at the highest tip, (b-d) base f_x, f_z, m_y, "
+        "(e-h) forward minus prescribed. The forward tail bends slightly less (the actuators' moment cannot "
+        "fit the varying gravity moment along each segment; the straight tail sags about 12 mm at rest) and "
+        "rings a little where the quintic's jerk jumps (the start and the turn at 2.5 s). The spikes of M4 near "
+        "0.5 s and 4.5 s are the segment-2 cables handing over (two go slack, the third takes up) as the "
+        "required moment of that segment changes sign. Criterion (ours; the paper states none): each RMS difference below "
+        f"{100 * LOOP_TOLERANCE:g} % of the swing of the prescribed series.",
+        csv=(f"{LOOP_STEM}.csv",),
+        note=PAPER_INERTIA_REMARK,
+    )
+    shapes = [_prescribed_peak_shape(loop) for loop in loops.values()]
+    return _FigureJob(
+        entry=entry,
+        draw=lambda: pl.figure_closed_loop(
+            list(loops.values()), modes, shapes, colors=[colors[_MODE_INDEX.get(m, 0)] for m in modes],
+            title=f"Closing the loop: required actuation of {names} fed to the forward Cosserat model"),
+        tables=lambda: {f"{LOOP_STEM}.csv": closed_loop_frame(loops)},
+    )
 
 
 def _figure_jobs(runs: Mapping[str, StudyRun]) -> list[_FigureJob]:
@@ -451,7 +683,13 @@ def _progress(enabled: bool) -> Any:
     )
 
 
-def reproduce(out: str | Path = DEFAULT_OUT, *, progress: bool = False, formats: Sequence[str] = ("png", "svg")) -> Reproduction:
+def reproduce(
+    out: str | Path = DEFAULT_OUT,
+    *,
+    progress: bool = False,
+    formats: Sequence[str] = ("png", "svg"),
+    forward: Sequence[str] = FORWARD_MODES,
+) -> Reproduction:
     """Run every study, check the claims and write figures, data and the report.
 
     Parameters
@@ -462,6 +700,9 @@ def reproduce(out: str | Path = DEFAULT_OUT, *, progress: bool = False, formats:
         Show a progress bar on stderr (only when stderr is a terminal).
     formats : sequence of str
         Image formats of every figure (PNG is always written: the report embeds it).
+    forward : sequence of str
+        Paper modes to close the loop for (:func:`run_closed_loops`); empty to skip
+        the forward model (``--no-forward``).
 
     Returns
     -------
@@ -475,6 +716,7 @@ def reproduce(out: str | Path = DEFAULT_OUT, *, progress: bool = False, formats:
     start = time.perf_counter()
     out_dir = prepare_out_dir(out)
     formats = tuple(dict.fromkeys(("png", *formats)))
+    forward = tuple(forward)
     files: list[Path] = []
     runs: dict[str, StudyRun] = {}
     with _progress(progress) as bar:
@@ -487,7 +729,20 @@ def reproduce(out: str | Path = DEFAULT_OUT, *, progress: bool = False, formats:
         check = bar.add_task("claims", total=1)
         claims = check_claims(runs)
         bar.advance(check)
-        jobs = _figure_jobs(runs)
+        loops: dict[str, ClosedLoop] = {}
+        checks: list[Claim] = []
+        loop_elapsed = 0.0
+        if forward:
+            loop_start = time.perf_counter()
+            loop_task = bar.add_task(f"closing the loop {', '.join(forward)}", total=None)
+
+            def loop_progress(done: int, total: int) -> None:
+                bar.update(loop_task, completed=done, total=total)
+
+            loops = run_closed_loops(forward, progress=loop_progress)
+            checks = check_closed_loop(loops, figure=LOOP_STEM)
+            loop_elapsed = time.perf_counter() - loop_start
+        jobs = _figure_jobs(runs) + ([_loop_job(loops)] if loops else [])
         fig_task = bar.add_task("figures and data", total=len(jobs))
         from tailload.plotting import save_figure
 
@@ -499,7 +754,7 @@ def reproduce(out: str | Path = DEFAULT_OUT, *, progress: bool = False, formats:
             bar.advance(fig_task)
         bar.update(fig_task, description="figures and data")
         write = bar.add_task("NetCDF, report, cases", total=3)
-        files.append(_write_netcdf(build_dataset(runs, claims), out_dir / NETCDF_NAME))
+        files.append(_write_netcdf(build_dataset(runs, claims, loops, checks), out_dir / NETCDF_NAME))
         bar.advance(write)
         cases_dir = out_dir / "cases"
         cases_dir.mkdir(exist_ok=True)
@@ -517,16 +772,20 @@ def reproduce(out: str | Path = DEFAULT_OUT, *, progress: bool = False, formats:
             "cases": f"{sum(len(sr.runs) for sr in runs.values())} in {len(runs)} studies, "
             f"{runs['modes'].runs[0].time.size} time samples each",
             "run time (studies, claims, figures, data; report excluded)": f"{elapsed:.1f} s",
+            "closing the loop (forward model)": (
+                f"{', '.join(forward)}, {loop_elapsed:.1f} s of the run time (numba compiles the kernel on "
+                "first use, about 5 s, cached afterwards)" if forward else "skipped (--no-forward)"),
             "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}",
             "NetCDF with everything": NETCDF_NAME,
             "case files of every study": "cases/*.toml (run any with `tailload run`)",
         }
-        files.append(_write_text(render_markdown(entries, claims, meta), out_dir / "report.md"))
+        files.append(_write_text(render_markdown(entries, claims, meta, checks), out_dir / "report.md"))
         png = {e.stem: (out_dir / f"{e.stem}.png").read_bytes() for e in entries}
-        files.append(_write_text(render_html(entries, claims, meta, png.__getitem__), out_dir / "report.html"))
+        files.append(_write_text(render_html(entries, claims, meta, png.__getitem__, checks), out_dir / "report.html"))
         bar.advance(write)
     return Reproduction(out=out_dir, files=tuple(files), claims=tuple(claims), figures=entries, runs=runs,
-                        elapsed=time.perf_counter() - start)
+                        elapsed=time.perf_counter() - start, checks=tuple(checks), loops=loops,
+                        loop_elapsed=loop_elapsed)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -538,19 +797,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--no-svg", action="store_true", help="write PNG figures only (default: PNG and SVG)",
     )
+    parser.add_argument(
+        "--no-forward", action="store_true",
+        help="skip closing the loop (the forward Cosserat model driven by the required actuation "
+        f"of {' and '.join(FORWARD_MODES)}; about 3-8 s)",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
     """Run ``tailload reproduce``."""
-    result = reproduce(args.out, progress=True, formats=("png",) if args.no_svg else ("png", "svg"))
+    result = reproduce(args.out, progress=True, formats=("png",) if args.no_svg else ("png", "svg"),
+                       forward=() if args.no_forward else FORWARD_MODES)
     held = sum(c.holds for c in result.claims)
+    loop = ""
+    if result.checks:
+        loop = f"; closing the loop: {sum(c.holds for c in result.checks)} of {len(result.checks)} hold"
     print(
         f"{len(result.figures)} figures, {len(result.files)} files in {result.out} "
-        f"({result.elapsed:.1f} s); {held} of {len(result.claims)} claims hold; "
+        f"({result.elapsed:.1f} s); {held} of {len(result.claims)} claims hold{loop}; "
         f"open {result.out / 'report.html'}",
         file=sys.stderr,
     )
-    for c in result.claims:
+    for c in (*result.claims, *result.checks):
         if not c.holds:
             print(f"  does not hold: {c.id}: {c.measured}", file=sys.stderr)
     return 0
