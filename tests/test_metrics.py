@@ -3,6 +3,8 @@ an independent tip-path quadrature, and direct calls of the engine."""
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import quad
 
 from tailload import Tail, WaypointTrajectory, base_loading, compute_kinematics
@@ -175,3 +177,23 @@ def test_names_and_units():
     assert metric_attributes("tip_path_length")["units"] == "m"
     for n in names:
         assert metric_attributes(n)["long_name"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    n=st.integers(min_value=2, max_value=40),
+    duration=st.floats(min_value=0.1, max_value=10.0),
+    seed=st.integers(min_value=0, max_value=2**32 - 1),
+)
+def test_statistics_properties(n, duration, seed):
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, duration, n)
+    a, b = rng.normal(size=(2, n, 4))
+    sa, sb, sab = series_statistics(t, a), series_statistics(t, b), series_statistics(t, a + b)
+    np.testing.assert_allclose(sa["peak"], np.maximum(np.abs(sa["min"]), np.abs(sa["max"])), rtol=0)
+    assert np.all(sa["range"] >= 0) and np.all(sa["rms"] <= sa["peak"] * (1 + 1e-12))
+    # the impulse is linear: total = gravity + inertia holds for impulses too
+    np.testing.assert_allclose(sab["impulse"], sa["impulse"] + sb["impulse"], rtol=1e-10, atol=1e-12)
+    if n % 2 == 1:  # composite Simpson on a uniform grid: positive weights, |impulse| <= peak * T
+        assert np.all(np.abs(sa["impulse"]) <= sa["peak"] * duration * (1 + 1e-12))
+    assert np.all((sa["peak_time"] >= 0) & (sa["peak_time"] <= duration))
