@@ -93,7 +93,8 @@ class Stop(Exception):
     pass
 
 
-def test_resume_after_interruption(design, reference, tmp_path):
+@pytest.mark.parametrize("series", [False, True])
+def test_resume_after_interruption(design, reference, tmp_path, series):
     parts = tmp_path / "parts"
 
     def kill_after_two(count):
@@ -101,16 +102,19 @@ def test_resume_after_interruption(design, reference, tmp_path):
             raise Stop
 
     with pytest.raises(Stop):
-        run_design(design, parts_dir=parts, workers=2, chunk=3, on_chunk=kill_after_two)
+        run_design(design, parts_dir=parts, workers=2, chunk=3, on_chunk=kill_after_two, series=series)
     stored = sorted(p.name for p in parts.glob("cases-*.nc"))
     assert len(stored) >= 2
     # without --resume the unfinished parts are an error, not silently overwritten
     with pytest.raises(SweepError, match="--resume"):
-        run_design(design, parts_dir=parts, workers=1)
+        run_design(design, parts_dir=parts, workers=1, series=series)
     seen = []
-    ds = run_design(design, parts_dir=parts, workers=1, chunk=2, resume=True,
+    ds = run_design(design, parts_dir=parts, workers=1, chunk=2, resume=True, series=series,
                     progress=lambda done, total: seen.append(done))
     assert seen[0] >= 6 and seen[-1] == design.n_cases  # finished cases were not recomputed
+    if series:
+        assert_identical(ds, run_design(design, parts_dir=tmp_path / "fresh", workers=1, series=True))
+        ds = ds.drop_vars([v for v in ds.data_vars if ds[v].attrs["role"] == "series"])
     assert_identical(ds, reference)
 
 
