@@ -488,6 +488,21 @@ def _time_lapse_data(run: CaseRun, times: np.ndarray) -> tuple[np.ndarray, np.nd
     return s, pos, joints
 
 
+def _cable_handovers(loop: ClosedLoop) -> np.ndarray:
+    """Times [s] at which the most-tensioned cable of a cable-driven segment changes."""
+    req = loop.required
+    names = req.actuators.names
+    times: list[float] = []
+    for seg in sorted({n.split("_")[0] for n in names if "cable" in n}):
+        cols = [i for i, n in enumerate(names) if n.startswith(f"{seg}_") and "cable" in n]
+        tension = req.force[:, cols]
+        lead = np.argmax(tension, axis=1)
+        loaded = np.max(tension, axis=1) > 0.0
+        change = np.nonzero((lead[1:] != lead[:-1]) & loaded[1:] & loaded[:-1])[0] + 1
+        times += [float(t) for t in req.time[change]]
+    return np.array(sorted(times))
+
+
 def _loop_job(loops: Mapping[str, ClosedLoop]) -> _FigureJob:
     from tailload import plotting as pl
     from tailload.report import LOOP_TOLERANCE
@@ -497,6 +512,12 @@ def _loop_job(loops: Mapping[str, ClosedLoop]) -> _FigureJob:
     mat, sim = first.actuated.material, first.actuated.simulation
     colors = pl.case_colors(len(_MODE_INDEX), ordered=False)
     names = " and ".join(modes)
+    sag = float(np.linalg.norm(first.forward.tip_position[0] - first.prescribed_tip[0]))
+    switches = {m: _cable_handovers(loop) for m, loop in loops.items()}
+    handover = "; ".join(f"{m} at t = {', '.join(f'{t:.2f}' for t in ts)} s" for m, ts in switches.items() if ts.size)
+    if handover:
+        handover = (f" Spikes where the cable that carries a segment's load changes ({handover}): one cable "
+                    "goes slack and another takes up as that segment's required moment changes direction.")
     entry = FigureEntry(
         stem=LOOP_STEM, paper="Closing the loop",
         title="required actuation fed to the forward Cosserat model",
@@ -505,14 +526,13 @@ def _loop_job(loops: Mapping[str, ClosedLoop]) -> _FigureJob:
         f"segment 2, a {mat.core_radius * 1e3:g} mm steel core of E = {mat.youngs_modulus / 1e9:g} GPa, "
         "the paper gives none) are fed open loop to the forward Cosserat rod (Rucker & Webster tendons, "
         f"implicit dynamics of Till et al.; {sim.nodes} nodes, {sim.time_step * 1e3:g} ms steps, from static "
-        "rest). Wide light lines: the prescribed motion and its base loading (paper Eqs. 2-5); thin dashed: "
-        "the forward model. (a) tip paths and both centre lines at the highest tip, (b-d) base f_x, f_z, m_y, "
+        "rest). Wide light lines: the prescribed motion and its base loading (paper Eqs. 2-5); thin lines "
+        "(dashed, solid for the forward tip paths): the forward model. (a) tip paths and both centre lines at the highest tip, (b-d) base f_x, f_z, m_y, "
         "(e-h) forward minus prescribed. The forward tail bends slightly less (the actuators' moment cannot "
-        "fit the varying gravity moment along each segment; the straight tail sags about 12 mm at rest) and "
-        "rings a little where the quintic's jerk jumps (the start and the turn at 2.5 s). The spikes of M4 near "
-        "0.5 s and 4.5 s are the segment-2 cables handing over (two go slack, the third takes up) as the "
-        "required moment of that segment changes sign. Criterion (ours; the paper states none): each RMS difference below "
-        f"{100 * LOOP_TOLERANCE:g} % of the swing of the prescribed series.",
+        "fit the varying gravity moment along each segment; the straight tail's tip sags "
+        f"{1e3 * sag:.1f} mm at rest) and rings a little where the quintic's jerk jumps (the start and the "
+        f"turn at {LOOP_SPAN:g} s).{handover} Criterion (ours; the paper states none): each RMS difference "
+        f"below {100 * LOOP_TOLERANCE:g} % of the swing of the prescribed series.",
         csv=(f"{LOOP_STEM}.csv",),
         note=PAPER_INERTIA_REMARK,
     )
