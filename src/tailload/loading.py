@@ -24,6 +24,7 @@ Memory is bounded by working through time in chunks (``QuadratureOptions``).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -159,12 +160,21 @@ class _Nodes:
         ]
 
 
+@functools.lru_cache(maxsize=16)
+def _gauss_legendre(n: int) -> tuple[Array, Array]:
+    """Gauss-Legendre nodes and weights on [-1, 1] (cached: leggauss costs ~0.2 ms)."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    x.setflags(write=False)
+    w.setflags(write=False)
+    return x, w
+
+
 def _build_nodes(tail: Tail, k_max: Array, cuts: Array, options: QuadratureOptions) -> _Nodes:
     """Gauss-Legendre nodes for ``rhoA``-weighted integrals over the whole tail.
 
     ``cuts`` are extra breakpoints (requested arc lengths) [m].
     """
-    gl_x, gl_w = np.polynomial.legendre.leggauss(options.nodes)
+    gl_x, gl_w = _gauss_legendre(options.nodes)
     joints = tail.joints
     n_seg = len(tail.segments)
     sig: list[list[Array]] = [[] for _ in range(n_seg)]
@@ -384,6 +394,14 @@ def internal_loading(
     g = tail.gravity
     n_t, n_s = t_arr.shape[0], s_arr.shape[0]
     mats = nodes.tail_matrices(first_piece)
+    # the requested sections ride along in the node pass as zero-weight columns
+    need_positions = bool(np.any(s_arr > 0.0))
+    n_quad = [sig.shape[0] for sig in nodes.sigma]
+    if need_positions:
+        sigmas = [np.concatenate([q, o]) for q, o in zip(nodes.sigma, out_sigmas)]
+        mats = [np.vstack([m, np.zeros((o.shape[0], n_s))]) for m, o in zip(mats, out_sigmas)]
+    else:
+        sigmas = nodes.sigma
     # gravity force beyond s: constant in time, -g x times the mass beyond s
     mass_beyond = sum((m.sum(axis=0) for m in mats), np.zeros(n_s))
     result = {k: np.zeros((n_t, n_s, 3)) for k in ("fg", "fi", "mg", "mi")}
@@ -392,7 +410,7 @@ def internal_loading(
         part = trajectory.evaluate(t_arr[sl])
         m_t = part.curvature.shape[0]
         sums = np.zeros((8, m_t, n_s))
-        frames = propagate_nodes(tail, part, nodes.sigma, want_velocity=False)
+        frames = propagate_nodes(tail, part, sigmas, want_velocity=False)
         for node, mat in zip(frames, mats):
             if mat.shape[0]:
                 sums += _integrands(node, c_rot) @ mat  # (8, m_t, n) @ (n, n_s)
@@ -411,11 +429,11 @@ def internal_loading(
             n_inr = n_inr - np.einsum("sb,tbi->tsi", inc, bq_inr)
             big_grv = big_grv + np.einsum("sb,tbi->tsi", inc, bm_grv)
             big_inr = big_inr + np.einsum("sb,tbi->tsi", inc, bm_inr)
-        if np.any(s_arr > 0.0):
-            oframes = propagate_nodes(tail, part, out_sigmas, want_velocity=False)
+        if need_positions:
             p_out = np.empty((m_t, n_s, 3))
-            for i, frame in enumerate(oframes):
-                p_out[:, seg_out == i] = np.stack(frame.position, axis=-1)
+            for i, frame in enumerate(frames):
+                cols = slice(n_quad[i], None)
+                p_out[:, seg_out == i] = np.stack([c[:, cols] for c in frame.position], axis=-1)
             mg = -big_grv - _cross(p_out, n_grv)
             mi = -big_inr - _cross(p_out, n_inr)
         else:  # the base: p(0) = 0
