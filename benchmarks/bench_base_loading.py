@@ -104,8 +104,12 @@ def _memory(n: int, traced: bool) -> dict:
     code = _MEMORY_PROBE.format(tests=str(ROOT / "tests"), n=n, traced=traced)
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
     peak, rss, result_bytes, elapsed = (float(x) for x in out.stdout.split())
-    return {"traced_peak_bytes": peak, "rss_growth_bytes": rss, "result_bytes": result_bytes,
-            "seconds": elapsed}
+    return {
+        "traced_peak_bytes": peak,
+        "rss_growth_bytes": rss,
+        "result_bytes": result_bytes,
+        "seconds": elapsed,
+    }
 
 
 def run(quick: bool = False) -> dict:
@@ -122,8 +126,9 @@ def run(quick: bool = False) -> dict:
     base_loading(tail, traj, t[:100])  # warm-up
     ours_time = _median_time(lambda: base_loading(tail, traj, t), repeats)
     ours = base_loading(tail, traj, t)
-    ref_all = _stack(ours.gravity.force, ours.gravity.moment,
-                     ours.inertia.force, ours.inertia.moment)
+    ref_all = _stack(
+        ours.gravity.force, ours.gravity.moment, ours.inertia.force, ours.inertia.moment
+    )
     peak_f = float(np.linalg.norm(ours.total.force, axis=1).max())
     peak_m = float(np.linalg.norm(ours.total.moment, axis=1).max())
 
@@ -136,8 +141,9 @@ def run(quick: bool = False) -> dict:
 
     ivp_time = _median_time(ivp_run, max(1, repeats // 2))
     r = ivp_holder["r"]
-    ivp_val = _stack(r.force_gravity[:, 0], r.moment_gravity[:, 0],
-                     r.force_inertia[:, 0], r.moment_inertia[:, 0])
+    ivp_val = _stack(
+        r.force_gravity[:, 0], r.moment_gravity[:, 0], r.force_inertia[:, 0], r.moment_inertia[:, 0]
+    )
     ivp_dev = _deviation(ivp_val, ref_all[idx_ivp], peak_f, peak_m)
 
     # -- Pinocchio chain, 100 links per segment ------------------------------------------
@@ -175,31 +181,44 @@ def run(quick: bool = False) -> dict:
         "samples": {"tailload": n_main, "ivp": n_ivp, "pinocchio": n_chain},
         "repeats": repeats,
         "seconds_per_sample": per,
-        "speedup": {"vs_ivp": per["ivp"] / per["tailload"],
-                    "vs_pinocchio": per["pinocchio"] / per["tailload"]},
+        "speedup": {
+            "vs_ivp": per["ivp"] / per["tailload"],
+            "vs_pinocchio": per["pinocchio"] / per["tailload"],
+        },
         "accuracy_vs_tailload": {
             "ivp": ivp_dev,
             "pinocchio_100": chain_dev,
             "pinocchio_richardson_50_100": rich_dev,
             "note": "max |difference| over samples, components, gravity and inertia parts, "
-                    "relative to the peak |f| and |m|",
+            "relative to the peak |f| and |m|",
         },
         "peaks": {"force_N": peak_f, "moment_Nm": peak_m},
-        "pinocchio": {"links_per_segment": links, "nv": int(chain.model.nv),
-                      "build_and_data_seconds": chain_build, "joints": "RY (planar M4)"},
+        "pinocchio": {
+            "links_per_segment": links,
+            "nv": int(chain.model.nv),
+            "build_and_data_seconds": chain_build,
+            "joints": "RY (planar M4)",
+        },
         "ivp": {"method": "DOP853", "rtol": 1e-12, "atol": 1e-14},
-        "memory": {"samples": n_mem,
-                   "traced_peak_bytes": mem_traced["traced_peak_bytes"],
-                   "rss_growth_bytes": mem_rss["rss_growth_bytes"],
-                   "result_bytes": mem_rss["result_bytes"],
-                   "seconds": mem_rss["seconds"],
-                   "note": "peak traced allocation (tracemalloc) and peak RSS growth "
-                           "(VmHWM - VmRSS, untraced run) of one base_loading call"},
-        "environment": {"python": platform.python_version(), "numpy": np.__version__,
-                        "scipy": scipy.__version__, "pinocchio": pin.__version__,
-                        "tailload": tailload.__version__, "machine": platform.machine(),
-                        "processor": platform.processor() or platform.machine(),
-                        "cpus": os.cpu_count()},
+        "memory": {
+            "samples": n_mem,
+            "traced_peak_bytes": mem_traced["traced_peak_bytes"],
+            "rss_growth_bytes": mem_rss["rss_growth_bytes"],
+            "result_bytes": mem_rss["result_bytes"],
+            "seconds": mem_rss["seconds"],
+            "note": "peak traced allocation (tracemalloc) and peak RSS growth "
+            "(VmHWM - VmRSS, untraced run) of one base_loading call",
+        },
+        "environment": {
+            "python": platform.python_version(),
+            "numpy": np.__version__,
+            "scipy": scipy.__version__,
+            "pinocchio": pin.__version__,
+            "tailload": tailload.__version__,
+            "machine": platform.machine(),
+            "processor": platform.processor() or platform.machine(),
+            "cpus": os.cpu_count(),
+        },
     }
 
 
@@ -221,10 +240,12 @@ def table(res: dict) -> str:
     ]
     mem = res["memory"]
     rows.append("")
-    rows.append(f"Memory, `base_loading` on {mem['samples']:,} samples: peak traced allocation "
-                f"{mem['traced_peak_bytes'] / 2**20:.0f} MiB (of which the result arrays "
-                f"{mem['result_bytes'] / 2**20:.0f} MiB), peak RSS growth "
-                f"{mem['rss_growth_bytes'] / 2**20:.0f} MiB; {mem['seconds']:.1f} s.")
+    rows.append(
+        f"Memory, `base_loading` on {mem['samples']:,} samples: peak traced allocation "
+        f"{mem['traced_peak_bytes'] / 2**20:.0f} MiB (of which the result arrays "
+        f"{mem['result_bytes'] / 2**20:.0f} MiB), peak RSS growth "
+        f"{mem['rss_growth_bytes'] / 2**20:.0f} MiB; {mem['seconds']:.1f} s."
+    )
     return "\n".join(rows)
 
 

@@ -65,8 +65,13 @@ BEND = PAPER_BEND
 
 def design_of(size: int, samples: int = 501):
     bend, bend_derived = BEND
-    text = SWEEP.format(base=(ROOT / "examples" / "m4.toml").as_posix(), size=size, samples=samples,
-                        bend=bend, bend_derived=bend_derived)
+    text = SWEEP.format(
+        base=(ROOT / "examples" / "m4.toml").as_posix(),
+        size=size,
+        samples=samples,
+        bend=bend,
+        bend_derived=bend_derived,
+    )
     return generate_design(parse_sweep(tomllib.loads(text)))
 
 
@@ -82,33 +87,45 @@ def run(design, **kwargs):
     with tempfile.TemporaryDirectory() as tmp:
         t, ds = timed(run_design, design, parts_dir=Path(tmp) / "parts", stats=stats, **kwargs)
     n = design.n_cases
-    info = (f"worker CPU {stats['cpu_seconds'] / n * 1e3:.2f} ms/case, {stats['chunks']} chunks of "
-            f"<= {stats['chunk']}, assembly {stats['assemble_seconds']:.2f} s, "
-            f"load avg {os.getloadavg()[0]:.1f}")
+    info = (
+        f"worker CPU {stats['cpu_seconds'] / n * 1e3:.2f} ms/case, {stats['chunks']} chunks of "
+        f"<= {stats['chunk']}, assembly {stats['assemble_seconds']:.2f} s, "
+        f"load avg {os.getloadavg()[0]:.1f}"
+    )
     return t, ds, info
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=10_000)
-    parser.add_argument("--quick", action="store_true", help="smaller sizes, skip the full serial run")
+    parser.add_argument(
+        "--quick", action="store_true", help="smaller sizes, skip the full serial run"
+    )
     parser.add_argument("--no-dask", action="store_true")
-    parser.add_argument("--strong", action="store_true", help="bends up to 8 1/m instead of pi/2 per segment")
+    parser.add_argument(
+        "--strong", action="store_true", help="bends up to 8 1/m instead of pi/2 per segment"
+    )
     args = parser.parse_args()
     global BEND
     BEND = STRONG_BEND if args.strong else PAPER_BEND
-    print(f"design: {'strong bends, |beta| <= 8 1/m' if args.strong else 'paper range, |beta L_i| <= pi/2'}")
+    print(
+        f"design: {'strong bends, |beta| <= 8 1/m' if args.strong else 'paper range, |beta L_i| <= pi/2'}"
+    )
     n = args.cases
     workers = default_workers()
-    print(f"machine: {os.cpu_count()} cores, {workers} usable; load average {os.getloadavg()[0]:.2f}")
+    print(
+        f"machine: {os.cpu_count()} cores, {workers} usable; load average {os.getloadavg()[0]:.2f}"
+    )
 
     # engine alone, 50 representative cases, in this process
     d1 = design_of(50)
     cases = [parse_case(d1.table(i)) for i in range(50)]
     case_metrics(cases[0])
     per = timed(lambda: [case_metrics(c) for c in cases])[0] / 50
-    print(f"case_metrics alone (501 samples, all metrics): {per * 1e3:.2f} ms/case "
-          f"-> {1 / per:.0f} cases/s per core")
+    print(
+        f"case_metrics alone (501 samples, all metrics): {per * 1e3:.2f} ms/case "
+        f"-> {1 / per:.0f} cases/s per core"
+    )
 
     t_gen, design = timed(design_of, n)
     t_val, _ = timed(validate_design, design)
@@ -121,19 +138,27 @@ def main() -> None:
 
     t_loc, ds, info = run(design, workers=workers)
     rate_loc = n / t_loc
-    print(f"local processes x{workers}, {n} cases: {t_loc:.1f} s  ({rate_loc:.1f} cases/s); "
-          f"speed-up vs serial {rate_loc / rate_ser:.2f}; {info}")
+    print(
+        f"local processes x{workers}, {n} cases: {t_loc:.1f} s  ({rate_loc:.1f} cases/s); "
+        f"speed-up vs serial {rate_loc / rate_ser:.2f}; {info}"
+    )
     assert int(np.isnan(ds["my_peak"].values).sum()) == 0
 
     if not args.no_dask:
         from distributed import LocalCluster
 
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+        with LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cl:
             t_dask, ds_dask, info = run(design, scheduler=cl.scheduler_address)
         rate_dask = n / t_dask
-        same = all(np.array_equal(ds[v].values, ds_dask[v].values, equal_nan=True) for v in ds.data_vars)
-        print(f"Dask LocalCluster 2 workers, {n} cases: {t_dask:.1f} s  ({rate_dask:.1f} cases/s); "
-              f"speed-up vs serial {rate_dask / rate_ser:.2f}; identical to local: {same}; {info}")
+        same = all(
+            np.array_equal(ds[v].values, ds_dask[v].values, equal_nan=True) for v in ds.data_vars
+        )
+        print(
+            f"Dask LocalCluster 2 workers, {n} cases: {t_dask:.1f} s  ({rate_dask:.1f} cases/s); "
+            f"speed-up vs serial {rate_dask / rate_ser:.2f}; identical to local: {same}; {info}"
+        )
 
     print("scaling with cases (local processes):")
     sizes = (500, 1000, 2000) if args.quick else (1000, 2000, 4000, 8000)
@@ -143,7 +168,9 @@ def main() -> None:
     print("scaling with samples (local processes, 1000 cases):")
     for samples in (101, 251, 501, 1001):
         t, _, info = run(design_of(1000, samples), workers=workers)
-        print(f"  {samples:5d} samples: {t:6.1f} s  {t / 1000 / samples * 1e6:6.2f} us/sample; {info}")
+        print(
+            f"  {samples:5d} samples: {t:6.1f} s  {t / 1000 / samples * 1e6:6.2f} us/sample; {info}"
+        )
 
 
 if __name__ == "__main__":

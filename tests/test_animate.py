@@ -25,7 +25,9 @@ def test_animation_data_in_step_with_the_engine():
     ref = base_loading(case.tail, case.trajectory, data.frame_time).total
     np.testing.assert_allclose(data.frame_loading.force, ref.force, atol=1e-12)
     np.testing.assert_allclose(data.frame_loading.moment, ref.moment, atol=1e-12)
-    tip = compute_kinematics(case.tail, case.trajectory, data.frame_time, [case.tail.length]).position[:, 0]
+    tip = compute_kinematics(
+        case.tail, case.trajectory, data.frame_time, [case.tail.length]
+    ).position[:, 0]
     np.testing.assert_allclose(data.shape[:, -1], tip, atol=1e-12)
     np.testing.assert_allclose(data.joints[:, -1], tip, atol=1e-12)
     assert data.shape.shape == (11, 21, 3) and data.planar

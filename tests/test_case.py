@@ -167,7 +167,7 @@ def test_file_problems(tmp_path):
 
 def test_actuated_tables_are_validated_and_accepted(tmp_path):
     """`tailload run` reads actuated case files (docs/actuation.md) and checks their tables."""
-    extra = '\n[material]\nyoungs_modulus = 200e9\ncore_radius = 0.002\n'
+    extra = "\n[material]\nyoungs_modulus = 200e9\ncore_radius = 0.002\n"
     case = load_case(write(tmp_path, BASE + extra))
     assert case.name == "M1"
     with pytest.raises(CaseError, match=r"material.youngs_modulus: must be a number, got string"):

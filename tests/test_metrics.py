@@ -139,7 +139,9 @@ def test_metrics_equal_direct_base_loading(two_segment_tail, m4):
         rms = np.sqrt(np.trapezoid(fine_series[name] ** 2, t_fine) / m4.duration)
         assert m[f"{name}_rms"] == pytest.approx(rms, rel=1e-6)
     # base joint: magnitude of the total base wrench
-    assert m["joint0_moment_peak"] == pytest.approx(np.linalg.norm(b.total.moment, axis=1).max(), rel=1e-12)
+    assert m["joint0_moment_peak"] == pytest.approx(
+        np.linalg.norm(b.total.moment, axis=1).max(), rel=1e-12
+    )
     # the inertial load averages to zero over rest-to-rest spans (MODEL.md)
     assert abs(m["my_inr_impulse"]) < 1e-6 * m["my_inr_peak"] * 5.0
 
@@ -193,7 +195,9 @@ def test_statistics_properties(n, duration, seed):
     np.testing.assert_allclose(sa["peak"], np.maximum(np.abs(sa["min"]), np.abs(sa["max"])), rtol=0)
     assert np.all(sa["range"] >= 0) and np.all(sa["rms"] <= sa["peak"] * (1 + 1e-12))
     # the impulse is linear: total = gravity + inertia holds for impulses too
-    np.testing.assert_allclose(sab["impulse"], sa["impulse"] + sb["impulse"], rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(
+        sab["impulse"], sa["impulse"] + sb["impulse"], rtol=1e-10, atol=1e-12
+    )
     if n % 2 == 1:  # composite Simpson on a uniform grid: positive weights, |impulse| <= peak * T
         assert np.all(np.abs(sa["impulse"]) <= sa["peak"] * duration * (1 + 1e-12))
     assert np.all((sa["peak_time"] >= 0) & (sa["peak_time"] <= duration))

@@ -35,11 +35,13 @@ TOL = 1e-9  # issue 2: within 1e-9 of the exact answer, relative to the peak mag
 def _static(tail: Tail, beta, gamma=None) -> WaypointTrajectory:
     beta = np.asarray(beta, float)
     gamma = np.zeros_like(beta) if gamma is None else np.asarray(gamma, float)
-    return WaypointTrajectory.from_beta(durations=[1.0], beta=np.stack([beta, beta], 1),
-                                        gamma=np.stack([gamma, gamma], 1))
+    return WaypointTrajectory.from_beta(
+        durations=[1.0], beta=np.stack([beta, beta], 1), gamma=np.stack([gamma, gamma], 1)
+    )
 
 
 # -- the reference against closed forms (MODEL.md "Frames and signs", "Checks") ----------
+
 
 def test_reference_static_straighttable1():
     """Static straight horizontal tail: f = (-M g, 0, 0), m = (0, -M g L/2, 0) (MODEL.md, Table 1)."""
@@ -69,8 +71,9 @@ def test_reference_static_tip_body():
     tail = Tail(segments=(Segment(length=L, mass=M),), bodies=(Body(s=L, mass=0.3),))
     ref = base_loading_ivp(tail, _static(tail, [0.0]), [0.0])
     np.testing.assert_allclose(ref.force[0, 0], [-G * (M + 0.3), 0, 0], rtol=1e-13)
-    np.testing.assert_allclose(ref.moment[0, 0], [0, -G * (M * L / 2 + 0.3 * L), 0],
-                               rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(
+        ref.moment[0, 0], [0, -G * (M * L / 2 + 0.3 * L), 0], rtol=1e-13, atol=1e-13
+    )
 
 
 def test_reference_linear_density_static():
@@ -78,11 +81,11 @@ def test_reference_linear_density_static():
     a, b = 0.3, 1.7
     tail = Tail(segments=(Segment(length=L, mass=M, density=(a, b)),))
     ref = base_loading_ivp(tail, _static(tail, [0.0]), [0.0])
-    assert ref.moment[0, 0, 1] == pytest.approx(-G * M * L * (a + 2 * b) / (3 * (a + b)),
-                                                rel=1e-13)
+    assert ref.moment[0, 0, 1] == pytest.approx(-G * M * L * (a + 2 * b) / (3 * (a + b)), rel=1e-13)
 
 
 # -- tailload against the reference ----------------------------------------------------
+
 
 def _times(traj: WaypointTrajectory, fractions=(0.17, 0.5, 0.81)) -> np.ndarray:
     """Span boundaries plus points inside every span (not only the rest states)."""
@@ -92,8 +95,10 @@ def _times(traj: WaypointTrajectory, fractions=(0.17, 0.5, 0.81)) -> np.ndarray:
 
 
 def _deviation(ours, ref_force, ref_moment, peak_f, peak_m) -> float:
-    return max(np.abs(ours.force - ref_force).max() / peak_f,
-               np.abs(ours.moment - ref_moment).max() / peak_m)
+    return max(
+        np.abs(ours.force - ref_force).max() / peak_f,
+        np.abs(ours.moment - ref_moment).max() / peak_m,
+    )
 
 
 def deviation_base(tail, traj, t) -> dict[str, float]:
@@ -104,10 +109,12 @@ def deviation_base(tail, traj, t) -> dict[str, float]:
     peak_m = np.linalg.norm(ref.moment[:, 0], axis=-1).max()
     return {
         "total": _deviation(ours.total, ref.force[:, 0], ref.moment[:, 0], peak_f, peak_m),
-        "gravity": _deviation(ours.gravity, ref.force_gravity[:, 0], ref.moment_gravity[:, 0],
-                              peak_f, peak_m),
-        "inertia": _deviation(ours.inertia, ref.force_inertia[:, 0], ref.moment_inertia[:, 0],
-                              peak_f, peak_m),
+        "gravity": _deviation(
+            ours.gravity, ref.force_gravity[:, 0], ref.moment_gravity[:, 0], peak_f, peak_m
+        ),
+        "inertia": _deviation(
+            ours.inertia, ref.force_inertia[:, 0], ref.moment_inertia[:, 0], peak_f, peak_m
+        ),
     }
 
 
@@ -143,8 +150,15 @@ def test_internal_loading_matches_ivp(name):
     """n(s), m(s) at joints, blend edges, and just before, at and after every body."""
     tail, traj = CASES[name]()
     joints = np.cumsum([seg.length for seg in tail.segments])
-    s = [0.0, 0.05, 0.49 * tail.length, *joints[:-1], *(joints[:-1] - tail.blend),
-         *(joints[:-1] + 0.5 * tail.blend), tail.length]
+    s = [
+        0.0,
+        0.05,
+        0.49 * tail.length,
+        *joints[:-1],
+        *(joints[:-1] - tail.blend),
+        *(joints[:-1] + 0.5 * tail.blend),
+        tail.length,
+    ]
     for body in tail.bodies:
         s += [body.s, max(body.s - 1e-3, 0.0), min(body.s + 1e-3, tail.length)]
     s = np.unique(np.clip(s, 0.0, tail.length))
@@ -153,8 +167,10 @@ def test_internal_loading_matches_ivp(name):
     ref = internal_loading_ivp(tail, traj, t, s)
     peak_f = np.linalg.norm(ref.force[:, 0], axis=-1).max()
     peak_m = np.linalg.norm(ref.moment[:, 0], axis=-1).max()
-    pairs = [(ours.gravity, ref.force_gravity, ref.moment_gravity),
-             (ours.inertia, ref.force_inertia, ref.moment_inertia)]
+    pairs = [
+        (ours.gravity, ref.force_gravity, ref.moment_gravity),
+        (ours.inertia, ref.force_inertia, ref.moment_inertia),
+    ]
     dev = max(_deviation(w, f, m, peak_f, peak_m) for w, f, m in pairs)
     print(f"{name}: internal max deviation / peak base = {dev:.3e}")
     assert dev < TOL

@@ -35,12 +35,15 @@ def _times(traj, fractions=(0.2, 0.5, 0.8)):
 
 def _bodies_on_grid():
     """Bodies with inertia at s = 0, 1/8, 1/4 (joint) and 1/2 (tip): link boundaries for even N."""
-    bodies = (Body(s=0.0, mass=0.05, inertia=(1e-5, 1e-5, 2e-5)),
-              Body(s=0.125, mass=0.08, inertia=(2e-4, 3e-4, 4e-4)),
-              Body(s=0.25, mass=0.1, inertia=(1e-4, 1e-4, 2e-4)),
-              Body(s=0.5, mass=0.2, inertia=(5e-4, 6e-4, 9e-4)))
-    tail = Tail(segments=(Segment(length=0.25, mass=1.125), Segment(length=0.25, mass=1.125)),
-                bodies=bodies)
+    bodies = (
+        Body(s=0.0, mass=0.05, inertia=(1e-5, 1e-5, 2e-5)),
+        Body(s=0.125, mass=0.08, inertia=(2e-4, 3e-4, 4e-4)),
+        Body(s=0.25, mass=0.1, inertia=(1e-4, 1e-4, 2e-4)),
+        Body(s=0.5, mass=0.2, inertia=(5e-4, 6e-4, 9e-4)),
+    )
+    tail = Tail(
+        segments=(Segment(length=0.25, mass=1.125), Segment(length=0.25, mass=1.125)), bodies=bodies
+    )
     return tail, CASES["bodies"]()[1]
 
 
@@ -53,8 +56,10 @@ def _run(tail, traj, ns, planar):
     for n in ns:
         fg, mg, fi, mi = chain_base_loading(build_chain(tail, n, planar=planar), *state)
         chains[n] = np.concatenate([fg, mg, fi, mi], axis=1)  # (n_t, 12)
-    ref = np.concatenate([exact.gravity.force, exact.gravity.moment,
-                          exact.inertia.force, exact.inertia.moment], axis=1)
+    ref = np.concatenate(
+        [exact.gravity.force, exact.gravity.moment, exact.inertia.force, exact.inertia.moment],
+        axis=1,
+    )
     peak_f = np.linalg.norm(exact.total.force, axis=1).max()
     peak_m = np.linalg.norm(exact.total.moment, axis=1).max()
     scale = np.repeat([peak_f, peak_m, peak_f, peak_m], 3)
@@ -70,8 +75,12 @@ def _slope(ns, errors):
     return -np.polyfit(np.log(ns), np.log(errors), 1)[0]
 
 
-PARTS = {"total": None, "gravity moment": slice(3, 6), "inertia force": slice(6, 9),
-         "inertia moment": slice(9, 12)}
+PARTS = {
+    "total": None,
+    "gravity moment": slice(3, 6),
+    "inertia force": slice(6, 9),
+    "inertia moment": slice(9, 12),
+}
 
 
 def _total(x):
@@ -94,8 +103,9 @@ def test_chain_static_straight_is_exact():
     tail = Tail.uniform(length=L, mass=M, segments=2)
     rest = WaypointTrajectory.from_beta(durations=[1.0], beta=[[0, 0], [0, 0]])
     for planar in (True, False):
-        fg, mg, fi, mi = chain_base_loading(build_chain(tail, 3, planar=planar),
-                                            *rest.evaluate([0.0]))
+        fg, mg, fi, mi = chain_base_loading(
+            build_chain(tail, 3, planar=planar), *rest.evaluate([0.0])
+        )
         np.testing.assert_allclose(fg[0], [-22.0725, 0, 0], atol=1e-13)
         np.testing.assert_allclose(mg[0], [0, -5.518125, 0], atol=1e-13)
         np.testing.assert_allclose(fi[0], 0.0, atol=1e-13)

@@ -21,9 +21,17 @@ from tailload.reproduce import FORWARD_MODES, NETCDF_NAME, prepare_out_dir, repr
 from tailload.studies import case_files, case_path
 
 FIGURES = (
-    "fig05_mode_shapes", "fig06_m4_time_lapse", "fig07_mode_loading", "fig08_gravity_inertia",
-    "fig09_bending_angle", "fig10_bending_plane", "fig11_length_shapes", "fig12_length_moment",
-    "fig13_mass_moment", "fig_3d_bending_plane", "fig_closed_loop",
+    "fig05_mode_shapes",
+    "fig06_m4_time_lapse",
+    "fig07_mode_loading",
+    "fig08_gravity_inertia",
+    "fig09_bending_angle",
+    "fig10_bending_plane",
+    "fig11_length_shapes",
+    "fig12_length_moment",
+    "fig13_mass_moment",
+    "fig_3d_bending_plane",
+    "fig_closed_loop",
 )
 LOADING_COLUMNS = ["study", "case", "part", "t", "t_normalised", "fx", "fy", "fz", "mx", "my", "mz"]
 
@@ -95,7 +103,9 @@ def test_loading_csvs_are_tidy_and_match_the_runs(result):
     run = result.runs["speed"].runs[2]
     grav = [r for r in rows if r["case"] == run.name and r["part"] == "gravity"]
     np.testing.assert_allclose([float(r["my"]) for r in grav], run.gravity.moment[:, 1], rtol=1e-9)
-    np.testing.assert_allclose([float(r["t_normalised"]) for r in grav], run.time / run.duration, rtol=1e-9)
+    np.testing.assert_allclose(
+        [float(r["t_normalised"]) for r in grav], run.time / run.duration, rtol=1e-9
+    )
 
 
 def test_shape_csvs(result):
@@ -140,12 +150,25 @@ def test_every_claim_holds_and_is_in_the_report(result):
         assert f"`{claim.id}`" in md and f"<code>{claim.id}</code>" in page
     ids = [c.id for c in result.claims]
     assert len(set(ids)) == len(ids)
-    for needed in ("fig8-gravity-duration", "fig8-sum", "fig8-mean-inertia", "fig10-fz", "fig10-mz-supplementary",
-                   "fig10-mz-odd", "fig12a-range-constant", "fig12b-shorter-l1", "fig13a-tip-mass",
-                   "fig13b-segment2-mass", "fig7-in-plane", "fig12a-linear"):
+    for needed in (
+        "fig8-gravity-duration",
+        "fig8-sum",
+        "fig8-mean-inertia",
+        "fig10-fz",
+        "fig10-mz-supplementary",
+        "fig10-mz-odd",
+        "fig12a-range-constant",
+        "fig12b-shorter-l1",
+        "fig13a-tip-mass",
+        "fig13b-segment2-mass",
+        "fig7-in-plane",
+        "fig12a-linear",
+    ):
         assert needed in ids
     assert f"{len(result.claims)} of {len(result.claims)} claims hold" in md
-    assert md.count("| holds |") == len(result.claims) + len(result.checks)  # claims and loop tables
+    assert md.count("| holds |") == len(result.claims) + len(
+        result.checks
+    )  # claims and loop tables
     # the erratum of MODEL.md is stated
     assert "1 - 8/pi^2" in md and "1 - 4/pi^2" in md
 
@@ -189,21 +212,35 @@ def test_closed_loop_csv_is_tidy_and_matches_the_runs(result):
     assert list(rows[0].keys()) == LOOP_COLUMNS
     loops = result.loops
     assert list(loops) == ["M1", "M4"]
-    assert len(rows) == sum(2 * loop.time.size for loop in loops.values())  # one row per step, mode, kind
-    assert {r["case"] for r in rows} == {"M1", "M4"} and {r["kind"] for r in rows} == {"prescribed", "forward"}
+    assert len(rows) == sum(
+        2 * loop.time.size for loop in loops.values()
+    )  # one row per step, mode, kind
+    assert {r["case"] for r in rows} == {"M1", "M4"} and {r["kind"] for r in rows} == {
+        "prescribed",
+        "forward",
+    }
     m4 = loops["M4"]
     fw = [r for r in rows if r["case"] == "M4" and r["kind"] == "forward"]
-    np.testing.assert_allclose([float(r["my"]) for r in fw], m4.forward.base_moment[:, 1], rtol=1e-9)
-    np.testing.assert_allclose([float(r["tip_x"]) for r in fw], m4.forward.tip_position[:, 0], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(
+        [float(r["my"]) for r in fw], m4.forward.base_moment[:, 1], rtol=1e-9
+    )
+    np.testing.assert_allclose(
+        [float(r["tip_x"]) for r in fw], m4.forward.tip_position[:, 0], rtol=1e-9, atol=1e-12
+    )
     # the prescribed side is the paper's M1 of Figs. 5-7 (the modes study), on the common 0.01 s grid
     m1 = [r for r in rows if r["case"] == "M1" and r["kind"] == "prescribed"]
     study = next(r for r in result.runs["modes"].runs if r.name == "M1")
     t = np.array([float(r["t"]) for r in m1])
     on_grid = np.isin(np.round(t / 0.01, 6) % 1.0, [0.0])
     assert on_grid.sum() == study.time.size
-    for col, series in (("fx", study.total.force[:, 0]), ("fz", study.total.force[:, 2]),
-                        ("my", study.total.moment[:, 1])):
-        np.testing.assert_allclose(np.array([float(r[col]) for r in m1])[on_grid], series, rtol=1e-8, atol=1e-10)
+    for col, series in (
+        ("fx", study.total.force[:, 0]),
+        ("fz", study.total.force[:, 2]),
+        ("my", study.total.moment[:, 1]),
+    ):
+        np.testing.assert_allclose(
+            np.array([float(r[col]) for r in m1])[on_grid], series, rtol=1e-8, atol=1e-10
+        )
 
 
 def test_closed_loop_in_the_netcdf(result):
@@ -211,12 +248,18 @@ def test_closed_loop_in_the_netcdf(result):
 
     with xr.open_dataset(result.out / NETCDF_NAME, engine=netcdf_engine()) as ds:
         assert ds.sizes["loop_case"] == 2 and ds.sizes["loop_kind"] == 2
-        assert ds["loop_base_moment"].attrs["units"] == "N m" and ds["loop_tip"].attrs["units"] == "m"
+        assert (
+            ds["loop_base_moment"].attrs["units"] == "N m" and ds["loop_tip"].attrs["units"] == "m"
+        )
         loop = result.loops["M1"]
         sel = ds.sel(loop_case="M1")
         np.testing.assert_array_equal(sel["loop_time"].values, loop.time)
-        np.testing.assert_array_equal(sel["loop_base_force"].sel(loop_kind="forward").values, loop.forward.base_force)
-        np.testing.assert_array_equal(sel["loop_tip"].sel(loop_kind="prescribed").values, loop.prescribed_tip)
+        np.testing.assert_array_equal(
+            sel["loop_base_force"].sel(loop_kind="forward").values, loop.forward.base_force
+        )
+        np.testing.assert_array_equal(
+            sel["loop_tip"].sel(loop_kind="prescribed").values, loop.prescribed_tip
+        )
         assert float(sel["loop_moment_rms"]) == loop.summary()["moment_rms"]
         assert ds["loop_holds"].values.tolist() == [1, 1]
 
@@ -229,16 +272,26 @@ def test_closed_loop_section_numbers_match_a_direct_call(result, tmp_path):
     direct = paper_closed_loop_figure(tmp_path / "m1.png", mode="M1", control="position", span=2.5)
     assert (tmp_path / "m1.png").stat().st_size > 10_000
     check = next(c for c in result.checks if c.id == "loop-M1")
-    for key, name in (("tip_rms", "tip_rms_m"), ("tip_max", "tip_max_m"), ("force_rms", "force_rms_N"),
-                      ("force_max", "force_max_N"), ("moment_rms", "moment_rms_Nm"), ("moment_max", "moment_max_Nm")):
+    for key, name in (
+        ("tip_rms", "tip_rms_m"),
+        ("tip_max", "tip_max_m"),
+        ("force_rms", "force_rms_N"),
+        ("force_max", "force_max_N"),
+        ("moment_rms", "moment_rms_Nm"),
+        ("moment_max", "moment_max_Nm"),
+    ):
         assert check.values[name] == pytest.approx(direct[key], rel=1e-9), key
     # the swing by brute force over all sample pairs (independent of scipy's pdist)
     tip = result.loops["M1"].prescribed_tip
     brute = max(float(np.max(np.linalg.norm(tip[i] - tip, axis=1))) for i in range(0, tip.shape[0]))
     assert check.values["tip_swing_m"] == pytest.approx(brute, rel=1e-12)
     my = result.loops["M1"].prescribed_base_moment[:, 1]
-    assert check.values["moment_swing_Nm"] == pytest.approx(float(np.ptp(my)), rel=1e-9)  # in-plane: m_y only
-    assert check.values["moment_pct"] == pytest.approx(100 * direct["moment_rms"] / float(np.ptp(my)), rel=1e-9)
+    assert check.values["moment_swing_Nm"] == pytest.approx(
+        float(np.ptp(my)), rel=1e-9
+    )  # in-plane: m_y only
+    assert check.values["moment_pct"] == pytest.approx(
+        100 * direct["moment_rms"] / float(np.ptp(my)), rel=1e-9
+    )
     # criterion as stated, and the verdict
     pct = [check.values[k] for k in ("tip_pct", "force_pct", "moment_pct")]
     assert check.holds == all(p < 100 * LOOP_TOLERANCE for p in pct)
@@ -246,8 +299,11 @@ def test_closed_loop_section_numbers_match_a_direct_call(result, tmp_path):
     # the numbers as printed in both reports
     md = (result.out / "report.md").read_text(encoding="utf-8")
     page = (result.out / "report.html").read_text(encoding="utf-8")
-    for text in (f"tip {1e3 * direct['tip_rms']:.2f} mm", f"base force {direct['force_rms']:.4f} N",
-                 f"base moment {direct['moment_rms']:.4f} N m"):
+    for text in (
+        f"tip {1e3 * direct['tip_rms']:.2f} mm",
+        f"base force {direct['force_rms']:.4f} N",
+        f"base moment {direct['moment_rms']:.4f} N m",
+    ):
         assert text in md and text in page, text
 
 
@@ -257,7 +313,10 @@ def test_closed_loop_section_in_the_report(result):
     assert "## Closing the loop: required actuation fed to the forward Cosserat model" in md
     assert "![required actuation fed to the forward Cosserat model](fig_closed_loop.png)" in md
     assert "Closing the loop (tailload's own check, not a claim of the paper): 2 of 2 hold." in md
-    assert "higher fidelity mechanics model is required" in md and "higher fidelity mechanics model" in page
+    assert (
+        "higher fidelity mechanics model is required" in md
+        and "higher fidelity mechanics model" in page
+    )
     for mode in ("M1", "M4"):
         assert f"`loop-{mode}`" in md and f"<code>loop-{mode}</code>" in page
     # the paper's claims keep their own count; the loop checks are not among them
@@ -273,7 +332,9 @@ def test_no_forward_leaves_the_loop_out(result, monkeypatch, capsys):
 
     def fake(out, **kwargs):
         seen.update(kwargs)
-        return rp.Reproduction(out=result.out, files=(), claims=result.claims, figures=(), runs={}, elapsed=0.0)
+        return rp.Reproduction(
+            out=result.out, files=(), claims=result.claims, figures=(), runs={}, elapsed=0.0
+        )
 
     monkeypatch.setattr(rp, "reproduce", fake)
     assert main_cli(["reproduce", "--out", str(result.out), "--no-forward"]) == 0

@@ -46,7 +46,14 @@ def test_every_case_file_belongs_to_a_study_and_exists():
     assert sorted(listed) == case_files()
     assert len(listed) == 45
     assert STUDY_NAMES == (
-        "modes", "speed", "bending-angle", "bending-plane", "length", "segment-length", "density", "mass-split",
+        "modes",
+        "speed",
+        "bending-angle",
+        "bending-plane",
+        "length",
+        "segment-length",
+        "density",
+        "mass-split",
     )
 
 
@@ -75,7 +82,12 @@ def test_mode_shapes_follow_table_2():
     assert [c.case.name for c in study.cases] == ["S1", "M1", "M2", "M3", "M4"]
     assert s1.case.tail.length == 0.5 and len(s1.case.tail.segments) == 1
     assert beta_peak(s1) == pytest.approx((PI / (2 * 0.5), 0.0), rel=1e-15)
-    table2 = {"M1": (PI / 4, PI / 2), "M2": (PI / 2, PI / 4), "M3": (PI / 4, -PI / 2), "M4": (PI / 2, -PI / 4)}
+    table2 = {
+        "M1": (PI / 4, PI / 2),
+        "M2": (PI / 2, PI / 4),
+        "M3": (PI / 4, -PI / 2),
+        "M4": (PI / 2, -PI / 4),
+    }
     for sc in study.cases[1:]:
         L1, L2 = (s.length for s in sc.case.tail.segments)
         assert (L1, L2) == (0.25, 0.25)
@@ -91,7 +103,9 @@ def test_sweep_studies_follow_the_text():
     for sc in speed.cases:
         assert beta_peak(sc)[0] == pytest.approx(PI, rel=1e-15)  # S1: pi/(2 * 0.5 m)
     angle = load_study("bending-angle")
-    assert [beta_peak(c)[0] * 0.5 for c in angle.cases] == pytest.approx([n * PI / 6 for n in range(1, 7)])
+    assert [beta_peak(c)[0] * 0.5 for c in angle.cases] == pytest.approx(
+        [n * PI / 6 for n in range(1, 7)]
+    )
     plane = load_study("bending-plane")
     for n, sc in enumerate(plane.cases):
         phi = n * PI / 6  # Eq. 6: beta = k cos phi, gamma = k sin phi, k = pi/2L
@@ -116,7 +130,9 @@ def test_sweep_studies_follow_the_text():
     split = load_study("mass-split")
     for p, sc in zip((30, 40, 50, 60, 70), split.cases, strict=True):
         s1, s2 = sc.case.tail.segments
-        assert s1.mass == pytest.approx(M * p / 100) and s2.mass == pytest.approx(M * (100 - p) / 100)
+        assert s1.mass == pytest.approx(M * p / 100) and s2.mass == pytest.approx(
+            M * (100 - p) / 100
+        )
         assert beta_peak(sc, 0)[0] == pytest.approx(PI / (4 * 0.25))  # M1-type motion
         assert beta_peak(sc, 1)[0] == pytest.approx(PI / (2 * 0.25))
 
@@ -136,7 +152,9 @@ def arc_moment(theta, mass, length):
     """
     theta = np.asarray(theta, float)
     half = np.where(theta == 0.0, 1.0, 0.5 * theta)
-    ratio = np.where(theta == 0.0, 1.0, np.sin(half) / half)  # 1 - cos = 2 sin^2(theta/2): no cancellation
+    ratio = np.where(
+        theta == 0.0, 1.0, np.sin(half) / half
+    )  # 1 - cos = 2 sin^2(theta/2): no cancellation
     return -mass * G * length * 0.5 * ratio**2
 
 
@@ -162,16 +180,21 @@ def test_fig8_gravity_independent_of_duration_and_inertia_quadratic(runs):
         assert np.max(np.abs(r.gravity.force - ref.gravity.force)) < TOL
         assert np.max(np.abs(r.gravity.moment - ref.gravity.moment)) < TOL
         # inertial loads are quadratic in the rates: T^2 f_inr(t/T) is the same for every T
-        np.testing.assert_allclose(r.duration**2 * r.inertia.force, ref.duration**2 * ref.inertia.force,
-                                   atol=1e-12, rtol=0)
+        np.testing.assert_allclose(
+            r.duration**2 * r.inertia.force, ref.duration**2 * ref.inertia.force, atol=1e-12, rtol=0
+        )
     peaks = [np.max(np.abs(r.inertia.force[:, 0])) for r in speed]
     assert np.all(np.diff(peaks) < 0)  # shorter spans, larger inertial loads
 
 
 def test_fig8_gravity_plus_inertia_is_total(runs):
     for r in runs["speed"].runs + runs["modes"].runs:
-        np.testing.assert_allclose(r.gravity.force + r.inertia.force, r.total.force, atol=TOL, rtol=0)
-        np.testing.assert_allclose(r.gravity.moment + r.inertia.moment, r.total.moment, atol=TOL, rtol=0)
+        np.testing.assert_allclose(
+            r.gravity.force + r.inertia.force, r.total.force, atol=TOL, rtol=0
+        )
+        np.testing.assert_allclose(
+            r.gravity.moment + r.inertia.moment, r.total.moment, atol=TOL, rtol=0
+        )
 
 
 def test_fig8_inertial_mean_vanishes_over_every_span(runs):
@@ -180,7 +203,9 @@ def test_fig8_inertial_mean_vanishes_over_every_span(runs):
     x, w = np.polynomial.legendre.leggauss(40)
     for r in runs["modes"].runs + runs["bending-plane"].runs:
         case = r.study.case
-        for a, b in zip(case.trajectory.boundaries[:-1], case.trajectory.boundaries[1:], strict=True):
+        for a, b in zip(
+            case.trajectory.boundaries[:-1], case.trajectory.boundaries[1:], strict=True
+        ):
             t = 0.5 * (a + b) + 0.5 * (b - a) * x
             inr = base_loading(case.tail, case.trajectory, t).inertia
             assert np.max(np.abs(w @ inr.force / 2)) < TOL
@@ -192,8 +217,12 @@ def test_fig9_and_fig12a_gravity_moment_closed_form(runs):
     for r in runs["bending-angle"].runs + runs["length"].runs:
         tail = r.study.case.tail
         theta = r.curvature[:, 0, 0] * tail.length
-        np.testing.assert_allclose(r.gravity.moment[:, 1], arc_moment(theta, tail.mass, tail.length), atol=TOL, rtol=0)
-        np.testing.assert_allclose(r.gravity.force, np.tile([-tail.mass * G, 0, 0], (r.time.size, 1)), atol=TOL)
+        np.testing.assert_allclose(
+            r.gravity.moment[:, 1], arc_moment(theta, tail.mass, tail.length), atol=TOL, rtol=0
+        )
+        np.testing.assert_allclose(
+            r.gravity.force, np.tile([-tail.mass * G, 0, 0], (r.time.size, 1)), atol=TOL
+        )
         assert np.max(np.abs(r.gravity.moment[:, [0, 2]])) < TOL
     at_peak = [abs(r.gravity.moment[250, 1]) for r in runs["bending-angle"].runs]
     assert np.all(np.diff(at_peak) < 0)  # larger bend, smaller moment magnitude (p. 5)
@@ -209,7 +238,9 @@ def test_fig12a_range_is_18_94_percent_for_every_length(runs):
     # linear in L at fixed mass
     ref = runs["length"].runs[0]
     for r in runs["length"].runs:
-        np.testing.assert_allclose(r.gravity.moment / r.study.value, ref.gravity.moment / ref.study.value, atol=TOL)
+        np.testing.assert_allclose(
+            r.gravity.moment / r.study.value, ref.gravity.moment / ref.study.value, atol=TOL
+        )
 
 
 def ranges(study_run):
@@ -234,7 +265,9 @@ def test_fig13a_mass_toward_tip_gives_larger_range(runs):
     for r in runs["density"].runs:
         # linear density a -> b: centre of mass at L (a + 2b) / (3 (a + b))
         a, b = r.study.case.tail.segments[0].density
-        assert r.gravity.moment[0, 1] == pytest.approx(-M * G * 0.5 * (a + 2 * b) / (3 * (a + b)), abs=1e-12)
+        assert r.gravity.moment[0, 1] == pytest.approx(
+            -M * G * 0.5 * (a + 2 * b) / (3 * (a + b)), abs=1e-12
+        )
 
 
 def test_fig13b_more_mass_in_segment_2(runs):
@@ -258,14 +291,20 @@ def test_fig10_bending_plane_symmetries(runs):
     plane = runs["bending-plane"].runs
     n = len(plane)
     for r in plane:
-        np.testing.assert_allclose(r.total.force[:, 2], plane[0].total.force[:, 2], atol=TOL, rtol=0)
+        np.testing.assert_allclose(
+            r.total.force[:, 2], plane[0].total.force[:, 2], atol=TOL, rtol=0
+        )
     for i in range(n):
-        np.testing.assert_allclose(plane[i].total.moment[:, 2], plane[n - 1 - i].total.moment[:, 2], atol=TOL, rtol=0)
+        np.testing.assert_allclose(
+            plane[i].total.moment[:, 2], plane[n - 1 - i].total.moment[:, 2], atol=TOL, rtol=0
+        )
     # the inertial wrench rotates with the bending plane: f_inr(phi) = Rz(phi) f_inr(0)
     f0 = plane[0].inertia.force
     for r in plane:
         c, s = math.cos(r.study.value), math.sin(r.study.value)
-        np.testing.assert_allclose(r.inertia.force[:, :2], np.column_stack([c * f0[:, 0], s * f0[:, 0]]), atol=TOL)
+        np.testing.assert_allclose(
+            r.inertia.force[:, :2], np.column_stack([c * f0[:, 0], s * f0[:, 0]]), atol=TOL
+        )
     # out-of-plane bending gives a positive rolling moment for 0 < phi < pi (gravity torsion, p. 6)
     assert all(np.max(r.total.moment[:, 2]) > 0.1 for r in plane[1:-1])
     assert np.max(np.abs(plane[0].total.moment[:, 2])) < TOL

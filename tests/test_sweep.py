@@ -84,13 +84,15 @@ def test_ranges():
 
 
 def test_zip_pairs_values():
-    d = generate_design(sweep_of("""
+    d = generate_design(
+        sweep_of("""
 [design]
 method = "zip"
 [parameters]
 "tail.segments.0.length" = [0.2, 0.3]
 "tail.segments.1.length" = [0.3, 0.2]
-"""))
+""")
+    )
     assert d.dims == ("case",)
     np.testing.assert_array_equal(d.values, [[0.2, 0.3], [0.3, 0.2]])
 
@@ -119,7 +121,8 @@ seed = 7
 
 
 def test_random_distributions_have_their_moments():
-    d = generate_design(sweep_of("""
+    d = generate_design(
+        sweep_of("""
 [design]
 method = "random"
 size = 20000
@@ -128,7 +131,8 @@ seed = 1
 "tail.segments.0.mass" = {distribution = "normal", mean = 1.0, std = 0.1}
 "tail.segments.1.mass" = {distribution = "triangular", low = 0.5, mode = 1.0, high = 2.0}
 "tail.segments.0.length" = [0.2, 0.3]
-"""))
+""")
+    )
     n = d.n_cases
     assert d.values[:, 0].mean() == pytest.approx(1.0, abs=4 * 0.1 / math.sqrt(n))
     assert d.values[:, 0].std() == pytest.approx(0.1, rel=0.03)
@@ -139,7 +143,8 @@ seed = 1
 
 
 def test_derived_parameters_keep_constraints():
-    d = generate_design(sweep_of("""
+    d = generate_design(
+        sweep_of("""
 [parameters]
 "tail.segments.0.length" = [0.15, 0.2]
 "tail.segments.0.mass" = [0.5, 1.0]
@@ -147,17 +152,25 @@ def test_derived_parameters_keep_constraints():
 "trajectory.segments.1.beta.1" = "pi / (2 * tail.segments.1.length)"
 "tail.segments.1.length" = "0.5 - tail.segments.0.length"
 "tail.segments.1.mass" = "2.25 - tail.segments.0.mass"
-"""))
+""")
+    )
     # dependency order: segment 1 length before the curvature that uses it
-    assert d.names[2:] == ("tail.segments.1.length", "trajectory.segments.1.beta.1", "tail.segments.1.mass")
+    assert d.names[2:] == (
+        "tail.segments.1.length",
+        "trajectory.segments.1.beta.1",
+        "tail.segments.1.mass",
+    )
     for i in range(d.n_cases):
         c = parse_case(d.table(i))
         assert c.tail.length == pytest.approx(0.5) and c.tail.mass == pytest.approx(2.25)
-        assert c.trajectory.waypoints[1, 1, 0] == pytest.approx(np.pi / (2 * c.tail.segments[1].length))
+        assert c.trajectory.waypoints[1, 1, 0] == pytest.approx(
+            np.pi / (2 * c.tail.segments[1].length)
+        )
 
 
 def test_auxiliary_variables():
-    d = generate_design(sweep_of("""
+    d = generate_design(
+        sweep_of("""
 [parameters]
 total = [0.4, 0.6]
 split = {start = 0.25, stop = 0.75, step = 0.25}
@@ -165,7 +178,8 @@ split = {start = 0.25, stop = 0.75, step = 0.25}
 "tail.segments.0.length" = "total * split"
 "tail.segments.1.length" = "total - tail.segments.0.length"
 mass_per_length = "(tail.segments.0.mass + tail.segments.1.mass) / total"
-"""))
+""")
+    )
     assert d.dims == ("total", "split") and d.shape == (2, 3)
     c = parse_case(d.table(5))  # total 0.6, split 0.75
     assert c.tail.segments[0].length == pytest.approx(0.45) and c.tail.length == pytest.approx(0.6)
@@ -181,17 +195,21 @@ mass_per_length = "(tail.segments.0.mass + tail.segments.1.mass) / total"
 
 
 def test_derived_from_base_values_and_integer_keys():
-    d = generate_design(sweep_of("""
+    d = generate_design(
+        sweep_of("""
 [parameters]
 "trajectory.samples" = [11, 21]
 [derived]
 "tail.segments.1.mass" = "2 * tail.segments.0.mass"
-"""))
+""")
+    )
     c = parse_case(d.table(1))
     assert c.samples == 21 and isinstance(c.samples, int)
     assert c.tail.segments[1].mass == 2.25
     with pytest.raises(SweepError, match="trajectory.samples: must be an integer"):
-        apply_values(sweep_of("[parameters]\n'tail.gravity' = [1.0]").base, ["trajectory.samples"], [2.5])
+        apply_values(
+            sweep_of("[parameters]\n'tail.gravity' = [1.0]").base, ["trajectory.samples"], [2.5]
+        )
 
 
 def test_base_from_file_relative_to_sweep(tmp_path):
@@ -208,7 +226,9 @@ def test_base_from_file_relative_to_sweep(tmp_path):
 
 def test_curvature_plane_base_keeps_its_form():
     base = BASE.replace("beta = [0.0, 6.0, 0.0]", "curvature = [0.0, 6.0, 0.0]")
-    d = generate_design(sweep_of('[parameters]\n"trajectory.segments.0.plane" = [0.0, 1.5707963267948966]', base))
+    d = generate_design(
+        sweep_of('[parameters]\n"trajectory.segments.0.plane" = [0.0, 1.5707963267948966]', base)
+    )
     c = parse_case(d.table(1))
     np.testing.assert_allclose(c.trajectory.waypoints[0, 1], [0.0, 6.0], atol=1e-15)
 
@@ -224,44 +244,99 @@ def test_examples_parse():
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        ('[parameters]\n"tail.segments.0.lenght" = [0.2]',
-         r"parameters.tail.segments.0.lenght: unknown parameter path: no key 'lenght' in tail.segments.0"),
-        ('[parameters]\n"tail.segments.2.length" = [0.2]',
-         r"parameters.tail.segments.2.length: index 2 out of range: tail.segments has 2 entries"),
-        ('[parameters]\n"trajectory.durations.5" = [1.0]', r"trajectory.durations.5: index 5 out of range"),
+        (
+            '[parameters]\n"tail.segments.0.lenght" = [0.2]',
+            r"parameters.tail.segments.0.lenght: unknown parameter path: no key 'lenght' in tail.segments.0",
+        ),
+        (
+            '[parameters]\n"tail.segments.2.length" = [0.2]',
+            r"parameters.tail.segments.2.length: index 2 out of range: tail.segments has 2 entries",
+        ),
+        (
+            '[parameters]\n"trajectory.durations.5" = [1.0]',
+            r"trajectory.durations.5: index 5 out of range",
+        ),
         ('[parameters]\n"tail.segments" = [0.2]', r"tail.segments: names an array of tables"),
-        ('[parameters]\n"tail.segments.0.length" = []', r"tail.segments.0.length: empty value list"),
-        ('[parameters]\n"tail.segments.0.length" = {start = 0.1, stop = 0.2, step = 0}', r"step: bad range"),
-        ('[parameters]\n"tail.segments.0.length" = {start = 0.3, stop = 0.2, step = 0.05}',
-         r"tail.segments.0.length: bad range: step 0.05 moves away from stop"),
-        ('[parameters]\n"tail.segments.0.length" = {start = 0.1, stop = 0.2}', r"bad range: give exactly one"),
-        ('[design]\nmethod = "lhs"\nsize = 4\n[parameters]\n"tail.segments.0.length" = {distribution = "gauss", mean = 1}',
-         r"tail.segments.0.length.distribution: unknown distribution 'gauss'"),
-        ('[parameters]\n"tail.segments.0.length" = {distribution = "uniform", low = 0.1, high = 0.2}',
-         r"a distribution needs a sampled design"),
-        ('[design]\nmethod = "lhs"\n[parameters]\n"tail.radius" = [0.01]', r"design.size: required"),
-        ('[design]\nmethod = "cube"\n[parameters]\n"tail.radius" = [0.01]', r"design.method: must be one of"),
-        ('[parameters]\n"tail.radius" = [0.01]\n[derived]\n"tail.segments.1.length" = "0.5 - tail.segment.0.length"',
-         r"derived.tail.segments.1.length: references unknown parameter 'tail.segment.0.length'"),
-        ('[parameters]\n"tail.radius" = [0.01]\n[derived]\n"tail.segments.1.length" = "0.5 - L1"',
-         r"derived.tail.segments.1.length: references unknown parameter 'L1'"),
-        ('[parameters]\n"tail.radius" = [0.01]\n[derived]\n"tail.blend" = "tail.radius.__class__"',
-         r"derived.tail.blend: references unknown parameter 'tail.radius.__class__'"),
-        ('[parameters]\n"tail.radius" = [0.01]\n[derived]\n"tail.blend" = "__import__(1)"',
-         r"derived.tail.blend: unknown function '__import__'"),
-        ('[parameters]\n"tail.radius" = [0.01]\n[derived]\n"tail.segments.0.mass" = "tail.segments.1.mass"\n'
-         '"tail.segments.1.mass" = "tail.segments.0.mass"', r"circular definition"),
-        ('[parameters]\n"tail.radius" = [0.01]\n[derived]\n"tail.radius" = "0.02"', r"also a swept parameter"),
-        ('[parameters]\n"tail.segments.0.length" = [0.2, 0.45]\n[derived]\n'
-         '"tail.segments.1.length" = "0.5 - tail.segments.0.length"\n"tail.blend" = "0.03"',
-         r"design 1 \(tail.segments.0.length=0.45, tail.segments.1.length=0.05, tail.blend=0.03\): "
-         r"tail.blend: must be below half the shorter segment"),
-        ('[parameters]\n"tail.segments.0.mass" = [1.0, -1.0]', r"design 1 \(tail.segments.0.mass=-1\): tail.segments\[0\].mass"),
-        ('[parameters]\n"trajectory.durations.0" = [1.0, 0.0]', r"design 1 .*trajectory.durations\[0\]: must be > 0"),
-        ('[design]\nmethod = "zip"\n[parameters]\n"tail.radius" = [0.01, 0.02]\n"tail.blend" = [0.01]',
-         r"zip design needs lists of equal length"),
+        (
+            '[parameters]\n"tail.segments.0.length" = []',
+            r"tail.segments.0.length: empty value list",
+        ),
+        (
+            '[parameters]\n"tail.segments.0.length" = {start = 0.1, stop = 0.2, step = 0}',
+            r"step: bad range",
+        ),
+        (
+            '[parameters]\n"tail.segments.0.length" = {start = 0.3, stop = 0.2, step = 0.05}',
+            r"tail.segments.0.length: bad range: step 0.05 moves away from stop",
+        ),
+        (
+            '[parameters]\n"tail.segments.0.length" = {start = 0.1, stop = 0.2}',
+            r"bad range: give exactly one",
+        ),
+        (
+            '[design]\nmethod = "lhs"\nsize = 4\n[parameters]\n"tail.segments.0.length" = {distribution = "gauss", mean = 1}',
+            r"tail.segments.0.length.distribution: unknown distribution 'gauss'",
+        ),
+        (
+            '[parameters]\n"tail.segments.0.length" = {distribution = "uniform", low = 0.1, high = 0.2}',
+            r"a distribution needs a sampled design",
+        ),
+        (
+            '[design]\nmethod = "lhs"\n[parameters]\n"tail.radius" = [0.01]',
+            r"design.size: required",
+        ),
+        (
+            '[design]\nmethod = "cube"\n[parameters]\n"tail.radius" = [0.01]',
+            r"design.method: must be one of",
+        ),
+        (
+            '[parameters]\n"tail.radius" = [0.01]\n[derived]\n"tail.segments.1.length" = "0.5 - tail.segment.0.length"',
+            r"derived.tail.segments.1.length: references unknown parameter 'tail.segment.0.length'",
+        ),
+        (
+            '[parameters]\n"tail.radius" = [0.01]\n[derived]\n"tail.segments.1.length" = "0.5 - L1"',
+            r"derived.tail.segments.1.length: references unknown parameter 'L1'",
+        ),
+        (
+            '[parameters]\n"tail.radius" = [0.01]\n[derived]\n"tail.blend" = "tail.radius.__class__"',
+            r"derived.tail.blend: references unknown parameter 'tail.radius.__class__'",
+        ),
+        (
+            '[parameters]\n"tail.radius" = [0.01]\n[derived]\n"tail.blend" = "__import__(1)"',
+            r"derived.tail.blend: unknown function '__import__'",
+        ),
+        (
+            '[parameters]\n"tail.radius" = [0.01]\n[derived]\n"tail.segments.0.mass" = "tail.segments.1.mass"\n'
+            '"tail.segments.1.mass" = "tail.segments.0.mass"',
+            r"circular definition",
+        ),
+        (
+            '[parameters]\n"tail.radius" = [0.01]\n[derived]\n"tail.radius" = "0.02"',
+            r"also a swept parameter",
+        ),
+        (
+            '[parameters]\n"tail.segments.0.length" = [0.2, 0.45]\n[derived]\n'
+            '"tail.segments.1.length" = "0.5 - tail.segments.0.length"\n"tail.blend" = "0.03"',
+            r"design 1 \(tail.segments.0.length=0.45, tail.segments.1.length=0.05, tail.blend=0.03\): "
+            r"tail.blend: must be below half the shorter segment",
+        ),
+        (
+            '[parameters]\n"tail.segments.0.mass" = [1.0, -1.0]',
+            r"design 1 \(tail.segments.0.mass=-1\): tail.segments\[0\].mass",
+        ),
+        (
+            '[parameters]\n"trajectory.durations.0" = [1.0, 0.0]',
+            r"design 1 .*trajectory.durations\[0\]: must be > 0",
+        ),
+        (
+            '[design]\nmethod = "zip"\n[parameters]\n"tail.radius" = [0.01, 0.02]\n"tail.blend" = [0.01]',
+            r"zip design needs lists of equal length",
+        ),
         ('[parameters]\n"tail.radius" = [0.01]\n[stuff]\n', r"stuff: unknown key"),
-        ('[execution]\nworkers = 0\n[parameters]\n"tail.radius" = [0.01]', r"execution.workers: must be an integer >= 1"),
+        (
+            '[execution]\nworkers = 0\n[parameters]\n"tail.radius" = [0.01]',
+            r"execution.workers: must be an integer >= 1",
+        ),
         ("[derived]\n", r"parameters: required"),
     ],
 )
@@ -280,7 +355,9 @@ def test_bad_base_is_named():
 # -- the expression evaluator --------------------------------------------------------------------
 def test_evaluator_arithmetic():
     v = {"a.b": np.array([1.0, 4.0]), "c.d.0": 2.0}
-    np.testing.assert_allclose(evaluate_expression("sqrt(a.b) * c.d.0 + 1e-3 - -1", v), [3.001, 5.001])
+    np.testing.assert_allclose(
+        evaluate_expression("sqrt(a.b) * c.d.0 + 1e-3 - -1", v), [3.001, 5.001]
+    )
     assert evaluate_expression("2 ** 3 % 5 // 1", {}) == 3.0
     assert evaluate_expression("max(1, 2) + min(3, 4) + hypot(3, 4) + atan2(0, 1)", {}) == 10.0
     assert evaluate_expression("pi / 2", {}) == pytest.approx(math.pi / 2)
@@ -288,7 +365,17 @@ def test_evaluator_arithmetic():
 
 @pytest.mark.parametrize(
     "expr",
-    ["a.b if 1 else 2", "lambda: 1", "[1, 2]", "'text'", "a.b < 1", "(1).real", "open('x')", "x = 1", "1 and 2"],
+    [
+        "a.b if 1 else 2",
+        "lambda: 1",
+        "[1, 2]",
+        "'text'",
+        "a.b < 1",
+        "(1).real",
+        "open('x')",
+        "x = 1",
+        "1 and 2",
+    ],
 )
 def test_evaluator_rejects_everything_else(expr):
     with pytest.raises(SweepError):

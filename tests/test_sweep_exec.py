@@ -84,7 +84,9 @@ def test_grid_dataset(design, reference):
 
 def test_independent_of_chunks_and_workers(design, reference, tmp_path):
     for workers, chunk in ((1, 5), (2, 1), (2, 4), (3, 12)):
-        ds = run_design(design, parts_dir=tmp_path / f"p{workers}{chunk}", workers=workers, chunk=chunk)
+        ds = run_design(
+            design, parts_dir=tmp_path / f"p{workers}{chunk}", workers=workers, chunk=chunk
+        )
         assert_identical(ds, reference)
         assert not (tmp_path / f"p{workers}{chunk}").exists()  # parts removed after success
 
@@ -102,18 +104,29 @@ def test_resume_after_interruption(design, reference, tmp_path, series):
             raise Stop
 
     with pytest.raises(Stop):
-        run_design(design, parts_dir=parts, workers=2, chunk=3, on_chunk=kill_after_two, series=series)
+        run_design(
+            design, parts_dir=parts, workers=2, chunk=3, on_chunk=kill_after_two, series=series
+        )
     stored = sorted(p.name for p in parts.glob("cases-*.nc"))
     assert len(stored) >= 2
     # without --resume the unfinished parts are an error, not silently overwritten
     with pytest.raises(SweepError, match="--resume"):
         run_design(design, parts_dir=parts, workers=1, series=series)
     seen = []
-    ds = run_design(design, parts_dir=parts, workers=1, chunk=2, resume=True, series=series,
-                    progress=lambda done, total: seen.append(done))
+    ds = run_design(
+        design,
+        parts_dir=parts,
+        workers=1,
+        chunk=2,
+        resume=True,
+        series=series,
+        progress=lambda done, total: seen.append(done),
+    )
     assert seen[0] >= 6 and seen[-1] == design.n_cases  # finished cases were not recomputed
     if series:
-        assert_identical(ds, run_design(design, parts_dir=tmp_path / "fresh", workers=1, series=True))
+        assert_identical(
+            ds, run_design(design, parts_dir=tmp_path / "fresh", workers=1, series=True)
+        )
         ds = ds.drop_vars([v for v in ds.data_vars if ds[v].attrs["role"] == "series"])
     assert_identical(ds, reference)
 
@@ -135,13 +148,18 @@ def test_resume_refuses_a_changed_design(design, tmp_path):
 
 def test_dask_local_cluster(design, reference, tmp_path):
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
-        ds = run_design(design, parts_dir=tmp_path / "p", chunk=2, scheduler=cluster.scheduler_address)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        ds = run_design(
+            design, parts_dir=tmp_path / "p", chunk=2, scheduler=cluster.scheduler_address
+        )
         with distributed.Client(cluster) as client:  # a connected client works as well
             ds2 = run_design(design, parts_dir=tmp_path / "q", chunk=5, scheduler=client)
         sweep = tmp_path / "s.toml"  # and the command line, address from [execution]
-        sweep.write_text(SWEEP + f'\n[execution]\nscheduler = "{cluster.scheduler_address}"\nchunk = 4\n')
+        sweep.write_text(
+            SWEEP + f'\n[execution]\nscheduler = "{cluster.scheduler_address}"\nchunk = 4\n'
+        )
         assert main_cli(["sweep", str(sweep), "--out", str(tmp_path / "r.nc")]) == 0
     assert_identical(ds, reference)
     assert_identical(ds2, reference)
@@ -155,8 +173,16 @@ def test_series(design, reference, tmp_path):
     assert ds["my_inr"].attrs["units"] == "N m"
     case = parse_case(design.table(7))
     b = base_loading(case.tail, case.trajectory, case.times())
-    direct = np.column_stack([b.total.force, b.total.moment, b.gravity.force, b.gravity.moment,
-                              b.inertia.force, b.inertia.moment])
+    direct = np.column_stack(
+        [
+            b.total.force,
+            b.total.moment,
+            b.gravity.force,
+            b.gravity.moment,
+            b.inertia.force,
+            b.inertia.moment,
+        ]
+    )
     got = np.stack([ds[name].values.reshape(design.n_cases, -1)[7] for name in SERIES], axis=1)
     np.testing.assert_allclose(got, direct, rtol=1e-12, atol=1e-12)
     np.testing.assert_array_equal(ds["time"].values.reshape(design.n_cases, -1)[7], case.times())
@@ -169,60 +195,125 @@ def test_cli_sweep_table_and_plots(tmp_path, reference, capsys):
     sweep = tmp_path / "s.toml"
     sweep.write_text(SWEEP)
     out = tmp_path / "r.nc"
-    assert main_cli(["sweep", str(sweep), "--out", str(out), "--table", str(tmp_path / "r.csv"),
-                     "--workers", "2", "--chunk", "4"]) == 0
+    assert (
+        main_cli(
+            [
+                "sweep",
+                str(sweep),
+                "--out",
+                str(out),
+                "--table",
+                str(tmp_path / "r.csv"),
+                "--workers",
+                "2",
+                "--chunk",
+                "4",
+            ]
+        )
+        == 0
+    )
     with xr.open_dataset(out) as ds:
         assert_identical(ds.load(), reference)
     import pandas as pd
 
     table = pd.read_csv(tmp_path / "r.csv")
     assert len(table) == 12 and "my_grv_range_pct" in table and "tail.segments.1.length" in table
-    row = table[(table["tail.segments.0.length"] == 0.3) & (table["trajectory.segments.1.beta.1"] == 6.0)]
+    row = table[
+        (table["tail.segments.0.length"] == 0.3) & (table["trajectory.segments.1.beta.1"] == 6.0)
+    ]
     assert float(row["joint1_moment_peak"].iloc[0]) == float(
-        reference["joint1_moment_peak"].sel({"tail.segments.0.length": 0.3,
-                                             "trajectory.segments.1.beta.1": 6.0}))
-    assert main_cli(["sweep", str(sweep), "--out", str(tmp_path / "r2.nc"), "--table",
-                     str(tmp_path / "r.parquet"), "--workers", "1"]) == 0
-    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "r.parquet"), table, check_exact=True, check_dtype=False)  # CSV reads -3.0 as -3
+        reference["joint1_moment_peak"].sel(
+            {"tail.segments.0.length": 0.3, "trajectory.segments.1.beta.1": 6.0}
+        )
+    )
+    assert (
+        main_cli(
+            [
+                "sweep",
+                str(sweep),
+                "--out",
+                str(tmp_path / "r2.nc"),
+                "--table",
+                str(tmp_path / "r.parquet"),
+                "--workers",
+                "1",
+            ]
+        )
+        == 0
+    )
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(tmp_path / "r.parquet"), table, check_exact=True, check_dtype=False
+    )  # CSV reads -3.0 as -3
     assert not parts_directory(out).exists()
     # plots: heat map over the two grid dimensions, a line over one, a Pareto view
     for extra, name in (
         (["--metric", "my_peak"], "heat.png"),
         (["--metric", "joint1_moment_peak", "--x", "trajectory.segments.1.beta.1"], "line.png"),
-        (["--metric", "my_peak", "--x", "tail.segments.0.length",
-          "--at", "trajectory.segments.1.beta.1=3"], "line1.png"),
+        (
+            [
+                "--metric",
+                "my_peak",
+                "--x",
+                "tail.segments.0.length",
+                "--at",
+                "trajectory.segments.1.beta.1=3",
+            ],
+            "line1.png",
+        ),
         (["--pareto", "my_inr_peak", "joint1_moment_peak"], "pareto.png"),
     ):
         assert main_cli(["plot", str(out), *extra, "--out", str(tmp_path / name)]) == 0
         assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
     capsys.readouterr()
-    assert main_cli(["plot", str(out), "--metric", "my_peek", "--out", str(tmp_path / "x.png")]) == 2
+    assert (
+        main_cli(["plot", str(out), "--metric", "my_peek", "--out", str(tmp_path / "x.png")]) == 2
+    )
     assert "--metric: unknown metric 'my_peek'" in capsys.readouterr().err
     assert not (tmp_path / "x.png").exists()
 
 
 def test_cli_errors_before_any_work(tmp_path, capsys):
     sweep = tmp_path / "bad.toml"
-    sweep.write_text(SWEEP.replace('"tail.segments.0.length" = [0.2, 0.25, 0.3]',
-                                   '"tail.segments.0.length" = [0.2, 0.6]'))
+    sweep.write_text(
+        SWEEP.replace(
+            '"tail.segments.0.length" = [0.2, 0.25, 0.3]', '"tail.segments.0.length" = [0.2, 0.6]'
+        )
+    )
     out = tmp_path / "r.nc"
     assert main_cli(["sweep", str(sweep), "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("tailload: error: bad.toml: design 4 (tail.segments.0.length=0.6, "
-                          "trajectory.segments.1.beta.1=-3, tail.segments.1.length=-0.1): "
-                          "tail.segments[1].length:"), err
+    assert err.startswith(
+        "tailload: error: bad.toml: design 4 (tail.segments.0.length=0.6, "
+        "trajectory.segments.1.beta.1=-3, tail.segments.1.length=-0.1): "
+        "tail.segments[1].length:"
+    ), err
     assert not out.exists() and not parts_directory(out).exists()
     assert main_cli(["sweep", str(sweep), "--out", str(tmp_path / "r.csv")]) == 2
     assert "--out: suffix must be one of .nc" in capsys.readouterr().err
-    assert main_cli(["sweep", str(sweep), "--out", str(out), "--table", str(tmp_path / "t.xlsx")]) == 2
+    assert (
+        main_cli(["sweep", str(sweep), "--out", str(out), "--table", str(tmp_path / "t.xlsx")]) == 2
+    )
     assert "--table: suffix must be one of .csv, .parquet" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("example", ["tail-length.toml"])
 def test_cli_subprocess(example, tmp_path):
     path = Path(__file__).resolve().parents[1] / "examples" / "sweeps" / example
-    result = subprocess.run([sys.executable, "-m", "tailload.cli", "sweep", str(path), "--out",
-                             str(tmp_path / "r.nc"), "--workers", "1"], capture_output=True, text=True)
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "tailload.cli",
+            "sweep",
+            str(path),
+            "--out",
+            str(tmp_path / "r.nc"),
+            "--workers",
+            "1",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert result.returncode == 0, result.stderr
     assert "5 cases" in result.stderr and "cases/s" in result.stderr
 
@@ -230,7 +321,9 @@ def test_cli_subprocess(example, tmp_path):
 def test_sampled_design_dataset_and_plots(tmp_path):
     from tailload.sweep_plot import pareto_front
 
-    text = SWEEP.split("[parameters]")[0] + """
+    text = (
+        SWEEP.split("[parameters]")[0]
+        + """
 [design]
 method = "lhs"
 size = 8
@@ -241,6 +334,7 @@ seed = 3
 [derived]
 "tail.segments.1.length" = "0.5 - tail.segments.0.length"
 """
+    )
     sweep = tmp_path / "lhs.toml"
     sweep.write_text(text)
     out = tmp_path / "lhs.nc"
@@ -248,7 +342,11 @@ seed = 3
     with xr.open_dataset(out) as ds:
         ds = ds.load()
     assert ds["my_peak"].dims == ("case",) and ds.sizes["case"] == 8
-    assert ds["trajectory.durations"].attrs == {"units": "s", "long_name": "span duration", "role": "parameter"}
+    assert ds["trajectory.durations"].attrs == {
+        "units": "s",
+        "long_name": "span duration",
+        "role": "parameter",
+    }
     assert ds["fx"].dims == ("case", "sample") and ds["time"].shape == (8, 41)
     np.testing.assert_allclose(ds["time"].values[:, -1], 2 * ds["trajectory.durations"].values)
     # the Pareto front: no design is better in both metrics than a front member
@@ -259,11 +357,15 @@ seed = 3
         assert not np.any((a <= a[i]) & (b <= b[i]) & ((a < a[i]) | (b < b[i])))
     for i in set(range(8)) - set(front.tolist()):
         assert np.any((a <= a[i]) & (b <= b[i]) & ((a < a[i]) | (b < b[i])))
-    for extra in (["--pareto", "my_inr_peak", "joint1_moment_peak", "--metric", "tip_path_length"],
-                  ["--metric", "my_peak", "--x", "trajectory.durations"],
-                  ["--metric", "my_peak", "--x", "trajectory.durations", "--y", "tail.segments.0.length"]):
+    for extra in (
+        ["--pareto", "my_inr_peak", "joint1_moment_peak", "--metric", "tip_path_length"],
+        ["--metric", "my_peak", "--x", "trajectory.durations"],
+        ["--metric", "my_peak", "--x", "trajectory.durations", "--y", "tail.segments.0.length"],
+    ):
         assert main_cli(["plot", str(out), *extra, "--out", str(tmp_path / "f.png")]) == 0
-    assert main_cli(["plot", str(out), "--metric", "my_peak", "--out", str(tmp_path / "g.png")]) == 2
+    assert (
+        main_cli(["plot", str(out), "--metric", "my_peak", "--out", str(tmp_path / "g.png")]) == 2
+    )
 
 
 def test_pareto_front_by_hand():

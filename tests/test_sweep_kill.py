@@ -32,9 +32,21 @@ def test_resume_after_sigkill(tmp_path):
     out = tmp_path / "r.nc"
     parts = parts_directory(out)
     proc = subprocess.Popen(
-        [sys.executable, "-m", "tailload.cli", "sweep", str(sweep), "--out", str(out),
-         "--workers", "1", "--chunk", "8"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        [
+            sys.executable,
+            "-m",
+            "tailload.cli",
+            "sweep",
+            str(sweep),
+            "--out",
+            str(out),
+            "--workers",
+            "1",
+            "--chunk",
+            "8",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
     )
     try:
         deadline = time.monotonic() + 60
@@ -51,8 +63,12 @@ def test_resume_after_sigkill(tmp_path):
     # no --resume: refused, the parts are untouched
     assert main_cli(["sweep", str(sweep), "--out", str(out)]) == 2
     assert sorted(parts.glob("cases-*.nc")) == kept
-    assert main_cli(["sweep", str(sweep), "--out", str(out), "--resume", "--workers", "2",
-                     "--chunk", "13"]) == 0
+    assert (
+        main_cli(
+            ["sweep", str(sweep), "--out", str(out), "--resume", "--workers", "2", "--chunk", "13"]
+        )
+        == 0
+    )
     assert not parts.exists()
     design = generate_design(load_sweep(sweep))
     fresh = run_design(design, parts_dir=tmp_path / "fresh", workers=2, chunk=32)

@@ -50,11 +50,18 @@ def test_two_segment_length_study(tmp_path):
     ds = run(load_sweep(SWEEPS / "segment-length.toml"), tmp_path)
     for l1 in ds["tail.segments.0.length"].values:
         l2 = 0.5 - l1
-        tail = Tail(segments=(Segment(length=l1, mass=M * l1 / 0.5), Segment(length=l2, mass=M - M * l1 / 0.5)))
+        tail = Tail(
+            segments=(
+                Segment(length=l1, mass=M * l1 / 0.5),
+                Segment(length=l2, mass=M - M * l1 / 0.5),
+            )
+        )
         direct = gravity_my(tail, [np.pi / (4 * l1), np.pi / (2 * l2)])
         sel = ds.sel({"tail.segments.0.length": l1})
         assert float(sel["my_grv_max"]) == pytest.approx(direct.max(), rel=1e-13)
-        assert float(sel["my_grv_range_pct"]) == pytest.approx(100 * np.ptp(direct) / abs(direct[0]), rel=1e-12)
+        assert float(sel["my_grv_range_pct"]) == pytest.approx(
+            100 * np.ptp(direct) / abs(direct[0]), rel=1e-12
+        )
     # the straight tail is the same for every split: the initial moment is -M g L / 2
     np.testing.assert_allclose(ds["my_grv_min"], -M * G * L / 2, rtol=1e-13)
 
@@ -64,25 +71,33 @@ def test_bending_magnitude_study(tmp_path):
     # z = L (1 - cos theta) / theta^2, so m_y,grv = -M g L (1 - cos theta) / theta^2 there and the
     # range is 100 (1 - 2 (1 - cos theta) / theta^2) % of the straight value.
     # theta is an auxiliary variable (no case key): both segments of the Table 1 tail get beta = theta / L
-    sweep = parse_sweep(tomllib.loads(f"""
-base = "{(SWEEPS.parent / 'm4.toml').as_posix()}"
+    sweep = parse_sweep(
+        tomllib.loads(f"""
+base = "{(SWEEPS.parent / "m4.toml").as_posix()}"
 [parameters]
 theta = {{start = {np.pi / 6!r}, stop = {np.pi!r}, num = 6}}
 [derived]
 "trajectory.segments.0.beta.1" = "theta / (tail.segments.0.length + tail.segments.1.length)"
 "trajectory.segments.1.beta.1" = "trajectory.segments.0.beta.1"
-"""))
+""")
+    )
     ds = run(sweep, tmp_path)
     theta = ds["theta"].values
     np.testing.assert_allclose(ds["trajectory.segments.0.beta.1"] * L, theta, rtol=1e-14)
     np.testing.assert_allclose(theta, np.arange(1, 7) * np.pi / 6, rtol=1e-14)
-    np.testing.assert_allclose(ds["my_grv_max"], -M * G * L * (1 - np.cos(theta)) / theta**2, rtol=1e-12)
-    np.testing.assert_allclose(ds["my_grv_range_pct"], 100 * (1 - 2 * (1 - np.cos(theta)) / theta**2), rtol=1e-11)
+    np.testing.assert_allclose(
+        ds["my_grv_max"], -M * G * L * (1 - np.cos(theta)) / theta**2, rtol=1e-12
+    )
+    np.testing.assert_allclose(
+        ds["my_grv_range_pct"], 100 * (1 - 2 * (1 - np.cos(theta)) / theta**2), rtol=1e-11
+    )
     direct = gravity_my(Tail.uniform(length=L, mass=M, segments=2), [theta[2] / L] * 2)
     assert float(ds["my_grv_max"][2]) == pytest.approx(direct.max(), rel=1e-14)
     # the example file: one segment, the same closed form
     one = run(load_sweep(SWEEPS / "bending-magnitude.toml"), tmp_path / "one")
-    np.testing.assert_allclose(one["my_grv_max"], -M * G * L * (1 - np.cos(theta)) / theta**2, rtol=1e-12)
+    np.testing.assert_allclose(
+        one["my_grv_max"], -M * G * L * (1 - np.cos(theta)) / theta**2, rtol=1e-12
+    )
 
 
 def test_bending_plane_and_speed_studies(tmp_path):
@@ -99,7 +114,9 @@ def test_bending_plane_and_speed_studies(tmp_path):
     np.testing.assert_allclose(ds["mz_peak"], ds["mz_peak"].values[::-1], rtol=1e-9, atol=1e-12)
     for name in ("my_grv_min", "my_grv_max", "fx_grv_range", "mx_grv_peak", "mz_grv_min"):
         v = ds[name].values
-        np.testing.assert_allclose(v, np.broadcast_to(v[:, :1], v.shape), rtol=1e-12, atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(
+            v, np.broadcast_to(v[:, :1], v.shape), rtol=1e-12, atol=1e-12, err_msg=name
+        )
     for name in ("my_inr_peak", "fz_inr_peak", "fx_inr_rms"):
         v = ds[name].values * T**2
         np.testing.assert_allclose(v, np.broadcast_to(v[:, :1], v.shape), rtol=1e-9, err_msg=name)
@@ -108,8 +125,9 @@ def test_bending_plane_and_speed_studies(tmp_path):
         assert np.all(np.abs(ds[name]) <= 1e-7 * peak + 1e-15), name
     # one case against a direct call: phi = pi/3, spans of 2 s
     k = np.pi / (2 * L)
-    traj = WaypointTrajectory.from_curvature_plane(durations=[2.0, 2.0], curvature=[[0.0, k, 0.0]],
-                                                   plane=[[np.pi / 3] * 3])
+    traj = WaypointTrajectory.from_curvature_plane(
+        durations=[2.0, 2.0], curvature=[[0.0, k, 0.0]], plane=[[np.pi / 3] * 3]
+    )
     b = base_loading(Tail.uniform(length=L, mass=M), traj, np.linspace(0, 4.0, 501))
     sel = ds.sel({phi: np.pi / 3, span: 2.0}, method="nearest")
     assert float(sel["mz_min"]) == pytest.approx(b.total.moment[:, 2].min(), rel=1e-12)
@@ -119,7 +137,8 @@ def test_bending_plane_and_speed_studies(tmp_path):
 def test_mass_distribution_study(tmp_path):
     # Fig. 13(a): one segment, Base%-to-Tip% 100-100 .. 100-0. Straight, a density a + (b - a) s/L
     # puts the centroid at z = L (a + 2 b) / (3 (a + b)): initial m_y = -M g z.
-    sweep = parse_sweep(tomllib.loads(f"""
+    sweep = parse_sweep(
+        tomllib.loads(f"""
 [base.tail]
 [[base.tail.segments]]
 length = {L}
@@ -131,12 +150,17 @@ durations = {SPANS}
 beta = [0.0, {np.pi / (2 * L)!r}, 0.0]
 [parameters]
 "tail.segments.0.density.1" = [1.0, 0.75, 0.5, 0.25, 0.0]
-"""))
+""")
+    )
     ds = run(sweep, tmp_path)
     b = ds["tail.segments.0.density.1"].values
-    np.testing.assert_allclose(ds["my_grv_min"], -M * G * L * (1 + 2 * b) / (3 * (1 + b)), rtol=1e-13)
+    np.testing.assert_allclose(
+        ds["my_grv_min"], -M * G * L * (1 + 2 * b) / (3 * (1 + b)), rtol=1e-13
+    )
     for tip in b:
-        direct = gravity_my(Tail(segments=(Segment(length=L, mass=M, density=(1.0, tip)),)), [np.pi / (2 * L)])
+        direct = gravity_my(
+            Tail(segments=(Segment(length=L, mass=M, density=(1.0, tip)),)), [np.pi / (2 * L)]
+        )
         sel = ds.sel({"tail.segments.0.density.1": tip})
         assert float(sel["my_grv_max"]) == pytest.approx(direct.max(), rel=1e-13)
 
@@ -145,12 +169,16 @@ def test_mass_split_study(tmp_path):
     # Fig. 13(b): 30..70 % of the mass in segment 1, M1-type motion, density blended at the joint
     ds = run(load_sweep(SWEEPS / "mass-split.toml"), tmp_path)
     np.testing.assert_allclose(ds["split"], [0.3, 0.4, 0.5, 0.6, 0.7], rtol=1e-14)
-    np.testing.assert_allclose(ds["tail.segments.0.mass"] + ds["tail.segments.1.mass"], M, rtol=1e-15)
+    np.testing.assert_allclose(
+        ds["tail.segments.0.mass"] + ds["tail.segments.1.mass"], M, rtol=1e-15
+    )
     ds = ds.swap_dims({"split": "tail.segments.0.mass"})
     masses = ds["tail.segments.0.mass"].values
     np.testing.assert_allclose(masses / M, [0.3, 0.4, 0.5, 0.6, 0.7], rtol=1e-14)
     for m1 in masses:
-        tail = Tail(segments=(Segment(length=0.25, mass=m1), Segment(length=0.25, mass=M - m1)), blend=0.01)
+        tail = Tail(
+            segments=(Segment(length=0.25, mass=m1), Segment(length=0.25, mass=M - m1)), blend=0.01
+        )
         direct = gravity_my(tail, [np.pi, 2 * np.pi])
         sel = ds.sel({"tail.segments.0.mass": m1})
         assert float(sel["my_grv_min"]) == pytest.approx(direct.min(), rel=1e-13)

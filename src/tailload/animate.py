@@ -122,7 +122,9 @@ def animation_data(case: Case, *, frames: int = 100, points: int = 81) -> Animat
 def _check_out(out: Path) -> str:
     suffix = out.suffix.lower()
     if suffix not in SUFFIXES:
-        raise ValueError(f"--out: suffix must be one of {', '.join(SUFFIXES)}, got '{out.suffix or out.name}'")
+        raise ValueError(
+            f"--out: suffix must be one of {', '.join(SUFFIXES)}, got '{out.suffix or out.name}'"
+        )
     if out.is_dir():
         raise ValueError(f"--out: must be a file name, got the directory {out}")
     parent = out.parent if str(out.parent) else Path(".")
@@ -134,8 +136,10 @@ def _check_out(out: Path) -> str:
         from matplotlib import animation
 
         if not animation.writers.is_available("ffmpeg"):
-            raise ValueError("--out: writing .mp4 needs ffmpeg on the PATH, which was not found; "
-                             "install ffmpeg or write a .gif")
+            raise ValueError(
+                "--out: writing .mp4 needs ffmpeg on the PATH, which was not found; "
+                "install ffmpeg or write a .gif"
+            )
     return suffix
 
 
@@ -154,7 +158,9 @@ def _writer(suffix: str, fps: float) -> Any:
             w, h = canvas.get_width_height(physical=True)
             rgba = bytes(canvas.buffer_rgba())
             frames: Any = self._frames  # type: ignore[attr-defined]
-            frames.append(Image.frombuffer("RGBA", (w, h), rgba, "raw", "RGBA", 0, 1).convert("RGB"))
+            frames.append(
+                Image.frombuffer("RGBA", (w, h), rgba, "raw", "RGBA", 0, 1).convert("RGB")
+            )
 
     class BlitFFMpegWriter(animation.FFMpegWriter):
         def grab_frame(self, **savefig_kwargs: object) -> None:
@@ -175,7 +181,9 @@ def _check_rates(fps: float, dpi: float) -> None:
         raise ValueError(f"--dpi: must be > 0, got {dpi:g}")
 
 
-def render_animation(data: AnimationData, out: str | Path, *, fps: float = 20.0, dpi: float = 90.0) -> Path:
+def render_animation(
+    data: AnimationData, out: str | Path, *, fps: float = 20.0, dpi: float = 90.0
+) -> Path:
     """Draw the animation and write it to ``out`` (.gif or .mp4), atomically.
 
     Parameters
@@ -251,7 +259,9 @@ def render_animation(data: AnimationData, out: str | Path, *, fps: float = 20.0,
             a.margins(x=0)
             lo, hi = float(series.min()), float(series.max())
             if hi - lo < 1e-9 * max(1.0, abs(hi)):
-                a.set_ylim(lo - 1.0, hi + 1.0) if abs(hi) < 1e-9 else a.set_ylim(lo - 0.05 * abs(lo), hi + 0.05 * abs(hi))
+                a.set_ylim(lo - 1.0, hi + 1.0) if abs(hi) < 1e-9 else a.set_ylim(
+                    lo - 0.05 * abs(lo), hi + 0.05 * abs(hi)
+                )
             cursors.append(a.axvline(data.frame_time[0], color="0.3", lw=0.8))
             (dot,) = a.plot([], [], "o", color=f"C{j}", ms=5)
             dots.append(dot)
@@ -309,7 +319,9 @@ def render_animation(data: AnimationData, out: str | Path, *, fps: float = 20.0,
     return out
 
 
-def animate_case(case: Case, out: str | Path, *, frames: int = 100, fps: float = 20.0, dpi: float = 90.0) -> Path:
+def animate_case(
+    case: Case, out: str | Path, *, frames: int = 100, fps: float = 20.0, dpi: float = 90.0
+) -> Path:
     """Compute and write the animation of ``case`` (see :func:`render_animation`)."""
     _check_rates(fps, dpi)  # fail before any work
     _check_out(Path(out))
@@ -321,10 +333,22 @@ def animate_case(case: Case, out: str | Path, *, frames: int = 100, fps: float =
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``tailload animate``."""
     parser.add_argument("case", type=Path, help="case file (TOML), see docs/case-format.md")
-    parser.add_argument("--out", type=Path, required=True, help="output animation: .gif (pillow) or .mp4 (needs ffmpeg)")
-    parser.add_argument("--frames", type=int, default=100, help="number of frames over the whole motion; default 100")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="output animation: .gif (pillow) or .mp4 (needs ffmpeg)",
+    )
+    parser.add_argument(
+        "--frames",
+        type=int,
+        default=100,
+        help="number of frames over the whole motion; default 100",
+    )
     parser.add_argument("--fps", type=float, default=20.0, help="frames per second; default 20")
-    parser.add_argument("--dpi", type=float, default=90.0, help="resolution of the 10 x 4.8 in frames; default 90")
+    parser.add_argument(
+        "--dpi", type=float, default=90.0, help="resolution of the 10 x 4.8 in frames; default 90"
+    )
 
 
 def main(args: argparse.Namespace) -> int:

@@ -19,7 +19,15 @@ from types import ModuleType
 __all__ = ["main_cli", "build_parser"]
 
 #: Modules that provide sub-commands, in the order ``--help`` lists them.
-COMMAND_MODULES: tuple[str, ...] = ("tailload.cli", "tailload.sweep_cli", "tailload.sweep_plot", "tailload.reproduce", "tailload.animate", "tailload.actuation_cli", "tailload.simulate")
+COMMAND_MODULES: tuple[str, ...] = (
+    "tailload.cli",
+    "tailload.sweep_cli",
+    "tailload.sweep_plot",
+    "tailload.reproduce",
+    "tailload.animate",
+    "tailload.actuation_cli",
+    "tailload.simulate",
+)
 
 #: Sample counts from which `tailload run` shows a progress bar.
 PROGRESS_THRESHOLD = 100_000

@@ -83,7 +83,9 @@ def series_statistics(time: ArrayLike, values: ArrayLike) -> dict[str, Array]:
     if t.ndim != 1 or t.shape[0] < 2:
         raise ValueError(f"time: must be one-dimensional with >= 2 samples, got shape {t.shape}")
     if v.shape[:1] != t.shape:
-        raise ValueError(f"values: must have {t.shape[0]} samples along axis 0, got shape {v.shape}")
+        raise ValueError(
+            f"values: must have {t.shape[0]} samples along axis 0, got shape {v.shape}"
+        )
     if not np.all(np.diff(t) > 0):
         raise ValueError("time: must be strictly increasing")
     absv = np.abs(v)

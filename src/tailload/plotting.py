@@ -236,7 +236,9 @@ def figure_mode_shapes(run: StudyRun) -> Figure:
             joints=[r.peak_joints for r in run.runs],
             straight=float(run.runs[0].joints[-1]),
         )
-        ax.set_title("Mode shapes at maximum deformation ($t$ = 2.5 s); circles: joint, squares: tip")
+        ax.set_title(
+            "Mode shapes at maximum deformation ($t$ = 2.5 s); circles: joint, squares: tip"
+        )
         ax.legend(loc="upper right", ncol=2)
     return fig
 
@@ -281,7 +283,9 @@ def figure_time_lapse(
             ax.plot(joint_positions[k, 1:-1, 2], joint_positions[k, 1:-1, 0], "o", color=c, ms=3.5)
         ax.plot([0.0], [0.0], "k^", ms=7, zorder=5)
         sm = matplotlib.cm.ScalarMappable(
-            norm=matplotlib.colors.Normalize(float(times[0]), float(times[0]) + (times[-1] - times[0]) / 0.85),
+            norm=matplotlib.colors.Normalize(
+                float(times[0]), float(times[0]) + (times[-1] - times[0]) / 0.85
+            ),
             cmap=cmap,
         )
         cb = fig.colorbar(sm, ax=ax, shrink=0.8, pad=0.02)
@@ -373,10 +377,14 @@ def figure_gravity_inertia(run: StudyRun, keys: Sequence[str] = ("fx", "fz", "my
                 ax = axes[row, j]
                 # identical gravity curves: drawn wide-to-thin so that every one stays visible
                 widths = list(np.linspace(6.0, 1.0, len(run.runs))) if part == "gravity" else None
-                plot_component(ax, run.runs, key, part=part, normalise=True, colors=colors, widths=widths)
+                plot_component(
+                    ax, run.runs, key, part=part, normalise=True, colors=colors, widths=widths
+                )
                 ax.set_title(f"({chr(97 + 3 * row + j)}) {_PART_NAMES[part]} {_NAMES[key]}")
         _legend_outside(fig, axes[0, 0], ncol=len(run.runs))
-        fig.suptitle("S1 over total durations $T$ of 3-7 s: gravity (a-c) is the same for every $T$")
+        fig.suptitle(
+            "S1 over total durations $T$ of 3-7 s: gravity (a-c) is the same for every $T$"
+        )
     return fig
 
 
@@ -401,7 +409,9 @@ def figure_pair_loading(
     return fig
 
 
-def figure_pair_shapes(first: StudyRun, second: StudyRun, *, titles: tuple[str, str], suptitle: str) -> Figure:
+def figure_pair_shapes(
+    first: StudyRun, second: StudyRun, *, titles: tuple[str, str], suptitle: str
+) -> Figure:
     """Fig. 11: shapes at maximum curvature of two related studies, side by side."""
     _, plt = _mpl()
     with style():
@@ -457,8 +467,14 @@ def figure_3d(
             frac = k / max(len(times) - 1, 1)
             p = positions[k]
             ax1.plot(p[:, 2], p[:, 1], np.full_like(p[:, 0], -0.25), color="0.8", lw=1.0)
-            ax1.plot(p[:, 2], p[:, 1], p[:, 0], color=cmap(0.85 * frac), lw=1.8,
-                     label=f"$t$ = {t:.2f} s" if k in (0, len(times) - 1) else None)
+            ax1.plot(
+                p[:, 2],
+                p[:, 1],
+                p[:, 0],
+                color=cmap(0.85 * frac),
+                lw=1.8,
+                label=f"$t$ = {t:.2f} s" if k in (0, len(times) - 1) else None,
+            )
         ax1.set_title(f"(a) {title}; grey: shadow on the floor")
         colors = case_colors(len(fan))
         for i, (p, label) in enumerate(zip(fan, fan_labels, strict=True)):
@@ -468,7 +484,9 @@ def figure_3d(
         ax2.set_title("(b) all bending planes at maximum curvature")
         for ax in (ax1, ax2):
             ax.plot([0], [0], [0], "k^", ms=6)
-            ax.quiver(0.05, -0.25, 0.25, 0.0, 0.0, -0.12, color="0.3", lw=1.2, arrow_length_ratio=0.3)
+            ax.quiver(
+                0.05, -0.25, 0.25, 0.0, 0.0, -0.12, color="0.3", lw=1.2, arrow_length_ratio=0.3
+            )
             ax.text(0.05, -0.25, 0.27, "$g$", color="0.3")
             ax.set_xlabel("$z$ [m]", labelpad=-2)
             ax.set_ylabel("$y$ [m]", labelpad=-2)
@@ -541,7 +559,9 @@ def figure_closed_loop(
             for loop, label, c in zip(loops, labels, colors, strict=True):
                 pres = getattr(loop, f"prescribed_base_{field}")[:, index]
                 forw = getattr(loop.forward, f"base_{field}")[:, index]
-                top.plot(loop.time, pres, color=c, **pres_kw, label=f"{label} prescribed (Eqs. 2-5)")
+                top.plot(
+                    loop.time, pres, color=c, **pres_kw, label=f"{label} prescribed (Eqs. 2-5)"
+                )
                 top.plot(loop.time, forw, color=c, **fw_kw, label=f"{label} forward Cosserat")
                 bottom.plot(loop.time, forw - pres, color=c, lw=1.0)
             top.set_title(f"({chr(97 + j)}) base {name}")
@@ -573,7 +593,9 @@ def readable(path: str | Path) -> None:
     os.chmod(path, 0o666 & ~mask)
 
 
-def save_figure(fig: Figure, base: str | Path, formats: Sequence[str] = ("png", "svg")) -> list[Path]:
+def save_figure(
+    fig: Figure, base: str | Path, formats: Sequence[str] = ("png", "svg")
+) -> list[Path]:
     """Write ``fig`` as ``base.<fmt>`` for every format, each atomically; close it.
 
     Returns
@@ -590,7 +612,12 @@ def save_figure(fig: Figure, base: str | Path, formats: Sequence[str] = ("png", 
         for fmt in formats:
             target = base.with_name(f"{base.name}.{fmt}")
             with atomic_path(target) as tmp:
-                fig.savefig(tmp, format=fmt, dpi=_RC["savefig.dpi"], metadata={"Date": None} if fmt == "svg" else None)
+                fig.savefig(
+                    tmp,
+                    format=fmt,
+                    dpi=_RC["savefig.dpi"],
+                    metadata={"Date": None} if fmt == "svg" else None,
+                )
                 readable(tmp)
             written.append(target)
     finally:

@@ -149,7 +149,9 @@ def _gauss_span_means(case: Case, nodes: int) -> tuple[Array, Array]:
     traj = case.trajectory
     x, w = np.polynomial.legendre.leggauss(nodes)
     edges = traj.boundaries
-    t = np.concatenate([0.5 * (a + b) + 0.5 * (b - a) * x for a, b in zip(edges[:-1], edges[1:], strict=True)])
+    t = np.concatenate(
+        [0.5 * (a + b) + 0.5 * (b - a) * x for a, b in zip(edges[:-1], edges[1:], strict=True)]
+    )
     inertia = base_loading(case.tail, traj, t).inertia
     n_span = len(traj.durations)
     f = inertia.force.reshape(n_span, nodes, 3)
@@ -194,7 +196,9 @@ def _static(trajectory: WaypointTrajectory) -> FunctionTrajectory:
         c = trajectory.evaluate(t).curvature
         return c, np.zeros_like(c), np.zeros_like(c)
 
-    return FunctionTrajectory(function=frozen, n_segments=trajectory.n_segments, duration=trajectory.duration)
+    return FunctionTrajectory(
+        function=frozen, n_segments=trajectory.n_segments, duration=trajectory.duration
+    )
 
 
 def _independent_split(run: CaseRun) -> float:
@@ -236,7 +240,9 @@ def _fmt(x: float, digits: int = 3) -> str:
 
 
 def _list(labels: Sequence[str], values: Sequence[float], unit: str, digits: int = 4) -> str:
-    return ", ".join(f"{_plain(lab)}: {v:.{digits}g}{unit}" for lab, v in zip(labels, values, strict=True))
+    return ", ".join(
+        f"{_plain(lab)}: {v:.{digits}g}{unit}" for lab, v in zip(labels, values, strict=True)
+    )
 
 
 def _plain(label: str) -> str:
@@ -281,114 +287,142 @@ def check_claims(runs: Mapping[str, StudyRun], *, gauss_nodes: int = 48) -> list
         for r in modes
     )
     peak = max(float(np.max(np.abs(r.total.force))) for r in modes)
-    add(Claim(
-        id="fig7-in-plane",
-        figure="7",
-        statement="Motion in the vertical x-z plane: all components other than f_x, f_z and m_y "
-        "are zero (p. 4, Fig. 7).",
-        measured=f"largest |f_y|, |m_x|, |m_z| over S1, M1-M4: {_fmt(off)} N or N m "
-        f"(peak |f| {peak:.4g} N)",
-        criterion=f"below {ROUND_OFF:g}",
-        holds=off < ROUND_OFF,
-        values={"max_out_of_plane": off},
-    ))
+    add(
+        Claim(
+            id="fig7-in-plane",
+            figure="7",
+            statement="Motion in the vertical x-z plane: all components other than f_x, f_z and m_y "
+            "are zero (p. 4, Fig. 7).",
+            measured=f"largest |f_y|, |m_x|, |m_z| over S1, M1-M4: {_fmt(off)} N or N m "
+            f"(peak |f| {peak:.4g} N)",
+            criterion=f"below {ROUND_OFF:g}",
+            holds=off < ROUND_OFF,
+            values={"max_out_of_plane": off},
+        )
+    )
 
     # Fig. 8 ------------------------------------------------------------------------
     ref = speed[0]
     dg_f = max(float(np.max(np.abs(r.gravity.force - ref.gravity.force))) for r in speed)
     dg_m = max(float(np.max(np.abs(r.gravity.moment - ref.gravity.moment))) for r in speed)
     grid = max(float(np.max(np.abs(r.time / r.duration - ref.time / ref.duration))) for r in speed)
-    add(Claim(
-        id="fig8-gravity-duration",
-        figure="8",
-        statement="The gravitational loading depends only on the path: identical for total "
-        "spans of 3, 4, 5, 6 and 7 s against normalised time (Fig. 8a-c).",
-        measured=f"largest difference from the 3 s case: force {_fmt(dg_f)} N, moment {_fmt(dg_m)} N m "
-        f"(normalised grids agree to {_fmt(grid)})",
-        criterion=f"both below {ROUND_OFF:g}",
-        holds=max(dg_f, dg_m) < ROUND_OFF,
-        values={"max_force_difference_N": dg_f, "max_moment_difference_Nm": dg_m},
-    ))
+    add(
+        Claim(
+            id="fig8-gravity-duration",
+            figure="8",
+            statement="The gravitational loading depends only on the path: identical for total "
+            "spans of 3, 4, 5, 6 and 7 s against normalised time (Fig. 8a-c).",
+            measured=f"largest difference from the 3 s case: force {_fmt(dg_f)} N, moment {_fmt(dg_m)} N m "
+            f"(normalised grids agree to {_fmt(grid)})",
+            criterion=f"both below {ROUND_OFF:g}",
+            holds=max(dg_f, dg_m) < ROUND_OFF,
+            values={"max_force_difference_N": dg_f, "max_moment_difference_Nm": dg_m},
+        )
+    )
     peaks = [float(np.max(np.abs(r.inertia.force[:, 0]))) for r in speed]
     scaled = max(
         float(np.max(np.abs(r.duration**2 * r.inertia.force - ref.duration**2 * ref.inertia.force)))
         / float(np.max(np.abs(ref.duration**2 * ref.inertia.force)))
         for r in speed
     )
-    add(Claim(
-        id="fig8-inertia-speed",
-        figure="8",
-        statement="The inertial effects grow as the span gets shorter (greater accelerations) "
-        "(Fig. 8d-f). Our sharper check: the inertial wrench is quadratic in the rates, so "
-        "T^2 f_inr(t/T) is the same for every T.",
-        measured=f"peak |f_x inertial|: {_list([r.label for r in speed], peaks, ' N')}; "
-        f"largest relative difference of T^2 f_inr between durations {_fmt(scaled)}",
-        criterion="peaks strictly decrease with T and the T^2 scaling holds to 1e-9",
-        holds=_monotone(peaks, decreasing=True) and scaled < 1e-9,
-        values={"max_relative_T2_difference": scaled, **{f"peak_fx_inertia_{r.name}_N": p for r, p in zip(speed, peaks, strict=True)}},
-    ))
+    add(
+        Claim(
+            id="fig8-inertia-speed",
+            figure="8",
+            statement="The inertial effects grow as the span gets shorter (greater accelerations) "
+            "(Fig. 8d-f). Our sharper check: the inertial wrench is quadratic in the rates, so "
+            "T^2 f_inr(t/T) is the same for every T.",
+            measured=f"peak |f_x inertial|: {_list([r.label for r in speed], peaks, ' N')}; "
+            f"largest relative difference of T^2 f_inr between durations {_fmt(scaled)}",
+            criterion="peaks strictly decrease with T and the T^2 scaling holds to 1e-9",
+            holds=_monotone(peaks, decreasing=True) and scaled < 1e-9,
+            values={
+                "max_relative_T2_difference": scaled,
+                **{f"peak_fx_inertia_{r.name}_N": p for r, p in zip(speed, peaks, strict=True)},
+            },
+        )
+    )
     dynamic = [*modes, *speed, *plane]
     split_err = max(
-        max(float(np.max(np.abs(r.total.force - r.gravity.force - r.inertia.force))),
-            float(np.max(np.abs(r.total.moment - r.gravity.moment - r.inertia.moment))))
+        max(
+            float(np.max(np.abs(r.total.force - r.gravity.force - r.inertia.force))),
+            float(np.max(np.abs(r.total.moment - r.gravity.moment - r.inertia.moment))),
+        )
         for r in dynamic
     )
     indep = max(_independent_split(r) for r in dynamic)
-    add(Claim(
-        id="fig8-sum",
-        figure="8",
-        statement="The gravitational and inertial base loadings add up to the total base loading "
-        "(p. 5, 'secondary verification').",
-        measured=f"independent runs (gravity from a sequence of statics, inertia from a "
-        f"gravity-free tail) vs the total, all {len(dynamic)} dynamic cases: largest difference "
-        f"{_fmt(indep)} N or N m; the engine's own split: {_fmt(split_err)}",
-        criterion=f"both below {ROUND_OFF:g}",
-        holds=max(indep, split_err) < ROUND_OFF,
-        values={"max_difference_independent": indep, "max_difference_split": split_err},
-    ))
+    add(
+        Claim(
+            id="fig8-sum",
+            figure="8",
+            statement="The gravitational and inertial base loadings add up to the total base loading "
+            "(p. 5, 'secondary verification').",
+            measured=f"independent runs (gravity from a sequence of statics, inertia from a "
+            f"gravity-free tail) vs the total, all {len(dynamic)} dynamic cases: largest difference "
+            f"{_fmt(indep)} N or N m; the engine's own split: {_fmt(split_err)}",
+            criterion=f"both below {ROUND_OFF:g}",
+            holds=max(indep, split_err) < ROUND_OFF,
+            values={"max_difference_independent": indep, "max_difference_split": split_err},
+        )
+    )
     means = [(r, span_means(r, nodes=gauss_nodes)) for r in dynamic]
     fg = max(float(np.max(np.abs(m["force_gauss"]))) for _, m in means)
     mg = max(float(np.max(np.abs(m["moment_gauss"]))) for _, m in means)
     fs = max(float(np.max(np.abs(m["force_simpson"]))) for _, m in means)
     ms = max(float(np.max(np.abs(m["moment_simpson"]))) for _, m in means)
     err = max(
-        max(float(np.max(np.abs(m["force_simpson"] - m["force_gauss"]))),
-            float(np.max(np.abs(m["moment_simpson"] - m["moment_gauss"]))))
+        max(
+            float(np.max(np.abs(m["force_simpson"] - m["force_gauss"]))),
+            float(np.max(np.abs(m["moment_simpson"] - m["moment_gauss"]))),
+        )
         for _, m in means
     )
     peak_f = max(float(np.max(np.abs(r.inertia.force))) for r in dynamic)
     peak_m = max(float(np.max(np.abs(r.inertia.moment))) for r in dynamic)
-    add(Claim(
-        id="fig8-mean-inertia",
-        figure="8",
-        statement="The average of the inertial force and moment over each time span is zero: "
-        "every span starts and ends at rest (p. 5).",
-        measured=f"largest |span mean| over {len(dynamic)} cases x 2 spans, Gauss-Legendre "
-        f"({gauss_nodes} nodes/span, exact to round-off): force {_fmt(fg)} N, moment {_fmt(mg)} N m "
-        f"(peaks {peak_f:.3g} N, {peak_m:.3g} N m); Simpson on the plotted grid: {_fmt(fs)} N, "
-        f"{_fmt(ms)} N m, i.e. Simpson's discretisation error is {_fmt(err)}",
-        criterion=f"Gauss means below {ROUND_OFF:g}",
-        holds=max(fg, mg) < ROUND_OFF,
-        values={"max_mean_force_N": fg, "max_mean_moment_Nm": mg, "max_mean_force_simpson_N": fs,
-                "max_mean_moment_simpson_Nm": ms, "simpson_error": err},
-    ))
+    add(
+        Claim(
+            id="fig8-mean-inertia",
+            figure="8",
+            statement="The average of the inertial force and moment over each time span is zero: "
+            "every span starts and ends at rest (p. 5).",
+            measured=f"largest |span mean| over {len(dynamic)} cases x 2 spans, Gauss-Legendre "
+            f"({gauss_nodes} nodes/span, exact to round-off): force {_fmt(fg)} N, moment {_fmt(mg)} N m "
+            f"(peaks {peak_f:.3g} N, {peak_m:.3g} N m); Simpson on the plotted grid: {_fmt(fs)} N, "
+            f"{_fmt(ms)} N m, i.e. Simpson's discretisation error is {_fmt(err)}",
+            criterion=f"Gauss means below {ROUND_OFF:g}",
+            holds=max(fg, mg) < ROUND_OFF,
+            values={
+                "max_mean_force_N": fg,
+                "max_mean_moment_Nm": mg,
+                "max_mean_force_simpson_N": fs,
+                "max_mean_moment_simpson_Nm": ms,
+                "simpson_error": err,
+            },
+        )
+    )
 
     # Fig. 9 ------------------------------------------------------------------------
     dev = 0.0
     for r in angle:
         w = r.gravity
         mass, g = r.study.case.tail.mass, r.study.case.tail.gravity
-        dev = max(dev, float(np.max(np.abs(w.force[:, 0] + mass * g))),
-                  float(np.max(np.abs(w.force[:, 1:]))), float(np.max(np.abs(w.moment[:, [0, 2]]))))
-    add(Claim(
-        id="fig9-time-invariant",
-        figure="9",
-        statement="Gravity only: all components other than m_y are time invariant (p. 5).",
-        measured=f"largest deviation of f_x from -M g and of f_y, f_z, m_x, m_z from 0: {_fmt(dev)} N or N m",
-        criterion=f"below {ROUND_OFF:g}",
-        holds=dev < ROUND_OFF,
-        values={"max_deviation": dev},
-    ))
+        dev = max(
+            dev,
+            float(np.max(np.abs(w.force[:, 0] + mass * g))),
+            float(np.max(np.abs(w.force[:, 1:]))),
+            float(np.max(np.abs(w.moment[:, [0, 2]]))),
+        )
+    add(
+        Claim(
+            id="fig9-time-invariant",
+            figure="9",
+            statement="Gravity only: all components other than m_y are time invariant (p. 5).",
+            measured=f"largest deviation of f_x from -M g and of f_y, f_z, m_x, m_z from 0: {_fmt(dev)} N or N m",
+            criterion=f"below {ROUND_OFF:g}",
+            holds=dev < ROUND_OFF,
+            values={"max_deviation": dev},
+        )
+    )
     at_peak = [abs(float(r.gravity.moment[_peak_index(r), 1])) for r in angle]
     closed = 0.0
     for r in angle + length:
@@ -396,60 +430,72 @@ def check_claims(runs: Mapping[str, StudyRun], *, gauss_nodes: int = 48) -> list
         theta = r.curvature[:, 0, 0] * tail.length
         exact = _uniform_arc_moment(theta, tail.mass, tail.length, tail.gravity)
         closed = max(closed, float(np.max(np.abs(r.gravity.moment[:, 1] - exact))))
-    add(Claim(
-        id="fig9-magnitude",
-        figure="9",
-        statement="The largest bending-moment magnitude decreases as the bending angle increases: "
-        "the moment arm of the centre of mass shrinks (p. 5).",
-        measured=f"|m_y| at the largest bend: {_list([r.label for r in angle], at_peak, ' N m')}; "
-        f"closed form -M g L (1 - cos theta)/theta^2 matched to {_fmt(closed)} N m (Figs. 9, 12a)",
-        criterion=f"strictly decreasing, closed form within {ROUND_OFF:g}",
-        holds=_monotone(at_peak, decreasing=True) and closed < ROUND_OFF,
-        values={"closed_form_difference_Nm": closed,
-                **{f"my_at_peak_{r.name}_Nm": v for r, v in zip(angle, at_peak, strict=True)}},
-    ))
+    add(
+        Claim(
+            id="fig9-magnitude",
+            figure="9",
+            statement="The largest bending-moment magnitude decreases as the bending angle increases: "
+            "the moment arm of the centre of mass shrinks (p. 5).",
+            measured=f"|m_y| at the largest bend: {_list([r.label for r in angle], at_peak, ' N m')}; "
+            f"closed form -M g L (1 - cos theta)/theta^2 matched to {_fmt(closed)} N m (Figs. 9, 12a)",
+            criterion=f"strictly decreasing, closed form within {ROUND_OFF:g}",
+            holds=_monotone(at_peak, decreasing=True) and closed < ROUND_OFF,
+            values={
+                "closed_form_difference_Nm": closed,
+                **{f"my_at_peak_{r.name}_Nm": v for r, v in zip(angle, at_peak, strict=True)},
+            },
+        )
+    )
 
     # Fig. 10 -----------------------------------------------------------------------
     fz0 = plane[0].total.force[:, 2]
     dfz = max(float(np.max(np.abs(r.total.force[:, 2] - fz0))) for r in plane)
-    add(Claim(
-        id="fig10-fz",
-        figure="10",
-        statement="f_z does not depend on the bending-plane angle phi (p. 6).",
-        measured=f"largest |f_z(phi) - f_z(0)|: {_fmt(dfz)} N (peak |f_z| {float(np.max(np.abs(fz0))):.3g} N)",
-        criterion=f"below {ROUND_OFF:g}",
-        holds=dfz < ROUND_OFF,
-        values={"max_difference_N": dfz},
-    ))
+    add(
+        Claim(
+            id="fig10-fz",
+            figure="10",
+            statement="f_z does not depend on the bending-plane angle phi (p. 6).",
+            measured=f"largest |f_z(phi) - f_z(0)|: {_fmt(dfz)} N (peak |f_z| {float(np.max(np.abs(fz0))):.3g} N)",
+            criterion=f"below {ROUND_OFF:g}",
+            holds=dfz < ROUND_OFF,
+            values={"max_difference_N": dfz},
+        )
+    )
     n = len(plane)
-    dmz = max(float(np.max(np.abs(plane[i].total.moment[:, 2] - plane[n - 1 - i].total.moment[:, 2])))
-              for i in range(n))
+    dmz = max(
+        float(np.max(np.abs(plane[i].total.moment[:, 2] - plane[n - 1 - i].total.moment[:, 2])))
+        for i in range(n)
+    )
     mz_peak = max(float(np.max(np.abs(r.total.moment[:, 2]))) for r in plane)
-    add(Claim(
-        id="fig10-mz-supplementary",
-        figure="10",
-        statement="m_z depends only on the angle between the bending plane and the vertical plane: "
-        "m_z(phi) = m_z(pi - phi) (p. 6).",
-        measured=f"largest |m_z(phi) - m_z(pi - phi)|: {_fmt(dmz)} N m (peak |m_z| {mz_peak:.4g} N m)",
-        criterion=f"below {ROUND_OFF:g}",
-        holds=dmz < ROUND_OFF,
-        values={"max_difference_Nm": dmz, "peak_mz_Nm": mz_peak},
-    ))
+    add(
+        Claim(
+            id="fig10-mz-supplementary",
+            figure="10",
+            statement="m_z depends only on the angle between the bending plane and the vertical plane: "
+            "m_z(phi) = m_z(pi - phi) (p. 6).",
+            measured=f"largest |m_z(phi) - m_z(pi - phi)|: {_fmt(dmz)} N m (peak |m_z| {mz_peak:.4g} N m)",
+            criterion=f"below {ROUND_OFF:g}",
+            holds=dmz < ROUND_OFF,
+            values={"max_difference_Nm": dmz, "peak_mz_Nm": mz_peak},
+        )
+    )
     odd = 0.0
     for r in plane:
         mirrored = _mirror(r)
         w = base_loading(mirrored.tail, mirrored.trajectory, r.time).total
         odd = max(odd, float(np.max(np.abs(w.moment[:, 2] + r.total.moment[:, 2]))))
-    add(Claim(
-        id="fig10-mz-odd",
-        figure="10",
-        statement="Bending to the other side of the x-z plane changes the sign of m_z: "
-        "m_z(-phi) = -m_z(phi) (p. 6).",
-        measured=f"seven extra runs with phi -> -phi: largest |m_z(-phi) + m_z(phi)| = {_fmt(odd)} N m",
-        criterion=f"below {ROUND_OFF:g}",
-        holds=odd < ROUND_OFF,
-        values={"max_difference_Nm": odd},
-    ))
+    add(
+        Claim(
+            id="fig10-mz-odd",
+            figure="10",
+            statement="Bending to the other side of the x-z plane changes the sign of m_z: "
+            "m_z(-phi) = -m_z(phi) (p. 6).",
+            measured=f"seven extra runs with phi -> -phi: largest |m_z(-phi) + m_z(phi)| = {_fmt(odd)} N m",
+            criterion=f"below {ROUND_OFF:g}",
+            holds=odd < ROUND_OFF,
+            values={"max_difference_Nm": odd},
+        )
+    )
     f0 = plane[0].inertia.force
     k0 = int(np.argmax(np.abs(f0[:, 0])))
     rot = 0.0
@@ -457,8 +503,11 @@ def check_claims(runs: Mapping[str, StudyRun], *, gauss_nodes: int = 48) -> list
     for r in plane:
         phi = r.study.value
         expect_x, expect_y = math.cos(phi) * f0[:, 0], math.sin(phi) * f0[:, 0]
-        rot = max(rot, float(np.max(np.abs(r.inertia.force[:, 0] - expect_x))),
-                  float(np.max(np.abs(r.inertia.force[:, 1] - expect_y))))
+        rot = max(
+            rot,
+            float(np.max(np.abs(r.inertia.force[:, 0] - expect_x))),
+            float(np.max(np.abs(r.inertia.force[:, 1] - expect_y))),
+        )
         sx.append(float(r.inertia.force[k0, 0]))
         sy.append(float(r.inertia.force[k0, 1]))
     tiny = 1e-9 * abs(float(f0[k0, 0]))
@@ -470,76 +519,100 @@ def check_claims(runs: Mapping[str, StudyRun], *, gauss_nodes: int = 48) -> list
     )
     inner = [v for r, v in zip(plane, sy, strict=True) if 0.0 < r.study.value < math.pi]
     y_keeps = all(v > tiny for v in inner) or all(v < -tiny for v in inner)
-    add(Claim(
-        id="fig10-fx-fy-signs",
-        figure="10",
-        statement="Over phi from 0 to pi, f_x changes sign as the bending plane passes the y-z plane "
-        "while f_y does not (p. 6; the inertial part: gravity adds the constant -M g to f_x).",
-        measured=f"inertial f_x, f_y at t = {plane[0].time[k0]:.3g} s: f_x "
-        f"{_list([r.label for r in plane], sx, ' N', 3)}; f_y {_list([r.label for r in plane], sy, ' N', 3)}; "
-        f"f_inr(phi) = Rz(phi) f_inr(0) to {_fmt(rot)} N",
-        criterion="f_x has opposite signs for phi < pi/2 and phi > pi/2, f_y one sign for 0 < phi < pi, "
-        "rotation within 1e-9",
-        holds=x_flips and y_keeps and rot < ROUND_OFF,
-        values={"max_rotation_difference_N": rot},
-    ))
+    add(
+        Claim(
+            id="fig10-fx-fy-signs",
+            figure="10",
+            statement="Over phi from 0 to pi, f_x changes sign as the bending plane passes the y-z plane "
+            "while f_y does not (p. 6; the inertial part: gravity adds the constant -M g to f_x).",
+            measured=f"inertial f_x, f_y at t = {plane[0].time[k0]:.3g} s: f_x "
+            f"{_list([r.label for r in plane], sx, ' N', 3)}; f_y {_list([r.label for r in plane], sy, ' N', 3)}; "
+            f"f_inr(phi) = Rz(phi) f_inr(0) to {_fmt(rot)} N",
+            criterion="f_x has opposite signs for phi < pi/2 and phi > pi/2, f_y one sign for 0 < phi < pi, "
+            "rotation within 1e-9",
+            holds=x_flips and y_keeps and rot < ROUND_OFF,
+            values={"max_rotation_difference_N": rot},
+        )
+    )
 
     # Fig. 12 -----------------------------------------------------------------------
     pct = [moment_range(r)[1] for r in length]
     dev_pct = max(abs(p - 100.0 * QUARTER_CIRCLE_DROP) for p in pct)
-    add(Claim(
-        id="fig12a-range-constant",
-        figure="12a",
-        statement="One segment bent to pi/(2L): the moment range is 18.94 % of the fully extended "
-        "moment for every L (p. 6).",
-        measured=f"range of m_y as % of |m_y(0)|: {_list([r.label for r in length], pct, ' %', 6)}; "
-        f"closed form 100 (1 - 8/pi^2) = {100 * QUARTER_CIRCLE_DROP:.4f} % (MODEL.md's "
-        f"'1 - 4/pi^2' = {100 * (1 - 4 / math.pi**2):.2f} % is a slip; the paper's 18.94 % is right)",
-        criterion="every L within 1e-6 percentage points of 100 (1 - 8/pi^2)",
-        holds=dev_pct < 1e-6,
-        values={"max_deviation_pp": dev_pct, **{f"range_pct_{r.name}": p for r, p in zip(length, pct, strict=True)}},
-    ))
+    add(
+        Claim(
+            id="fig12a-range-constant",
+            figure="12a",
+            statement="One segment bent to pi/(2L): the moment range is 18.94 % of the fully extended "
+            "moment for every L (p. 6).",
+            measured=f"range of m_y as % of |m_y(0)|: {_list([r.label for r in length], pct, ' %', 6)}; "
+            f"closed form 100 (1 - 8/pi^2) = {100 * QUARTER_CIRCLE_DROP:.4f} % (MODEL.md's "
+            f"'1 - 4/pi^2' = {100 * (1 - 4 / math.pi**2):.2f} % is a slip; the paper's 18.94 % is right)",
+            criterion="every L within 1e-6 percentage points of 100 (1 - 8/pi^2)",
+            holds=dev_pct < 1e-6,
+            values={
+                "max_deviation_pp": dev_pct,
+                **{f"range_pct_{r.name}": p for r, p in zip(length, pct, strict=True)},
+            },
+        )
+    )
     ref_l = length[0]
     lin = max(
-        float(np.max(np.abs(r.gravity.moment / r.study.value - ref_l.gravity.moment / ref_l.study.value)))
+        float(
+            np.max(
+                np.abs(r.gravity.moment / r.study.value - ref_l.gravity.moment / ref_l.study.value)
+            )
+        )
         for r in length
     )
-    add(Claim(
-        id="fig12a-linear",
-        figure="12a",
-        statement="The moment profiles grow linearly with the tail length at fixed mass (p. 6; "
-        "this holds for the gravitational moments the figure shows).",
-        measured=f"largest |m_grv(t; L)/L - m_grv(t; 0.3 m)/0.3 m|: {_fmt(lin)} N",
-        criterion=f"below {ROUND_OFF:g}",
-        holds=lin < ROUND_OFF,
-        values={"max_difference_N": lin},
-    ))
+    add(
+        Claim(
+            id="fig12a-linear",
+            figure="12a",
+            statement="The moment profiles grow linearly with the tail length at fixed mass (p. 6; "
+            "this holds for the gravitational moments the figure shows).",
+            measured=f"largest |m_grv(t; L)/L - m_grv(t; 0.3 m)/0.3 m|: {_fmt(lin)} N",
+            criterion=f"below {ROUND_OFF:g}",
+            holds=lin < ROUND_OFF,
+            values={"max_difference_N": lin},
+        )
+    )
     seg_rng = [moment_range(r) for r in seglen]
-    add(Claim(
-        id="fig12b-shorter-l1",
-        figure="12b",
-        statement="A shorter first segment gives a greater range of moments (p. 7, conclusion b).",
-        measured="range of m_y: " + ", ".join(
-            f"{_plain(r.label)}: {a:.4g} N m ({p:.4g} %)" for r, (a, p) in zip(seglen, seg_rng, strict=True)),
-        criterion="ranges strictly decrease as L1 grows",
-        holds=_monotone([a for a, _ in seg_rng], decreasing=True),
-        values={f"range_Nm_{r.name}": a for r, (a, _) in zip(seglen, seg_rng, strict=True)}
-        | {f"range_pct_{r.name}": p for r, (_, p) in zip(seglen, seg_rng, strict=True)},
-    ))
+    add(
+        Claim(
+            id="fig12b-shorter-l1",
+            figure="12b",
+            statement="A shorter first segment gives a greater range of moments (p. 7, conclusion b).",
+            measured="range of m_y: "
+            + ", ".join(
+                f"{_plain(r.label)}: {a:.4g} N m ({p:.4g} %)"
+                for r, (a, p) in zip(seglen, seg_rng, strict=True)
+            ),
+            criterion="ranges strictly decrease as L1 grows",
+            holds=_monotone([a for a, _ in seg_rng], decreasing=True),
+            values={f"range_Nm_{r.name}": a for r, (a, _) in zip(seglen, seg_rng, strict=True)}
+            | {f"range_pct_{r.name}": p for r, (_, p) in zip(seglen, seg_rng, strict=True)},
+        )
+    )
 
     # Fig. 13 -----------------------------------------------------------------------
     den_rng = [moment_range(r) for r in density]
-    add(Claim(
-        id="fig13a-tip-mass",
-        figure="13a",
-        statement="Moving more of the mass toward the tip increases the moment range (p. 7).",
-        measured="range of m_y (cases from most tip-heavy to fully tapered): " + ", ".join(
-            f"{_plain(r.label)}: {a:.4g} N m ({p:.4g} %)" for r, (a, p) in zip(density, den_rng, strict=True)),
-        criterion="ranges in N m and in % strictly decrease from 50%-to-100% to 100%-to-0%",
-        holds=_monotone([a for a, _ in den_rng], True) and _monotone([p for _, p in den_rng], True),
-        values={f"range_Nm_{r.name}": a for r, (a, _) in zip(density, den_rng, strict=True)}
-        | {f"range_pct_{r.name}": p for r, (_, p) in zip(density, den_rng, strict=True)},
-    ))
+    add(
+        Claim(
+            id="fig13a-tip-mass",
+            figure="13a",
+            statement="Moving more of the mass toward the tip increases the moment range (p. 7).",
+            measured="range of m_y (cases from most tip-heavy to fully tapered): "
+            + ", ".join(
+                f"{_plain(r.label)}: {a:.4g} N m ({p:.4g} %)"
+                for r, (a, p) in zip(density, den_rng, strict=True)
+            ),
+            criterion="ranges in N m and in % strictly decrease from 50%-to-100% to 100%-to-0%",
+            holds=_monotone([a for a, _ in den_rng], True)
+            and _monotone([p for _, p in den_rng], True),
+            values={f"range_Nm_{r.name}": a for r, (a, _) in zip(density, den_rng, strict=True)}
+            | {f"range_pct_{r.name}": p for r, (_, p) in zip(density, den_rng, strict=True)},
+        )
+    )
     base = [abs(float(r.gravity.moment[0, 1])) for r in density]
     com = 0.0
     for r, b in zip(density, base, strict=True):
@@ -547,35 +620,41 @@ def check_claims(runs: Mapping[str, StudyRun], *, gauss_nodes: int = 48) -> list
         a0, a1 = seg.density
         z_c = seg.length * (a0 + 2.0 * a1) / (3.0 * (a0 + a1))
         com = max(com, abs(b - seg.mass * r.study.case.tail.gravity * z_c))
-    add(Claim(
-        id="fig13a-taper-baseline",
-        figure="13a",
-        statement="The more tapered the mass distribution, the greater its effect on the baseline "
-        "(straight-tail) moment (p. 7).",
-        measured=f"|m_y(0)|: {_list([r.label for r in density], base, ' N m')}; closed form "
-        f"M g L (a + 2b)/(3 (a + b)) matched to {_fmt(com)} N m",
-        criterion=f"strictly decreasing with taper, closed form within {ROUND_OFF:g}",
-        holds=_monotone(base, decreasing=True) and com < ROUND_OFF,
-        values={"closed_form_difference_Nm": com},
-    ))
+    add(
+        Claim(
+            id="fig13a-taper-baseline",
+            figure="13a",
+            statement="The more tapered the mass distribution, the greater its effect on the baseline "
+            "(straight-tail) moment (p. 7).",
+            measured=f"|m_y(0)|: {_list([r.label for r in density], base, ' N m')}; closed form "
+            f"M g L (a + 2b)/(3 (a + b)) matched to {_fmt(com)} N m",
+            criterion=f"strictly decreasing with taper, closed form within {ROUND_OFF:g}",
+            holds=_monotone(base, decreasing=True) and com < ROUND_OFF,
+            values={"closed_form_difference_Nm": com},
+        )
+    )
     split_rng = [moment_range(r) for r in split]
     split_base = [abs(float(r.gravity.moment[0, 1])) for r in split]
     p30, p70 = split_rng[0][1], split_rng[-1][1]
-    add(Claim(
-        id="fig13b-segment2-mass",
-        figure="13b",
-        statement="More mass in segment 2 increases the moment loading, and the moment range as % of "
-        "the fully extended moment is larger for the 30%-70% split than for 70%-30% (p. 7; the paper "
-        "withholds the two percentages).",
-        measured="|m_y(0)| and range of m_y: " + ", ".join(
-            f"{_plain(r.label)}: {b:.4g} N m, {a:.4g} N m ({p:.4g} %)"
-            for r, b, (a, p) in zip(split, split_base, split_rng, strict=True))
-        + f"; 30%-70%: {p30:.2f} %, 70%-30%: {p70:.2f} %",
-        criterion="|m_y(0)| strictly decreases from 30%-70% to 70%-30%, and range % (30-70) > range % (70-30)",
-        holds=_monotone(split_base, decreasing=True) and p30 > p70,
-        values={"range_pct_30_70": p30, "range_pct_70_30": p70}
-        | {f"range_Nm_{r.name}": a for r, (a, _) in zip(split, split_rng, strict=True)},
-    ))
+    add(
+        Claim(
+            id="fig13b-segment2-mass",
+            figure="13b",
+            statement="More mass in segment 2 increases the moment loading, and the moment range as % of "
+            "the fully extended moment is larger for the 30%-70% split than for 70%-30% (p. 7; the paper "
+            "withholds the two percentages).",
+            measured="|m_y(0)| and range of m_y: "
+            + ", ".join(
+                f"{_plain(r.label)}: {b:.4g} N m, {a:.4g} N m ({p:.4g} %)"
+                for r, b, (a, p) in zip(split, split_base, split_rng, strict=True)
+            )
+            + f"; 30%-70%: {p30:.2f} %, 70%-30%: {p70:.2f} %",
+            criterion="|m_y(0)| strictly decreases from 30%-70% to 70%-30%, and range % (30-70) > range % (70-30)",
+            holds=_monotone(split_base, decreasing=True) and p30 > p70,
+            values={"range_pct_30_70": p30, "range_pct_70_30": p70}
+            | {f"range_Nm_{r.name}": a for r, (a, _) in zip(split, split_rng, strict=True)},
+        )
+    )
     return claims
 
 
@@ -611,7 +690,9 @@ PAPER_INERTIA_REMARK = (
 )
 
 
-def check_closed_loop(loops: Mapping[str, ClosedLoop], *, figure: str = "fig_closed_loop") -> list[Claim]:
+def check_closed_loop(
+    loops: Mapping[str, ClosedLoop], *, figure: str = "fig_closed_loop"
+) -> list[Claim]:
     """Measure how closely the forward model follows each prescribed paper mode.
 
     Parameters
@@ -650,30 +731,39 @@ def check_closed_loop(loops: Mapping[str, ClosedLoop], *, figure: str = "fig_clo
         settings = loop.actuated.simulation
         span = float(loop.actuated.case.trajectory.durations[0])
         limit = 100.0 * LOOP_TOLERANCE
-        checks.append(Claim(
-            id=f"loop-{mode}",
-            figure=figure,
-            statement=f"Forward model driven by the required actuation follows the prescribed motion: "
-            f"mode {mode} ({span:g} s spans), the servo displacements the prescribed shape needs fed "
-            f"open loop ({loop.control} control) to the forward Cosserat rod (tailload's check, "
-            "issue 5; the paper makes no claim on it).",
-            measured=f"forward - prescribed, RMS over {loop.time.size} samples {settings.time_step * 1e3:g} ms apart: "
-            f"tip {1e3 * s['tip_rms']:.2f} mm ({pct['tip']:.2f} % of the {tip_sw:.3f} m tip swing; "
-            f"largest {1e3 * s['tip_max']:.2f} mm), base force {s['force_rms']:.4f} N ({pct['force']:.2f} % "
-            f"of the {force_sw:.3f} N swing; largest {s['force_max']:.4f} N), base moment "
-            f"{s['moment_rms']:.4f} N m ({pct['moment']:.2f} % of the {moment_sw:.3f} N m m_y swing; "
-            f"largest {s['moment_max']:.4f} N m)",
-            criterion=f"each RMS below {limit:g} % of the swing of the prescribed series (largest "
-            "distance between two of its values)",
-            holds=all(p < limit for p in pct.values()),
-            values={
-                "tip_rms_m": s["tip_rms"], "tip_max_m": s["tip_max"], "tip_swing_m": tip_sw,
-                "force_rms_N": s["force_rms"], "force_max_N": s["force_max"], "force_swing_N": force_sw,
-                "moment_rms_Nm": s["moment_rms"], "moment_max_Nm": s["moment_max"],
-                "moment_swing_Nm": moment_sw,
-                "tip_pct": pct["tip"], "force_pct": pct["force"], "moment_pct": pct["moment"],
-            },
-        ))
+        checks.append(
+            Claim(
+                id=f"loop-{mode}",
+                figure=figure,
+                statement=f"Forward model driven by the required actuation follows the prescribed motion: "
+                f"mode {mode} ({span:g} s spans), the servo displacements the prescribed shape needs fed "
+                f"open loop ({loop.control} control) to the forward Cosserat rod (tailload's check, "
+                "issue 5; the paper makes no claim on it).",
+                measured=f"forward - prescribed, RMS over {loop.time.size} samples {settings.time_step * 1e3:g} ms apart: "
+                f"tip {1e3 * s['tip_rms']:.2f} mm ({pct['tip']:.2f} % of the {tip_sw:.3f} m tip swing; "
+                f"largest {1e3 * s['tip_max']:.2f} mm), base force {s['force_rms']:.4f} N ({pct['force']:.2f} % "
+                f"of the {force_sw:.3f} N swing; largest {s['force_max']:.4f} N), base moment "
+                f"{s['moment_rms']:.4f} N m ({pct['moment']:.2f} % of the {moment_sw:.3f} N m m_y swing; "
+                f"largest {s['moment_max']:.4f} N m)",
+                criterion=f"each RMS below {limit:g} % of the swing of the prescribed series (largest "
+                "distance between two of its values)",
+                holds=all(p < limit for p in pct.values()),
+                values={
+                    "tip_rms_m": s["tip_rms"],
+                    "tip_max_m": s["tip_max"],
+                    "tip_swing_m": tip_sw,
+                    "force_rms_N": s["force_rms"],
+                    "force_max_N": s["force_max"],
+                    "force_swing_N": force_sw,
+                    "moment_rms_Nm": s["moment_rms"],
+                    "moment_max_Nm": s["moment_max"],
+                    "moment_swing_Nm": moment_sw,
+                    "tip_pct": pct["tip"],
+                    "force_pct": pct["force"],
+                    "moment_pct": pct["moment"],
+                },
+            )
+        )
     return checks
 
 
@@ -712,8 +802,10 @@ def _summary_line(claims: Sequence[Claim], checks: Sequence[Claim]) -> str:
     held = sum(c.holds for c in claims)
     line = f"{held} of {len(claims)} claims hold."
     if checks:
-        line += (f" Closing the loop (tailload's own check, not a claim of the paper): "
-                 f"{sum(c.holds for c in checks)} of {len(checks)} hold.")
+        line += (
+            f" Closing the loop (tailload's own check, not a claim of the paper): "
+            f"{sum(c.holds for c in checks)} of {len(checks)} hold."
+        )
     return line
 
 
@@ -744,26 +836,52 @@ def render_markdown(
         "",
     ]
     lines += [f"- {k}: {v}" for k, v in meta.items()]
-    lines += ["", "## Claims", "", "| id | figure | claim (paper) | measured | verdict |", "|---|---|---|---|---|"]
+    lines += [
+        "",
+        "## Claims",
+        "",
+        "| id | figure | claim (paper) | measured | verdict |",
+        "|---|---|---|---|---|",
+    ]
     for c in claims:
         mark = "holds" if c.holds else "**does not hold**"
-        lines.append(f"| `{c.id}` | {c.figure} | {_md_cell(c.statement)} | {_md_cell(c.measured)} | {mark} |")
+        lines.append(
+            f"| `{c.id}` | {c.figure} | {_md_cell(c.statement)} | {_md_cell(c.measured)} | {mark} |"
+        )
     if checks:
-        lines += ["", "## Closing the loop (forward model)", "",
-                  "| id | check (tailload) | measured | criterion | verdict |", "|---|---|---|---|---|"]
+        lines += [
+            "",
+            "## Closing the loop (forward model)",
+            "",
+            "| id | check (tailload) | measured | criterion | verdict |",
+            "|---|---|---|---|---|",
+        ]
         for c in checks:
             mark = "holds" if c.holds else "**does not hold**"
-            lines.append(f"| `{c.id}` | {_md_cell(c.statement)} | {_md_cell(c.measured)} | "
-                         f"{_md_cell(c.criterion)} | {mark} |")
+            lines.append(
+                f"| `{c.id}` | {_md_cell(c.statement)} | {_md_cell(c.measured)} | "
+                f"{_md_cell(c.criterion)} | {mark} |"
+            )
     lines += ["", "## Notes and choices", ""]
     lines += [f"- {n}" for n in _NOTES]
     for entry in figures:
-        lines += ["", f"## {entry.paper}: {entry.title}", "", f"![{entry.title}]({entry.stem}.png)", "",
-                  entry.caption, ""]
+        lines += [
+            "",
+            f"## {entry.paper}: {entry.title}",
+            "",
+            f"![{entry.title}]({entry.stem}.png)",
+            "",
+            entry.caption,
+            "",
+        ]
         if entry.note:
             lines += [entry.note, ""]
         if entry.csv:
-            lines.append("Data: " + ", ".join(f"[`{f}`]({f})" for f in entry.csv) + f"; vector image: [`{entry.stem}.svg`]({entry.stem}.svg)")
+            lines.append(
+                "Data: "
+                + ", ".join(f"[`{f}`]({f})" for f in entry.csv)
+                + f"; vector image: [`{entry.stem}.svg`]({entry.stem}.svg)"
+            )
             lines.append("")
         for c in [*_figure_claims(entry, claims), *_figure_checks(entry, checks)]:
             lines.append(f"- **{c.verdict}** (`{c.id}`): {c.statement}  ")
@@ -813,41 +931,59 @@ def render_html(
         f'<p class="summary"><b>{e(_summary_line(claims, checks))}</b></p><ul>',
     ]
     out += [f"<li>{e(k)}: {e(v)}</li>" for k, v in meta.items()]
-    out += ["</ul>", "<h2>Claims</h2>", "<table><tr><th>id</th><th>figure</th><th>claim (paper)</th>"
-            "<th>measured</th><th>verdict</th></tr>"]
+    out += [
+        "</ul>",
+        "<h2>Claims</h2>",
+        "<table><tr><th>id</th><th>figure</th><th>claim (paper)</th>"
+        "<th>measured</th><th>verdict</th></tr>",
+    ]
     for c in claims:
         cls = "holds" if c.holds else "fails"
-        out.append(f"<tr><td><code>{e(c.id)}</code></td><td>{e(c.figure)}</td><td>{e(c.statement)}</td>"
-                   f'<td>{e(c.measured)}</td><td class="{cls}">{e(c.verdict)}</td></tr>')
+        out.append(
+            f"<tr><td><code>{e(c.id)}</code></td><td>{e(c.figure)}</td><td>{e(c.statement)}</td>"
+            f'<td>{e(c.measured)}</td><td class="{cls}">{e(c.verdict)}</td></tr>'
+        )
     out.append("</table>")
     if checks:
-        out += ["<h2>Closing the loop (forward model)</h2>", "<table><tr><th>id</th><th>check (tailload)</th>"
-                "<th>measured</th><th>criterion</th><th>verdict</th></tr>"]
+        out += [
+            "<h2>Closing the loop (forward model)</h2>",
+            "<table><tr><th>id</th><th>check (tailload)</th>"
+            "<th>measured</th><th>criterion</th><th>verdict</th></tr>",
+        ]
         for c in checks:
             cls = "holds" if c.holds else "fails"
-            out.append(f"<tr><td><code>{e(c.id)}</code></td><td>{e(c.statement)}</td><td>{e(c.measured)}</td>"
-                       f'<td>{e(c.criterion)}</td><td class="{cls}">{e(c.verdict)}</td></tr>')
+            out.append(
+                f"<tr><td><code>{e(c.id)}</code></td><td>{e(c.statement)}</td><td>{e(c.measured)}</td>"
+                f'<td>{e(c.criterion)}</td><td class="{cls}">{e(c.verdict)}</td></tr>'
+            )
         out.append("</table>")
     out += ["<h2>Notes and choices</h2><ul>"]
     out += [f"<li>{e(n)}</li>" for n in _NOTES]
     out.append("</ul>")
     for entry in figures:
         data = base64.b64encode(images(entry.stem)).decode("ascii")
-        out += [f"<h2>{e(entry.paper)}: {e(entry.title)}</h2>",
-                f'<figure><img alt="{e(entry.title)}" src="data:image/png;base64,{data}">'
-                f"<figcaption>{e(entry.caption)}</figcaption></figure>"]
+        out += [
+            f"<h2>{e(entry.paper)}: {e(entry.title)}</h2>",
+            f'<figure><img alt="{e(entry.title)}" src="data:image/png;base64,{data}">'
+            f"<figcaption>{e(entry.caption)}</figcaption></figure>",
+        ]
         if entry.note:
             out.append(f"<p>{e(entry.note)}</p>")
         if entry.csv:
-            out.append("<p>Data: " + ", ".join(f'<a href="{e(f)}"><code>{e(f)}</code></a>' for f in entry.csv)
-                       + f'; vector image: <a href="{e(entry.stem)}.svg"><code>{e(entry.stem)}.svg</code></a></p>')
+            out.append(
+                "<p>Data: "
+                + ", ".join(f'<a href="{e(f)}"><code>{e(f)}</code></a>' for f in entry.csv)
+                + f'; vector image: <a href="{e(entry.stem)}.svg"><code>{e(entry.stem)}.svg</code></a></p>'
+            )
         items = [*_figure_claims(entry, claims), *_figure_checks(entry, checks)]
         if items:
             out.append('<ul class="claims">')
             for c in items:
                 cls = "holds" if c.holds else "fails"
-                out.append(f'<li><span class="{cls}">{e(c.verdict)}</span> (<code>{e(c.id)}</code>): '
-                           f"{e(c.statement)}<br>Measured: {e(c.measured)}. Criterion: {e(c.criterion)}.</li>")
+                out.append(
+                    f'<li><span class="{cls}">{e(c.verdict)}</span> (<code>{e(c.id)}</code>): '
+                    f"{e(c.statement)}<br>Measured: {e(c.measured)}. Criterion: {e(c.criterion)}.</li>"
+                )
             out.append("</ul>")
     out.append("</body></html>")
     return "\n".join(out) + "\n"

@@ -148,11 +148,15 @@ def prepare_out_dir(out: str | Path, option: str = "--out") -> Path:
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ValueError(f"{option}: cannot create directory {path} ({exc.strerror or exc})") from None
+        raise ValueError(
+            f"{option}: cannot create directory {path} ({exc.strerror or exc})"
+        ) from None
     try:
         fd, probe = tempfile.mkstemp(prefix=".tailload-probe.", dir=path)
     except OSError as exc:
-        raise ValueError(f"{option}: directory {path} is not writable ({exc.strerror or exc})") from None
+        raise ValueError(
+            f"{option}: directory {path} is not writable ({exc.strerror or exc})"
+        ) from None
     os.close(fd)
     os.unlink(probe)
     return path
@@ -192,7 +196,9 @@ def shape_frame(rows: Sequence[tuple[str, str, float, np.ndarray, np.ndarray]]) 
 
     frames = []
     for study, case, t, s, pos in rows:
-        df = pd.DataFrame({"s": s, "x": pos[:, 0] + 0.0, "y": pos[:, 1] + 0.0, "z": pos[:, 2] + 0.0})
+        df = pd.DataFrame(
+            {"s": s, "x": pos[:, 0] + 0.0, "y": pos[:, 1] + 0.0, "z": pos[:, 2] + 0.0}
+        )
         df.insert(0, "t", t)
         df.insert(0, "case", case)
         df.insert(0, "study", study)
@@ -249,7 +255,10 @@ def run_closed_loops(
     from tailload.actuated_case import SimulationSettings
     from tailload.simulate import close_loop, paper_actuated_case
 
-    cases = [paper_actuated_case(m, span=span, settings=SimulationSettings(control="position")) for m in modes]
+    cases = [
+        paper_actuated_case(m, span=span, settings=SimulationSettings(control="position"))
+        for m in modes
+    ]
     steps = [int(round(c.case.trajectory.duration / c.simulation.time_step)) for c in cases]
     total = sum(steps)
     loops: dict[str, ClosedLoop] = {}
@@ -288,13 +297,19 @@ def closed_loop_frame(loops: Mapping[str, ClosedLoop]) -> pandas.DataFrame:
     for mode, loop in loops.items():
         fw = loop.forward
         series = {
-            "prescribed": (loop.prescribed_tip, loop.prescribed_base_force, loop.prescribed_base_moment),
+            "prescribed": (
+                loop.prescribed_tip,
+                loop.prescribed_base_force,
+                loop.prescribed_base_moment,
+            ),
             "forward": (fw.tip_position, fw.base_force, fw.base_moment),
         }
         for kind in _LOOP_KINDS:
             tip, force, moment = series[kind]
-            df = pd.DataFrame(np.column_stack([tip, force, moment]) + 0.0,
-                              columns=["tip_x", "tip_y", "tip_z", *_LOADING_COLUMNS])
+            df = pd.DataFrame(
+                np.column_stack([tip, force, moment]) + 0.0,
+                columns=["tip_x", "tip_y", "tip_z", *_LOADING_COLUMNS],
+            )
             df.insert(0, "t", loop.time)
             df.insert(0, "kind", kind)
             df.insert(0, "case", mode)
@@ -302,7 +317,9 @@ def closed_loop_frame(loops: Mapping[str, ClosedLoop]) -> pandas.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def _loop_variables(loops: Mapping[str, ClosedLoop], checks: Sequence[Claim]) -> tuple[dict[str, Any], dict[str, Any]]:
+def _loop_variables(
+    loops: Mapping[str, ClosedLoop], checks: Sequence[Claim]
+) -> tuple[dict[str, Any], dict[str, Any]]:
     """NetCDF variables and coordinates of the closed-loop runs (dims ``loop_case``,
     ``loop_kind``, ``loop_sample``, ``component``)."""
     modes = list(loops)
@@ -322,35 +339,74 @@ def _loop_variables(loops: Mapping[str, ClosedLoop], checks: Sequence[Claim]) ->
     chk = [by_mode[m] for m in modes]
     first = next(iter(loops.values()))
     mat, sim = first.actuated.material, first.actuated.simulation
-    model = (f"forward Cosserat rod (Rucker & Webster tendons, Till et al. implicit dynamics), "
-             f"{sim.nodes} nodes, {sim.time_step * 1e3:g} ms steps, alpha {sim.alpha:g}, "
-             f"{first.control} control; core radius {mat.core_radius * 1e3:g} mm, E {mat.youngs_modulus / 1e9:g} GPa")
+    model = (
+        f"forward Cosserat rod (Rucker & Webster tendons, Till et al. implicit dynamics), "
+        f"{sim.nodes} nodes, {sim.time_step * 1e3:g} ms steps, alpha {sim.alpha:g}, "
+        f"{first.control} control; core radius {mat.core_radius * 1e3:g} mm, E {mat.youngs_modulus / 1e9:g} GPa"
+    )
     data: dict[str, Any] = {
-        "loop_time": (("loop_case", "loop_sample"), t, {"units": "s", "long_name": "closed loop: time"}),
-        "loop_tip": (dims, tip, {"units": "m", "long_name": "closed loop: tip position, base frame"}),
-        "loop_base_force": (dims, force, {"units": "N",
-                                          "long_name": "closed loop: force the tail exerts on the robot, base frame"}),
-        "loop_base_moment": (dims, moment, {"units": "N m", "long_name": "closed loop: moment about the base point "
-                                            "the tail exerts on the robot, base frame"}),
+        "loop_time": (
+            ("loop_case", "loop_sample"),
+            t,
+            {"units": "s", "long_name": "closed loop: time"},
+        ),
+        "loop_tip": (
+            dims,
+            tip,
+            {"units": "m", "long_name": "closed loop: tip position, base frame"},
+        ),
+        "loop_base_force": (
+            dims,
+            force,
+            {
+                "units": "N",
+                "long_name": "closed loop: force the tail exerts on the robot, base frame",
+            },
+        ),
+        "loop_base_moment": (
+            dims,
+            moment,
+            {
+                "units": "N m",
+                "long_name": "closed loop: moment about the base point "
+                "the tail exerts on the robot, base frame",
+            },
+        ),
         "loop_statement": (("loop_case",), np.array([c.statement for c in chk], dtype=object)),
         "loop_measured": (("loop_case",), np.array([c.measured for c in chk], dtype=object)),
         "loop_criterion": (("loop_case",), np.array([c.criterion for c in chk], dtype=object)),
-        "loop_holds": (("loop_case",), np.array([int(c.holds) for c in chk], dtype=np.int8),
-                       {"long_name": "1 if the forward model follows the prescribed motion (criterion), else 0"}),
+        "loop_holds": (
+            ("loop_case",),
+            np.array([int(c.holds) for c in chk], dtype=np.int8),
+            {
+                "long_name": "1 if the forward model follows the prescribed motion (criterion), else 0"
+            },
+        ),
     }
     for quantity, unit in (("tip", "m"), ("force", "N"), ("moment", "N m")):
         suffix = unit.replace(" ", "")
-        for stat, meaning in (("rms", "RMS over time of |forward - prescribed|"),
-                              ("max", "largest |forward - prescribed|"),
-                              ("swing", "largest distance between two prescribed values")):
-            data[f"loop_{quantity}_{stat}"] = (("loop_case",), np.array([c.values[f"{quantity}_{stat}_{suffix}"] for c in chk]),
-                                               {"units": unit, "long_name": f"closed loop: {quantity}, {meaning}"})
-        data[f"loop_{quantity}_pct"] = (("loop_case",), np.array([c.values[f"{quantity}_pct"] for c in chk]),
-                                        {"units": "%", "long_name": f"closed loop: {quantity} RMS as % of its swing"})
+        for stat, meaning in (
+            ("rms", "RMS over time of |forward - prescribed|"),
+            ("max", "largest |forward - prescribed|"),
+            ("swing", "largest distance between two prescribed values"),
+        ):
+            data[f"loop_{quantity}_{stat}"] = (
+                ("loop_case",),
+                np.array([c.values[f"{quantity}_{stat}_{suffix}"] for c in chk]),
+                {"units": unit, "long_name": f"closed loop: {quantity}, {meaning}"},
+            )
+        data[f"loop_{quantity}_pct"] = (
+            ("loop_case",),
+            np.array([c.values[f"{quantity}_pct"] for c in chk]),
+            {"units": "%", "long_name": f"closed loop: {quantity} RMS as % of its swing"},
+        )
     coords = {
         "loop_case": ("loop_case", np.array(modes, dtype=object), {"long_name": model}),
-        "loop_kind": ("loop_kind", np.array(_LOOP_KINDS, dtype=object),
-                      {"long_name": "prescribed (Eqs. 2-5) or forward (driven by the required actuation)"}),
+        "loop_kind": (
+            "loop_kind",
+            np.array(_LOOP_KINDS, dtype=object),
+            {"long_name": "prescribed (Eqs. 2-5) or forward (driven by the required actuation)"},
+        ),
     }
     return data, coords
 
@@ -404,54 +460,109 @@ def build_dataset(
     files = [r.study.file for r in all_runs]
     ds = xr.Dataset(
         data_vars={
-            "base_force": (("case", "part", "sample", "component"), force,
-                           {"units": "N", "long_name": "force the tail exerts on the robot, base frame"}),
-            "base_moment": (("case", "part", "sample", "component"), moment,
-                            {"units": "N m", "long_name": "moment about the base point the tail exerts on the robot, base frame"}),
+            "base_force": (
+                ("case", "part", "sample", "component"),
+                force,
+                {"units": "N", "long_name": "force the tail exerts on the robot, base frame"},
+            ),
+            "base_moment": (
+                ("case", "part", "sample", "component"),
+                moment,
+                {
+                    "units": "N m",
+                    "long_name": "moment about the base point the tail exerts on the robot, base frame",
+                },
+            ),
             "time": (("case", "sample"), t, {"units": "s", "long_name": "time"}),
-            "curvature": (("case", "sample", "segment", "curvature_component"), curv,
-                          {"units": "1/m", "long_name": "segment curvature (beta, gamma), body frame"}),
-            "peak_time": (("case",), np.array([r.peak_time for r in all_runs]),
-                          {"units": "s", "long_name": "time of the largest deformation"}),
-            "peak_shape": (("case", "shape_point", "component"), shape,
-                           {"units": "m", "long_name": "centre line at the largest deformation, base frame"}),
-            "peak_s": (("case", "shape_point"), shape_s, {"units": "m", "long_name": "arc length of peak_shape"}),
+            "curvature": (
+                ("case", "sample", "segment", "curvature_component"),
+                curv,
+                {"units": "1/m", "long_name": "segment curvature (beta, gamma), body frame"},
+            ),
+            "peak_time": (
+                ("case",),
+                np.array([r.peak_time for r in all_runs]),
+                {"units": "s", "long_name": "time of the largest deformation"},
+            ),
+            "peak_shape": (
+                ("case", "shape_point", "component"),
+                shape,
+                {"units": "m", "long_name": "centre line at the largest deformation, base frame"},
+            ),
+            "peak_s": (
+                ("case", "shape_point"),
+                shape_s,
+                {"units": "m", "long_name": "arc length of peak_shape"},
+            ),
             "duration": (("case",), np.array([r.duration for r in all_runs]), {"units": "s"}),
-            "tail_mass": (("case",), np.array([r.study.case.tail.mass for r in all_runs]), {"units": "kg"}),
-            "tail_length": (("case",), np.array([r.study.case.tail.length for r in all_runs]), {"units": "m"}),
-            "parameter": (("case",), np.array([r.study.value for r in all_runs]),
-                          {"long_name": "the study's varied parameter (see study_parameter)"}),
+            "tail_mass": (
+                ("case",),
+                np.array([r.study.case.tail.mass for r in all_runs]),
+                {"units": "kg"},
+            ),
+            "tail_length": (
+                ("case",),
+                np.array([r.study.case.tail.length for r in all_runs]),
+                {"units": "m"},
+            ),
+            "parameter": (
+                ("case",),
+                np.array([r.study.value for r in all_runs]),
+                {"long_name": "the study's varied parameter (see study_parameter)"},
+            ),
             "study": (("case",), np.array(study_of, dtype=object)),
             "case_name": (("case",), np.array([r.name for r in all_runs], dtype=object)),
-            "case_label": (("case",), np.array([r.label for r in all_runs], dtype=object),
-                           {"long_name": "legend label (matplotlib mathtext)"}),
-            "study_parameter": (("case",), np.array([sr.study.parameter for sr in runs.values() for _ in sr.runs], dtype=object)),
-            "case_toml": (("case",), np.array([case_path(f).read_text(encoding="utf-8") for f in files], dtype=object),
-                          {"long_name": "the case file, verbatim"}),
+            "case_label": (
+                ("case",),
+                np.array([r.label for r in all_runs], dtype=object),
+                {"long_name": "legend label (matplotlib mathtext)"},
+            ),
+            "study_parameter": (
+                ("case",),
+                np.array(
+                    [sr.study.parameter for sr in runs.values() for _ in sr.runs], dtype=object
+                ),
+            ),
+            "case_toml": (
+                ("case",),
+                np.array([case_path(f).read_text(encoding="utf-8") for f in files], dtype=object),
+                {"long_name": "the case file, verbatim"},
+            ),
             "claim_figure": (("claim",), np.array([c.figure for c in claims], dtype=object)),
             "claim_statement": (("claim",), np.array([c.statement for c in claims], dtype=object)),
             "claim_measured": (("claim",), np.array([c.measured for c in claims], dtype=object)),
-            "claim_holds": (("claim",), np.array([int(c.holds) for c in claims], dtype=np.int8),
-                            {"long_name": "1 if the claim holds, else 0"}),
+            "claim_holds": (
+                ("claim",),
+                np.array([int(c.holds) for c in claims], dtype=np.int8),
+                {"long_name": "1 if the claim holds, else 0"},
+            ),
         },
         coords={
             "case": ("case", np.array(files, dtype=object)),
-            "part": ("part", np.array(["total", "gravity", "inertia"], dtype=object),
-                     {"long_name": "total = gravity (Eq. 4) + inertia (Eq. 5)"}),
+            "part": (
+                "part",
+                np.array(["total", "gravity", "inertia"], dtype=object),
+                {"long_name": "total = gravity (Eq. 4) + inertia (Eq. 5)"},
+            ),
             "component": ("component", np.array(["x", "y", "z"], dtype=object)),
-            "curvature_component": ("curvature_component", np.array(["beta", "gamma"], dtype=object)),
+            "curvature_component": (
+                "curvature_component",
+                np.array(["beta", "gamma"], dtype=object),
+            ),
             "claim": ("claim", np.array([c.id for c in claims], dtype=object)),
         },
     )
     if loops:
         data, coords = _loop_variables(loops, checks)
         ds = ds.assign_coords(coords).assign(data)
-    ds.attrs.update({
-        "title": "tailload reproduction of Rone & Ben-Tzvi, IDETC 2014 (DETC2014-34678)",
-        "frame": "base frame B: x up (gravity along -x), straight tail along +z",
-        "source": f"tailload {tailload.__version__}",
-        "references": "Rone & Ben-Tzvi, ASME IDETC 2014, DETC2014-34678",
-    })
+    ds.attrs.update(
+        {
+            "title": "tailload reproduction of Rone & Ben-Tzvi, IDETC 2014 (DETC2014-34678)",
+            "frame": "base frame B: x up (gravity along -x), straight tail along +z",
+            "source": f"tailload {tailload.__version__}",
+            "references": "Rone & Ben-Tzvi, ASME IDETC 2014, DETC2014-34678",
+        }
+    )
     return ds
 
 
@@ -514,12 +625,17 @@ def _loop_job(loops: Mapping[str, ClosedLoop]) -> _FigureJob:
     names = " and ".join(modes)
     sag = float(np.linalg.norm(first.forward.tip_position[0] - first.prescribed_tip[0]))
     switches = {m: _cable_handovers(loop) for m, loop in loops.items()}
-    handover = "; ".join(f"{m} at t = {', '.join(f'{t:.2f}' for t in ts)} s" for m, ts in switches.items() if ts.size)
+    handover = "; ".join(
+        f"{m} at t = {', '.join(f'{t:.2f}' for t in ts)} s" for m, ts in switches.items() if ts.size
+    )
     if handover:
-        handover = (f" Spikes where the cable that carries a segment's load changes ({handover}): one cable "
-                    "goes slack and another takes up as that segment's required moment changes direction.")
+        handover = (
+            f" Spikes where the cable that carries a segment's load changes ({handover}): one cable "
+            "goes slack and another takes up as that segment's required moment changes direction."
+        )
     entry = FigureEntry(
-        stem=LOOP_STEM, paper="Closing the loop",
+        stem=LOOP_STEM,
+        paper="Closing the loop",
         title="required actuation fed to the forward Cosserat model",
         caption=f"Modes {names} (Table 2, {LOOP_SPAN:g} s out and {LOOP_SPAN:g} s back): the servo "
         "displacements that the prescribed shape needs (tailload actuation: rods on segment 1, cables on "
@@ -540,8 +656,12 @@ def _loop_job(loops: Mapping[str, ClosedLoop]) -> _FigureJob:
     return _FigureJob(
         entry=entry,
         draw=lambda: pl.figure_closed_loop(
-            list(loops.values()), modes, shapes, colors=[colors[_MODE_INDEX.get(m, 0)] for m in modes],
-            title=f"Closing the loop: required actuation of {names} fed to the forward Cosserat model"),
+            list(loops.values()),
+            modes,
+            shapes,
+            colors=[colors[_MODE_INDEX.get(m, 0)] for m in modes],
+            title=f"Closing the loop: required actuation of {names} fed to the forward Cosserat model",
+        ),
         tables=lambda: {f"{LOOP_STEM}.csv": closed_loop_frame(loops)},
     )
 
@@ -561,17 +681,26 @@ def _figure_jobs(runs: Mapping[str, StudyRun]) -> list[_FigureJob]:
     plane_t = _even_progress_times(plane_case.peak_time, 7)
     plane_s, plane_pos, _ = _time_lapse_data(plane_case, plane_t)
 
-    def lapse_rows(run: CaseRun, ts: np.ndarray, s: np.ndarray, pos: np.ndarray, study: str) -> pandas.DataFrame:
+    def lapse_rows(
+        run: CaseRun, ts: np.ndarray, s: np.ndarray, pos: np.ndarray, study: str
+    ) -> pandas.DataFrame:
         return shape_frame([(study, run.name, float(t), s, pos[k]) for k, t in enumerate(ts)])
 
     def curvature_table() -> pandas.DataFrame:
         import pandas as pd
 
         c = m4.curvature
-        return pd.DataFrame({
-            "study": "modes", "case": m4.name, "t": m4.time,
-            "beta_1": c[:, 0, 0], "gamma_1": c[:, 0, 1] + 0.0, "beta_2": c[:, 1, 0], "gamma_2": c[:, 1, 1] + 0.0,
-        })
+        return pd.DataFrame(
+            {
+                "study": "modes",
+                "case": m4.name,
+                "t": m4.time,
+                "beta_1": c[:, 0, 0],
+                "gamma_1": c[:, 0, 1] + 0.0,
+                "beta_2": c[:, 1, 0],
+                "gamma_2": c[:, 1, 1] + 0.0,
+            }
+        )
 
     def pair(*frames: pandas.DataFrame) -> pandas.DataFrame:
         import pandas as pd
@@ -580,107 +709,199 @@ def _figure_jobs(runs: Mapping[str, StudyRun]) -> list[_FigureJob]:
 
     jobs = [
         _FigureJob(
-            entry=FigureEntry(stem="fig05_mode_shapes", paper="Fig. 5", title="Mode shapes at maximum deformation",
-                              caption="Centre lines of S1 (one segment, beta = pi/2L) and M1-M4 (two segments, "
-                              "Table 2) at t = 2.5 s, in the vertical x-z plane (x up, gravity along -x). "
-                              "Circles mark the joint between the segments, squares the tip.",
-                              csv=("fig05_mode_shapes.csv",)),
+            entry=FigureEntry(
+                stem="fig05_mode_shapes",
+                paper="Fig. 5",
+                title="Mode shapes at maximum deformation",
+                caption="Centre lines of S1 (one segment, beta = pi/2L) and M1-M4 (two segments, "
+                "Table 2) at t = 2.5 s, in the vertical x-z plane (x up, gravity along -x). "
+                "Circles mark the joint between the segments, squares the tip.",
+                csv=("fig05_mode_shapes.csv",),
+            ),
             draw=lambda: pl.figure_mode_shapes(modes),
             tables=lambda: {"fig05_mode_shapes.csv": shape_frame(_peak_rows(modes))},
         ),
         _FigureJob(
-            entry=FigureEntry(stem="fig06_m4_time_lapse", paper="Fig. 6", title="Time-lapse of mode M4",
-                              caption="M4 from straight (t = 0) to its largest deformation (t = 2.5 s) in nine "
-                              "snapshots; the inset shows the segment curvatures beta_1, beta_2 over the whole "
-                              "5 s motion (rest-to-rest quintics, out and back).",
-                              csv=("fig06_m4_time_lapse.csv", "fig06_m4_curvature.csv")),
-            draw=lambda: pl.figure_time_lapse(lapse[0], lapse[1], lapse_t, lapse[2], m4.time, m4.curvature,
-                                              title="Mode M4: $\\beta_1 = \\pi/2L_1$, $\\beta_2 = -\\pi/4L_2$, out in 2.5 s"),
-            tables=lambda: {"fig06_m4_time_lapse.csv": lapse_rows(m4, lapse_t, lapse[0], lapse[1], "modes"),
-                            "fig06_m4_curvature.csv": curvature_table()},
+            entry=FigureEntry(
+                stem="fig06_m4_time_lapse",
+                paper="Fig. 6",
+                title="Time-lapse of mode M4",
+                caption="M4 from straight (t = 0) to its largest deformation (t = 2.5 s) in nine "
+                "snapshots; the inset shows the segment curvatures beta_1, beta_2 over the whole "
+                "5 s motion (rest-to-rest quintics, out and back).",
+                csv=("fig06_m4_time_lapse.csv", "fig06_m4_curvature.csv"),
+            ),
+            draw=lambda: pl.figure_time_lapse(
+                lapse[0],
+                lapse[1],
+                lapse_t,
+                lapse[2],
+                m4.time,
+                m4.curvature,
+                title="Mode M4: $\\beta_1 = \\pi/2L_1$, $\\beta_2 = -\\pi/4L_2$, out in 2.5 s",
+            ),
+            tables=lambda: {
+                "fig06_m4_time_lapse.csv": lapse_rows(m4, lapse_t, lapse[0], lapse[1], "modes"),
+                "fig06_m4_curvature.csv": curvature_table(),
+            },
         ),
         _FigureJob(
-            entry=FigureEntry(stem="fig07_mode_loading", paper="Fig. 7", title="Base loading of the five mode shapes",
-                              caption="Total force x- and z-components and moment y-component the tail exerts on the "
-                              "robot for S1 and M1-M4 (2.5 s out, 2.5 s back). The other three components are zero "
-                              "for motion in the vertical plane.",
-                              csv=("fig07_mode_loading.csv",)),
-            draw=lambda: pl.figure_loading(modes, ("fx", "fz", "my"), title="Mode shapes S1, M1-M4: total base loading",
-                                           ordered=False),
+            entry=FigureEntry(
+                stem="fig07_mode_loading",
+                paper="Fig. 7",
+                title="Base loading of the five mode shapes",
+                caption="Total force x- and z-components and moment y-component the tail exerts on the "
+                "robot for S1 and M1-M4 (2.5 s out, 2.5 s back). The other three components are zero "
+                "for motion in the vertical plane.",
+                csv=("fig07_mode_loading.csv",),
+            ),
+            draw=lambda: pl.figure_loading(
+                modes,
+                ("fx", "fz", "my"),
+                title="Mode shapes S1, M1-M4: total base loading",
+                ordered=False,
+            ),
             tables=lambda: {"fig07_mode_loading.csv": loading_frame(modes.runs, modes.name)},
         ),
         _FigureJob(
-            entry=FigureEntry(stem="fig08_gravity_inertia", paper="Fig. 8", title="Gravitational and inertial loading for 3-7 s spans",
-                              caption="S1 over total durations of 3, 4, 5, 6 and 7 s (two equal spans), against "
-                              "normalised time: the gravitational part (a-c, Eq. 4) is the same for every "
-                              "duration (the lines lie on top of each other), the inertial part (d-f, Eq. 5) "
-                              "grows as 1/T^2.",
-                              csv=("fig08_gravity_inertia.csv",)),
+            entry=FigureEntry(
+                stem="fig08_gravity_inertia",
+                paper="Fig. 8",
+                title="Gravitational and inertial loading for 3-7 s spans",
+                caption="S1 over total durations of 3, 4, 5, 6 and 7 s (two equal spans), against "
+                "normalised time: the gravitational part (a-c, Eq. 4) is the same for every "
+                "duration (the lines lie on top of each other), the inertial part (d-f, Eq. 5) "
+                "grows as 1/T^2.",
+                csv=("fig08_gravity_inertia.csv",),
+            ),
             draw=lambda: pl.figure_gravity_inertia(speed),
             tables=lambda: {"fig08_gravity_inertia.csv": loading_frame(speed.runs, speed.name)},
         ),
         _FigureJob(
-            entry=FigureEntry(stem="fig09_bending_angle", paper="Fig. 9", title="Gravitational moment for bending angles pi/6 to pi",
-                              caption="One segment (L = 0.5 m) bent to theta = beta L from pi/6 to pi and back; "
-                              "gravitational moment y-component (all other gravitational components are constant).",
-                              csv=("fig09_bending_angle.csv",)),
-            draw=lambda: pl.figure_loading(angle, ("my",), part="gravity",
-                                           title="Bending angle $\\theta = \\beta L$ (one segment, 0.5 m): gravitational $m_y$"),
+            entry=FigureEntry(
+                stem="fig09_bending_angle",
+                paper="Fig. 9",
+                title="Gravitational moment for bending angles pi/6 to pi",
+                caption="One segment (L = 0.5 m) bent to theta = beta L from pi/6 to pi and back; "
+                "gravitational moment y-component (all other gravitational components are constant).",
+                csv=("fig09_bending_angle.csv",),
+            ),
+            draw=lambda: pl.figure_loading(
+                angle,
+                ("my",),
+                part="gravity",
+                title="Bending angle $\\theta = \\beta L$ (one segment, 0.5 m): gravitational $m_y$",
+            ),
             tables=lambda: {"fig09_bending_angle.csv": loading_frame(angle.runs, angle.name)},
         ),
         _FigureJob(
-            entry=FigureEntry(stem="fig10_bending_plane", paper="Fig. 10", title="All six components for bending planes 0 to pi",
-                              caption="One segment bent to k = pi/2L in the plane phi = 0 (up) ... pi/2 (sideways) ... "
-                              "pi (down), total loading; dashed: phi > pi/2, the mirror images of the solid cases "
-                              "about the y-z plane. f_z is the same for every phi; m_z is symmetric about phi = pi/2.",
-                              csv=("fig10_bending_plane.csv",)),
-            draw=lambda: pl.figure_loading(plane, ("fx", "fy", "fz", "mx", "my", "mz"), ncols=3,
-                                           styles=["-" if r.study.value <= np.pi / 2 + 1e-9 else "--" for r in plane.runs],
-                                           title="Bending plane $\\phi$ from 0 to $\\pi$, $k = \\pi/2L$: total base loading"),
+            entry=FigureEntry(
+                stem="fig10_bending_plane",
+                paper="Fig. 10",
+                title="All six components for bending planes 0 to pi",
+                caption="One segment bent to k = pi/2L in the plane phi = 0 (up) ... pi/2 (sideways) ... "
+                "pi (down), total loading; dashed: phi > pi/2, the mirror images of the solid cases "
+                "about the y-z plane. f_z is the same for every phi; m_z is symmetric about phi = pi/2.",
+                csv=("fig10_bending_plane.csv",),
+            ),
+            draw=lambda: pl.figure_loading(
+                plane,
+                ("fx", "fy", "fz", "mx", "my", "mz"),
+                ncols=3,
+                styles=["-" if r.study.value <= np.pi / 2 + 1e-9 else "--" for r in plane.runs],
+                title="Bending plane $\\phi$ from 0 to $\\pi$, $k = \\pi/2L$: total base loading",
+            ),
             tables=lambda: {"fig10_bending_plane.csv": loading_frame(plane.runs, plane.name)},
         ),
         _FigureJob(
-            entry=FigureEntry(stem="fig11_length_shapes", paper="Fig. 11", title="Shapes at maximum curvature, length studies",
-                              caption="(a) One segment of L = 0.3-0.7 m bent to pi/2L (quarter circles); (b) two segments "
-                              "with L1 = 0.15-0.35 m, L2 = 0.5 m - L1, bent to pi/4L1 and pi/2L2.",
-                              csv=("fig11_length_shapes.csv",)),
-            draw=lambda: pl.figure_pair_shapes(length, seglen, titles=("one segment, $L$ varies", "two segments, $L_1$ varies"),
-                                               suptitle="Tail length studies at maximum curvature ($t$ = 2.5 s)"),
-            tables=lambda: {"fig11_length_shapes.csv": shape_frame(_peak_rows(length) + _peak_rows(seglen))},
+            entry=FigureEntry(
+                stem="fig11_length_shapes",
+                paper="Fig. 11",
+                title="Shapes at maximum curvature, length studies",
+                caption="(a) One segment of L = 0.3-0.7 m bent to pi/2L (quarter circles); (b) two segments "
+                "with L1 = 0.15-0.35 m, L2 = 0.5 m - L1, bent to pi/4L1 and pi/2L2.",
+                csv=("fig11_length_shapes.csv",),
+            ),
+            draw=lambda: pl.figure_pair_shapes(
+                length,
+                seglen,
+                titles=("one segment, $L$ varies", "two segments, $L_1$ varies"),
+                suptitle="Tail length studies at maximum curvature ($t$ = 2.5 s)",
+            ),
+            tables=lambda: {
+                "fig11_length_shapes.csv": shape_frame(_peak_rows(length) + _peak_rows(seglen))
+            },
         ),
         _FigureJob(
-            entry=FigureEntry(stem="fig12_length_moment", paper="Fig. 12", title="Gravitational moment, length studies",
-                              caption="Gravitational moment y-component: (a) one segment of 2.25 kg, L = 0.3-0.7 m; "
-                              "(b) two segments, L1 = 0.15-0.35 m, total 2.25 kg at uniform density.",
-                              csv=("fig12_length_moment.csv",)),
-            draw=lambda: pl.figure_pair_loading(length, seglen, titles=("one segment, $L$ varies", "two segments, $L_1$ varies"),
-                                                suptitle="Tail length: gravitational moment $m_y$"),
-            tables=lambda: {"fig12_length_moment.csv": pair(loading_frame(length.runs, length.name),
-                                                            loading_frame(seglen.runs, seglen.name))},
+            entry=FigureEntry(
+                stem="fig12_length_moment",
+                paper="Fig. 12",
+                title="Gravitational moment, length studies",
+                caption="Gravitational moment y-component: (a) one segment of 2.25 kg, L = 0.3-0.7 m; "
+                "(b) two segments, L1 = 0.15-0.35 m, total 2.25 kg at uniform density.",
+                csv=("fig12_length_moment.csv",),
+            ),
+            draw=lambda: pl.figure_pair_loading(
+                length,
+                seglen,
+                titles=("one segment, $L$ varies", "two segments, $L_1$ varies"),
+                suptitle="Tail length: gravitational moment $m_y$",
+            ),
+            tables=lambda: {
+                "fig12_length_moment.csv": pair(
+                    loading_frame(length.runs, length.name), loading_frame(seglen.runs, seglen.name)
+                )
+            },
         ),
         _FigureJob(
-            entry=FigureEntry(stem="fig13_mass_moment", paper="Fig. 13", title="Gravitational moment, mass-distribution studies",
-                              caption="Gravitational moment y-component: (a) one segment with linear density "
-                              "Base%-to-Tip%; (b) two segments with 30-70 % of the mass in segment 1 (M1-type "
-                              "motion, density blended over +-0.01 m at the joint).",
-                              csv=("fig13_mass_moment.csv",)),
-            draw=lambda: pl.figure_pair_loading(density, split,
-                                                titles=("one segment, Base%-to-Tip% density", "two segments, mass share seg. 1-seg. 2"),
-                                                suptitle="Mass distribution: gravitational moment $m_y$"),
-            tables=lambda: {"fig13_mass_moment.csv": pair(loading_frame(density.runs, density.name),
-                                                          loading_frame(split.runs, split.name))},
+            entry=FigureEntry(
+                stem="fig13_mass_moment",
+                paper="Fig. 13",
+                title="Gravitational moment, mass-distribution studies",
+                caption="Gravitational moment y-component: (a) one segment with linear density "
+                "Base%-to-Tip%; (b) two segments with 30-70 % of the mass in segment 1 (M1-type "
+                "motion, density blended over +-0.01 m at the joint).",
+                csv=("fig13_mass_moment.csv",),
+            ),
+            draw=lambda: pl.figure_pair_loading(
+                density,
+                split,
+                titles=(
+                    "one segment, Base%-to-Tip% density",
+                    "two segments, mass share seg. 1-seg. 2",
+                ),
+                suptitle="Mass distribution: gravitational moment $m_y$",
+            ),
+            tables=lambda: {
+                "fig13_mass_moment.csv": pair(
+                    loading_frame(density.runs, density.name), loading_frame(split.runs, split.name)
+                )
+            },
         ),
         _FigureJob(
-            entry=FigureEntry(stem="fig_3d_bending_plane", paper="Extra (Fig. 10 cases)", title="3D view of bending out of the vertical plane",
-                              caption="(a) The phi = pi/3 case of the bending-plane study from straight to k = pi/2L in "
-                              "seven snapshots; (b) all seven bending planes at maximum curvature. Vertical axis: x "
-                              "(up, against gravity).",
-                              csv=("fig_3d_bending_plane.csv",)),
-            draw=lambda: pl.figure_3d(plane_pos, plane_t, [r.peak_shape for r in plane.runs],
-                                      [r.label for r in plane.runs], highlight=p3,
-                                      title="$\\phi = \\pi/3$, $k$ from 0 to $\\pi/2L$"),
-            tables=lambda: {"fig_3d_bending_plane.csv": pair(
-                lapse_rows(plane_case, plane_t, plane_s, plane_pos, plane.name), shape_frame(_peak_rows(plane)))},
+            entry=FigureEntry(
+                stem="fig_3d_bending_plane",
+                paper="Extra (Fig. 10 cases)",
+                title="3D view of bending out of the vertical plane",
+                caption="(a) The phi = pi/3 case of the bending-plane study from straight to k = pi/2L in "
+                "seven snapshots; (b) all seven bending planes at maximum curvature. Vertical axis: x "
+                "(up, against gravity).",
+                csv=("fig_3d_bending_plane.csv",),
+            ),
+            draw=lambda: pl.figure_3d(
+                plane_pos,
+                plane_t,
+                [r.peak_shape for r in plane.runs],
+                [r.label for r in plane.runs],
+                highlight=p3,
+                title="$\\phi = \\pi/3$, $k$ from 0 to $\\pi/2L$",
+            ),
+            tables=lambda: {
+                "fig_3d_bending_plane.csv": pair(
+                    lapse_rows(plane_case, plane_t, plane_s, plane_pos, plane.name),
+                    shape_frame(_peak_rows(plane)),
+                )
+            },
         ),
     ]
     return jobs
@@ -774,14 +995,20 @@ def reproduce(
             bar.advance(fig_task)
         bar.update(fig_task, description="figures and data")
         write = bar.add_task("NetCDF, report, cases", total=3)
-        files.append(_write_netcdf(build_dataset(runs, claims, loops, checks), out_dir / NETCDF_NAME))
+        files.append(
+            _write_netcdf(build_dataset(runs, claims, loops, checks), out_dir / NETCDF_NAME)
+        )
         bar.advance(write)
         cases_dir = out_dir / "cases"
         cases_dir.mkdir(exist_ok=True)
         for sr in runs.values():
             for r in sr.runs:
-                files.append(_write_text(case_path(r.study.file).read_text(encoding="utf-8"),
-                                         cases_dir / f"{r.study.file}.toml"))
+                files.append(
+                    _write_text(
+                        case_path(r.study.file).read_text(encoding="utf-8"),
+                        cases_dir / f"{r.study.file}.toml",
+                    )
+                )
         bar.advance(write)
         entries = tuple(job.entry for job in jobs)
         elapsed = time.perf_counter() - start
@@ -794,31 +1021,53 @@ def reproduce(
             "run time (studies, claims, figures, data; report excluded)": f"{elapsed:.1f} s",
             "closing the loop (forward model)": (
                 f"{', '.join(forward)}, {loop_elapsed:.1f} s of the run time (numba compiles the kernel on "
-                "first use, about 5 s, cached afterwards)" if forward else "skipped (--no-forward)"),
+                "first use, about 5 s, cached afterwards)"
+                if forward
+                else "skipped (--no-forward)"
+            ),
             "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}",
             "NetCDF with everything": NETCDF_NAME,
             "case files of every study": "cases/*.toml (run any with `tailload run`)",
         }
-        files.append(_write_text(render_markdown(entries, claims, meta, checks), out_dir / "report.md"))
+        files.append(
+            _write_text(render_markdown(entries, claims, meta, checks), out_dir / "report.md")
+        )
         png = {e.stem: (out_dir / f"{e.stem}.png").read_bytes() for e in entries}
-        files.append(_write_text(render_html(entries, claims, meta, png.__getitem__, checks), out_dir / "report.html"))
+        files.append(
+            _write_text(
+                render_html(entries, claims, meta, png.__getitem__, checks), out_dir / "report.html"
+            )
+        )
         bar.advance(write)
-    return Reproduction(out=out_dir, files=tuple(files), claims=tuple(claims), figures=entries, runs=runs,
-                        elapsed=time.perf_counter() - start, checks=tuple(checks), loops=loops,
-                        loop_elapsed=loop_elapsed)
+    return Reproduction(
+        out=out_dir,
+        files=tuple(files),
+        claims=tuple(claims),
+        figures=entries,
+        runs=runs,
+        elapsed=time.perf_counter() - start,
+        checks=tuple(checks),
+        loops=loops,
+        loop_elapsed=loop_elapsed,
+    )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``tailload reproduce``."""
     parser.add_argument(
-        "--out", type=Path, default=DEFAULT_OUT,
+        "--out",
+        type=Path,
+        default=DEFAULT_OUT,
         help=f"output directory (created if missing); default ./{DEFAULT_OUT}",
     )
     parser.add_argument(
-        "--no-svg", action="store_true", help="write PNG figures only (default: PNG and SVG)",
+        "--no-svg",
+        action="store_true",
+        help="write PNG figures only (default: PNG and SVG)",
     )
     parser.add_argument(
-        "--no-forward", action="store_true",
+        "--no-forward",
+        action="store_true",
         help="skip closing the loop (the forward Cosserat model driven by the required actuation "
         f"of {' and '.join(FORWARD_MODES)}; about 3-8 s)",
     )
@@ -826,8 +1075,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run ``tailload reproduce``."""
-    result = reproduce(args.out, progress=True, formats=("png",) if args.no_svg else ("png", "svg"),
-                       forward=() if args.no_forward else FORWARD_MODES)
+    result = reproduce(
+        args.out,
+        progress=True,
+        formats=("png",) if args.no_svg else ("png", "svg"),
+        forward=() if args.no_forward else FORWARD_MODES,
+    )
     held = sum(c.holds for c in result.claims)
     loop = ""
     if result.checks:

@@ -178,7 +178,9 @@ class Execution:
         if self.scheduler is not None and (
             not isinstance(self.scheduler, str) or not self.scheduler.strip()
         ):
-            raise SweepError(f"execution.scheduler: must be a non-empty string, got {self.scheduler!r}")
+            raise SweepError(
+                f"execution.scheduler: must be a non-empty string, got {self.scheduler!r}"
+            )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -336,7 +338,9 @@ def parse_sweep(
             raise SweepError(f"design.{key}: unknown key; allowed: method, seed, size")
     method = design.get("method", "grid")
     if method not in DESIGN_METHODS:
-        raise SweepError(f"design.method: must be one of {', '.join(DESIGN_METHODS)}, got {method!r}")
+        raise SweepError(
+            f"design.method: must be one of {', '.join(DESIGN_METHODS)}, got {method!r}"
+        )
     size = design.get("size")
     seed = design.get("seed")
     if method in ("lhs", "random"):
@@ -349,11 +353,15 @@ def parse_sweep(
     else:
         for key in ("size", "seed"):
             if key in design:
-                raise SweepError(f"design.{key}: only for sampled designs (lhs, random), not '{method}'")
+                raise SweepError(
+                    f"design.{key}: only for sampled designs (lhs, random), not '{method}'"
+                )
 
     params_raw = raw.get("parameters")
     if params_raw is None:
-        raise SweepError("parameters: required table is missing (a sweep varies at least one parameter)")
+        raise SweepError(
+            "parameters: required table is missing (a sweep varies at least one parameter)"
+        )
     if not isinstance(params_raw, dict):
         raise SweepError("parameters: must be a table of path = values")
     specs = _flatten_specs(params_raw, "")
@@ -366,14 +374,16 @@ def parse_sweep(
 
     derived_raw = raw.get("derived", {})
     if not isinstance(derived_raw, dict):
-        raise SweepError("derived: must be a table of path = \"expression\"")
+        raise SweepError('derived: must be a table of path = "expression"')
     derived = []
     for path, expr in _flatten_specs(derived_raw, "", leaf=lambda v: not isinstance(v, dict)):
         if not isinstance(expr, str):
             raise SweepError(f"derived.{path}: must be an expression in a string, got {expr!r}")
         _check_target(base, path, f"derived.{path}")
         if path in {p.path for p in parameters}:
-            raise SweepError(f"derived.{path}: is also a swept parameter; give it in one place only")
+            raise SweepError(
+                f"derived.{path}: is also a swept parameter; give it in one place only"
+            )
         derived.append(Derived(path=path, expression=expr))
     swept = [p.path for p in parameters]
     if len(set(swept)) != len(swept):
@@ -401,7 +411,7 @@ def parse_sweep(
 
 def _read_base(value: Any, base_dir: Path) -> dict[str, Any]:
     if value is None:
-        raise SweepError("base: required: an inline [base] case table or base = \"case.toml\"")
+        raise SweepError('base: required: an inline [base] case table or base = "case.toml"')
     if isinstance(value, str):
         path = base_dir / value
         try:
@@ -446,8 +456,10 @@ def _flatten_specs(
 ) -> list[tuple[str, Any]]:
     """Flatten nested tables (TOML dotted keys) into ``(path, spec)`` pairs."""
     if leaf is None:
+
         def leaf(v: Any) -> bool:
             return not isinstance(v, dict) or bool(_SPEC_KEYS & set(v))
+
     out: list[tuple[str, Any]] = []
     for key, value in table.items():
         path = f"{prefix}.{key}" if prefix else str(key)
@@ -469,9 +481,13 @@ def _check_target(base: Mapping[str, Any], path: str, where: str) -> None:
         if not re.fullmatch(r"[A-Za-z_]\w*", path) or path.startswith("__"):
             raise SweepError(f"{where}: an auxiliary variable needs a name like theta or split_1")
         if path in base:
-            raise SweepError(f"{where}: names a table of the case; give a path such as {path}.segments.0.length")
+            raise SweepError(
+                f"{where}: names a table of the case; give a path such as {path}.segments.0.length"
+            )
         if path in _CONSTANTS or path in _FUNCTIONS:
-            raise SweepError(f"{where}: '{path}' is a constant or function of expressions; choose another name")
+            raise SweepError(
+                f"{where}: '{path}' is a constant or function of expressions; choose another name"
+            )
         return
     _resolve(base, path, where)
 
@@ -493,7 +509,9 @@ def _resolve(table: Mapping[str, Any], path: str, where: str) -> tuple[list[str 
             node = node[part]
         elif isinstance(node, list):
             if not re.fullmatch(r"\d+", part):
-                raise SweepError(f"{where}: {here} is an array; '{part}' must be an index 0..{len(node) - 1}")
+                raise SweepError(
+                    f"{where}: {here} is an array; '{part}' must be an index 0..{len(node) - 1}"
+                )
             idx = int(part)
             if idx >= len(node):
                 raise SweepError(
@@ -502,13 +520,19 @@ def _resolve(table: Mapping[str, Any], path: str, where: str) -> tuple[list[str 
             keys.append(idx)
             node = node[idx]
         else:
-            raise SweepError(f"{where}: unknown parameter path: {here} is a number, it has no '{part}'")
+            raise SweepError(
+                f"{where}: unknown parameter path: {here} is a number, it has no '{part}'"
+            )
         walked = f"{walked}.{part}" if walked else part
     if isinstance(node, dict):
-        raise SweepError(f"{where}: names a table, not a number; add a key, e.g. {path}.{next(iter(node), '?')}")
+        raise SweepError(
+            f"{where}: names a table, not a number; add a key, e.g. {path}.{next(iter(node), '?')}"
+        )
     if isinstance(node, list):
         if not node or not all(_is_number(v) for v in node):
-            raise SweepError(f"{where}: names an array of tables, not a number; add an index, e.g. {path}.0")
+            raise SweepError(
+                f"{where}: names an array of tables, not a number; add an index, e.g. {path}.0"
+            )
     elif not _is_number(node):
         raise SweepError(f"{where}: names a {type(node).__name__} value, not a number")
     return keys, node
@@ -531,9 +555,13 @@ def _parse_values(path: str, spec: Any, method: str) -> Parameter:
     if isinstance(spec, list):
         if not spec:
             raise SweepError(f"{key}: empty value list; give at least one value")
-        return Parameter(path=path, values=tuple(_number(v, f"{key}[{i}]") for i, v in enumerate(spec)))
+        return Parameter(
+            path=path, values=tuple(_number(v, f"{key}[{i}]") for i, v in enumerate(spec))
+        )
     if not isinstance(spec, dict):
-        raise SweepError(f"{key}: must be a list of values, a range table or a distribution table, got {spec!r}")
+        raise SweepError(
+            f"{key}: must be a list of values, a range table or a distribution table, got {spec!r}"
+        )
     if "distribution" in spec:
         dist = spec["distribution"]
         if dist not in DISTRIBUTIONS:
@@ -658,8 +686,17 @@ def _compile(expression: str, where: str) -> tuple[ast.Expression, dict[str, str
     for node in ast.walk(tree):
         ok = isinstance(
             node,
-            (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Constant, ast.Name, ast.Call, ast.Load,
-             ast.operator, ast.unaryop),
+            (
+                ast.Expression,
+                ast.BinOp,
+                ast.UnaryOp,
+                ast.Constant,
+                ast.Name,
+                ast.Call,
+                ast.Load,
+                ast.operator,
+                ast.unaryop,
+            ),
         )
         if not ok:
             raise SweepError(f"{where}: '{type(node).__name__}' is not allowed in an expression")
@@ -686,7 +723,9 @@ def _compile(expression: str, where: str) -> tuple[ast.Expression, dict[str, str
     return tree, names
 
 
-def evaluate_expression(expression: str, variables: Mapping[str, Any], *, where: str = "expression") -> Any:
+def evaluate_expression(
+    expression: str, variables: Mapping[str, Any], *, where: str = "expression"
+) -> Any:
     """Evaluate safe arithmetic of numbers and named values (no ``eval``).
 
     Parameters
@@ -748,7 +787,9 @@ def evaluate_expression(expression: str, variables: Mapping[str, Any], *, where:
     return value
 
 
-def _order_derived(derived: Sequence[Derived], swept: Sequence[str], base: Mapping[str, Any]) -> list[Derived]:
+def _order_derived(
+    derived: Sequence[Derived], swept: Sequence[str], base: Mapping[str, Any]
+) -> list[Derived]:
     """Check every reference and sort derived parameters so dependencies come first."""
     by_path = {d.path: d for d in derived}
     deps: dict[str, set[str]] = {}
@@ -829,7 +870,9 @@ def generate_design(sweep: Sweep) -> Design:
         if sweep.method == "lhs":
             from scipy.stats import qmc
 
-            unit = qmc.LatinHypercube(d=len(params), seed=np.random.default_rng(sweep.seed)).random(n)
+            unit = qmc.LatinHypercube(d=len(params), seed=np.random.default_rng(sweep.seed)).random(
+                n
+            )
         else:
             unit = np.random.default_rng(sweep.seed).random((n, len(params)))
         values = np.stack([_transform(p, unit[:, j]) for j, p in enumerate(params)], axis=1)
@@ -862,10 +905,14 @@ def _transform(p: Parameter, u: NDArray[np.float64]) -> NDArray[np.float64]:
         width = a["high"] - a["low"]
         c = (a["mode"] - a["low"]) / width
         return np.asarray(stats.triang.ppf(u, c, loc=a["low"], scale=width))
-    raise SweepError(f"parameters.{p.path}.distribution: unknown distribution '{p.distribution}'")  # pragma: no cover
+    raise SweepError(
+        f"parameters.{p.path}.distribution: unknown distribution '{p.distribution}'"
+    )  # pragma: no cover
 
 
-def _add_derived(sweep: Sweep, paths: tuple[str, ...], values: NDArray[np.float64]) -> NDArray[np.float64]:
+def _add_derived(
+    sweep: Sweep, paths: tuple[str, ...], values: NDArray[np.float64]
+) -> NDArray[np.float64]:
     variables: dict[str, Any] = {path: values[:, j] for j, path in enumerate(paths)}
     columns = [values]
     for d in sweep.derived:
@@ -884,7 +931,9 @@ def _add_derived(sweep: Sweep, paths: tuple[str, ...], values: NDArray[np.float6
     return np.concatenate(columns, axis=1)
 
 
-def apply_values(base: Mapping[str, Any], paths: Sequence[str], values: Sequence[float]) -> dict[str, Any]:
+def apply_values(
+    base: Mapping[str, Any], paths: Sequence[str], values: Sequence[float]
+) -> dict[str, Any]:
     """A copy of the case table ``base`` with ``values`` written at ``paths``.
 
     Parameters
@@ -952,7 +1001,9 @@ def parameter_unit(path: str) -> tuple[str, str]:
     if path.startswith("tail.segments") and indices:
         long = f"{long} of segment {indices[0]}"
     elif path.startswith("trajectory.segments") and indices:
-        long = f"{long}, segment {indices[0]}" + (f", boundary {indices[1]}" if len(indices) > 1 else "")
+        long = f"{long}, segment {indices[0]}" + (
+            f", boundary {indices[1]}" if len(indices) > 1 else ""
+        )
     elif path.startswith("trajectory.durations") and indices:
         long = f"{long} of span {indices[0]}"
     return unit, long

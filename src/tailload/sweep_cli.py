@@ -26,8 +26,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sweep", type=Path, help="sweep file (TOML), see docs/sweeps.md")
     parser.add_argument("--out", type=Path, required=True, help="results file (.nc, xarray/NetCDF)")
     parser.add_argument("--series", action="store_true", help="also store every case's base series")
-    parser.add_argument("--table", type=Path, help="also write a tidy metrics table (.csv or .parquet)")
-    parser.add_argument("--scheduler", help="Dask distributed scheduler address (e.g. tcp://host:8786)")
+    parser.add_argument(
+        "--table", type=Path, help="also write a tidy metrics table (.csv or .parquet)"
+    )
+    parser.add_argument(
+        "--scheduler", help="Dask distributed scheduler address (e.g. tcp://host:8786)"
+    )
     parser.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
     parser.add_argument("--chunk", type=int, help="cases per task (default: from the sweep size)")
     parser.add_argument(
@@ -37,7 +41,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _check_output(path: Path, option: str, suffixes: tuple[str, ...]) -> None:
     if path.suffix.lower() not in suffixes:
-        raise ValueError(f"{option}: suffix must be one of {', '.join(suffixes)}, got '{path.suffix}'")
+        raise ValueError(
+            f"{option}: suffix must be one of {', '.join(suffixes)}, got '{path.suffix}'"
+        )
     directory = path.parent if str(path.parent) else Path(".")
     if not directory.is_dir():
         raise ValueError(f"{option}: directory {directory} does not exist")
@@ -54,7 +60,9 @@ def write_table(ds: Any, path: Path) -> None:
             try:
                 import pyarrow  # noqa: F401
             except ImportError:  # pragma: no cover - depends on the environment
-                raise ValueError("--table: .parquet needs pyarrow (pip install 'tailload[parquet]')") from None
+                raise ValueError(
+                    "--table: .parquet needs pyarrow (pip install 'tailload[parquet]')"
+                ) from None
             frame.to_parquet(tmp, engine="pyarrow", index=False)
         else:
             frame.to_csv(tmp, index=False, float_format="%.17g")
@@ -151,7 +159,9 @@ class _progress_bar:
             disable=not console.is_terminal,
         )
         self.progress.__enter__()
-        self.task = self.progress.add_task("sweep", total=self.total, rate="-- cases/s", eta="--:--")
+        self.task = self.progress.add_task(
+            "sweep", total=self.total, rate="-- cases/s", eta="--:--"
+        )
         self.start = time.perf_counter()
         return self.update
 

@@ -118,8 +118,12 @@ def run_chunk(task: ChunkTask) -> dict[str, Any]:
         if task.series:
             times.append(result.time)
             series.append(result.series)
-    out: dict[str, Any] = {"start": task.start, "stop": task.stop, "metrics": np.stack(rows),
-                           "cpu_seconds": time.process_time() - cpu0}
+    out: dict[str, Any] = {
+        "start": task.start,
+        "stop": task.stop,
+        "metrics": np.stack(rows),
+        "cpu_seconds": time.process_time() - cpu0,
+    }
     if task.series:
         out["time"] = np.stack(times)
         out["series"] = np.stack(series)
@@ -140,7 +144,9 @@ def default_chunk(n_cases: int, workers: int) -> int:
     return int(min(200, max(1, math.ceil(n_cases / (8 * max(1, workers))))))
 
 
-def plan_chunks(n_cases: int, chunk: int, done: Iterable[tuple[int, int]] = ()) -> list[tuple[int, int]]:
+def plan_chunks(
+    n_cases: int, chunk: int, done: Iterable[tuple[int, int]] = ()
+) -> list[tuple[int, int]]:
     """``(start, stop)`` ranges of at most ``chunk`` cases covering what is not ``done``."""
     if chunk < 1:
         raise ValueError(f"chunk: must be >= 1, got {chunk}")
@@ -259,7 +265,11 @@ def run_design(
             raise SweepError(f"--resume: {parts / MANIFEST} is missing or unreadable") from None
         for key in ("fingerprint", "series", "metrics"):
             if old.get(key) != manifest[key]:
-                what = {"fingerprint": "the design", "series": "--series", "metrics": "the metrics"}[key]
+                what = {
+                    "fingerprint": "the design",
+                    "series": "--series",
+                    "metrics": "the metrics",
+                }[key]
                 raise SweepError(
                     f"--resume: {what} changed since the interrupted sweep in {parts}; "
                     f"delete the directory to start again"
@@ -280,8 +290,14 @@ def run_design(
 
     def tasks() -> Iterator[ChunkTask]:
         for a, b in todo:
-            yield ChunkTask(base=base, names=keys, values=design.values[a:b], start=a,
-                            series=series, options=options)
+            yield ChunkTask(
+                base=base,
+                names=keys,
+                values=design.values[a:b],
+                start=a,
+                series=series,
+                options=options,
+            )
 
     stored, cpu, computed = 0, 0.0, 0
     t0 = time.perf_counter()
@@ -305,8 +321,14 @@ def run_design(
     if not keep_parts:
         shutil.rmtree(parts, ignore_errors=True)
     if stats is not None:
-        stats.update(cases_computed=computed, chunks=stored, chunk=size, cpu_seconds=cpu,
-                     compute_seconds=t1 - t0, assemble_seconds=time.perf_counter() - t1)
+        stats.update(
+            cases_computed=computed,
+            chunks=stored,
+            chunk=size,
+            cpu_seconds=cpu,
+            compute_seconds=t1 - t0,
+            assemble_seconds=time.perf_counter() - t1,
+        )
     return ds
 
 
@@ -396,8 +418,11 @@ def _write_part(parts: Path, result: dict[str, Any], fingerprint: str) -> Path:
     if "series" in result:
         data["time"] = (("case", "sample"), result["time"])
         data["series"] = (("case", "sample", "series"), result["series"])
-    ds = xr.Dataset(data, coords={"case": np.arange(a, b)},
-                    attrs={"start": a, "stop": b, "fingerprint": fingerprint})
+    ds = xr.Dataset(
+        data,
+        coords={"case": np.arange(a, b)},
+        attrs={"start": a, "stop": b, "fingerprint": fingerprint},
+    )
     target = parts / f"cases-{a:08d}-{b:08d}.nc"
     with atomic_path(target) as tmp:
         ds.to_netcdf(tmp, engine=netcdf_engine())
@@ -473,8 +498,11 @@ def build_dataset(
     if grid:
         for name in dims:
             unit, long = parameter_unit(name)
-            coords[name] = (name, design.coordinate(name), {"units": unit, "long_name": long,
-                                                             "role": "parameter"})
+            coords[name] = (
+                name,
+                design.coordinate(name),
+                {"units": unit, "long_name": long, "role": "parameter"},
+            )
     else:
         coords["case"] = ("case", np.arange(design.n_cases), {"long_name": "design index"})
     swept = set(design.swept)
@@ -492,16 +520,22 @@ def build_dataset(
         data[name] = (dims, metrics[:, k].reshape(shape), attrs)
     if series is not None and time is not None:
         n_t = time.shape[1]
-        data["time"] = (dims + ("sample",), time.reshape(shape + (n_t,)),
-                        {"units": "s", "long_name": "time", "role": "series"})
+        data["time"] = (
+            dims + ("sample",),
+            time.reshape(shape + (n_t,)),
+            {"units": "s", "long_name": "time", "role": "series"},
+        )
         for k, name in enumerate(SERIES):
             quantity = "force" if name[0] == "f" else "moment"
             part = {"": "total", "_grv": "gravitational part", "_inr": "inertial part"}[name[2:]]
             data[name] = (
                 dims + ("sample",),
                 series[:, :, k].reshape(shape + (n_t,)),
-                {"units": "N" if quantity == "force" else "N m", "role": "series",
-                 "long_name": f"base {quantity} {name[1]} on the robot ({part}), base frame"},
+                {
+                    "units": "N" if quantity == "force" else "N m",
+                    "role": "series",
+                    "long_name": f"base {quantity} {name[1]} on the robot ({part}), base frame",
+                },
             )
     ds = xr.Dataset(data, coords=coords)
     sw = design.sweep
@@ -528,6 +562,8 @@ def build_dataset(
 
 def metrics_frame(ds: xarray.Dataset) -> Any:
     """A tidy ``pandas.DataFrame``: one row per case, parameter and metric columns."""
-    keep = [v for v in ds.data_vars if ds[v].attrs.get("role") in ("parameter", "derived", "metric")]
+    keep = [
+        v for v in ds.data_vars if ds[v].attrs.get("role") in ("parameter", "derived", "metric")
+    ]
     frame = ds[keep].to_dataframe().reset_index()
     return frame

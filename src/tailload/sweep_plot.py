@@ -42,17 +42,30 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``tailload plot``."""
     parser.add_argument("results", type=Path, help="results of tailload sweep (.nc)")
-    parser.add_argument("--metric", help="metric to show, e.g. my_grv_range_pct (see docs/sweeps.md)")
+    parser.add_argument(
+        "--metric", help="metric to show, e.g. my_grv_range_pct (see docs/sweeps.md)"
+    )
     parser.add_argument("--x", help="parameter path on the x axis")
     parser.add_argument("--y", help="parameter path on the y axis (heat map)")
-    parser.add_argument("--pareto", nargs=2, metavar=("METRIC_A", "METRIC_B"),
-                        help="Pareto view of two metrics (both minimised)")
-    parser.add_argument("--at", action="append", default=[], metavar="PATH=VALUE",
-                        help="fix another grid dimension at its nearest value (repeatable)")
+    parser.add_argument(
+        "--pareto",
+        nargs=2,
+        metavar=("METRIC_A", "METRIC_B"),
+        help="Pareto view of two metrics (both minimised)",
+    )
+    parser.add_argument(
+        "--at",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="fix another grid dimension at its nearest value (repeatable)",
+    )
     parser.add_argument("--out", type=Path, required=True, help="figure file (.png, .pdf, .svg)")
 
 
-def pareto_front(a: Sequence[float] | NDArray[np.float64], b: Sequence[float] | NDArray[np.float64]) -> NDArray[np.intp]:
+def pareto_front(
+    a: Sequence[float] | NDArray[np.float64], b: Sequence[float] | NDArray[np.float64]
+) -> NDArray[np.intp]:
     """Indices of the non-dominated points when both ``a`` and ``b`` are minimised.
 
     A point is dominated when another is no worse in both and better in one.
@@ -66,7 +79,9 @@ def pareto_front(a: Sequence[float] | NDArray[np.float64], b: Sequence[float] | 
     best = np.inf
     for i in order:
         if b[i] < best:
-            if front and a[front[-1]] == a[i]:  # pragma: no cover - lexsort puts the smaller b first
+            if (
+                front and a[front[-1]] == a[i]
+            ):  # pragma: no cover - lexsort puts the smaller b first
                 continue
             front.append(int(i))
             best = b[i]
@@ -92,7 +107,9 @@ def _select(ds: Any, at: Sequence[str]) -> Any:
             raise ValueError(f"--at: must be PATH=VALUE, got '{item}'")
         path, text = item.split("=", 1)
         if path not in ds.dims:
-            raise ValueError(f"--at: '{path}' is not a grid dimension; dimensions: {', '.join(map(str, ds.dims))}")
+            raise ValueError(
+                f"--at: '{path}' is not a grid dimension; dimensions: {', '.join(map(str, ds.dims))}"
+            )
         try:
             value = float(text)
         except ValueError:
@@ -131,8 +148,12 @@ def line_figure(ds: Any, metric: str, x: str) -> Any:
         else:
             (other,) = others
             for value in ds[other].values:
-                ax.plot(ds[x].values, da.sel({other: value}).values, marker="o",
-                        label=f"{other} = {value:.4g}")
+                ax.plot(
+                    ds[x].values,
+                    da.sel({other: value}).values,
+                    marker="o",
+                    label=f"{other} = {value:.4g}",
+                )
             ax.legend(fontsize=8)
     else:
         ax.scatter(ds[x].values.ravel(), da.values.ravel(), s=8)
@@ -149,7 +170,7 @@ def scatter_figure(ds: Any, metric: str, x: str, y: str) -> Any:
 
     fig = Figure(figsize=(6.4, 4.8), layout="constrained")
     ax = fig.add_subplot()
-    xs, ys, cs = (np.broadcast_arrays(ds[x].values, ds[y].values, ds[metric].values))
+    xs, ys, cs = np.broadcast_arrays(ds[x].values, ds[y].values, ds[metric].values)
     pts = ax.scatter(xs.ravel(), ys.ravel(), c=cs.ravel(), s=10, cmap="viridis")
     fig.colorbar(pts, ax=ax, label=_label(ds, metric))
     ax.set_xlabel(_label(ds, x))
@@ -187,7 +208,9 @@ def main(args: argparse.Namespace) -> int:
 
     suffix = args.out.suffix.lower()
     if suffix not in FIGURE_SUFFIXES:
-        raise ValueError(f"--out: suffix must be one of {', '.join(FIGURE_SUFFIXES)}, got '{suffix}'")
+        raise ValueError(
+            f"--out: suffix must be one of {', '.join(FIGURE_SUFFIXES)}, got '{suffix}'"
+        )
     if not args.results.is_file():
         raise ValueError(f"{args.results}: file not found")
     try:
@@ -224,7 +247,9 @@ def main(args: argparse.Namespace) -> int:
             if x in ds.dims and y in ds.dims:
                 extra = [d for d in grid_dims if d not in (x, y)]
                 if extra:
-                    raise ValueError(f"--at: fix the other grid dimensions first: {', '.join(extra)}")
+                    raise ValueError(
+                        f"--at: fix the other grid dimensions first: {', '.join(extra)}"
+                    )
                 fig = heatmap_figure(ds, args.metric, x, y)
             else:
                 fig = scatter_figure(ds, args.metric, x, y)

@@ -91,13 +91,15 @@ def density_pieces(tail) -> list[Piece]:
         b = hi - w if i in jumps else hi
         if (i - 1) in jumps:  # distal half of the blend at the joint lo
             r_minus, r_plus = raw(i - 1, lo - w), raw(i, lo + w)
-            pieces.append(Piece(start=lo, end=a, rho0=0.5 * (r_minus + r_plus), rho1=r_plus,
-                                segment=i))
+            pieces.append(
+                Piece(start=lo, end=a, rho0=0.5 * (r_minus + r_plus), rho1=r_plus, segment=i)
+            )
         pieces.append(Piece(start=a, end=b, rho0=raw(i, a), rho1=raw(i, b), segment=i))
         if i in jumps:  # proximal half of the blend at the joint hi
             r_minus, r_plus = raw(i, hi - w), raw(i + 1, hi + w)
-            pieces.append(Piece(start=b, end=hi, rho0=r_minus, rho1=0.5 * (r_minus + r_plus),
-                                segment=i))
+            pieces.append(
+                Piece(start=b, end=hi, rho0=r_minus, rho1=0.5 * (r_minus + r_plus), segment=i)
+            )
     return pieces
 
 

@@ -77,14 +77,18 @@ class IVPLoads:
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def _hat(u: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
 
 
-def _kinematics_rhs(y: np.ndarray, hat_u: np.ndarray, u_t: np.ndarray, u_tt: np.ndarray) -> np.ndarray:
+def _kinematics_rhs(
+    y: np.ndarray, hat_u: np.ndarray, u_t: np.ndarray, u_tt: np.ndarray
+) -> np.ndarray:
     """d/ds of the kinematic state ``[R (9, row-major), p, w, v, w_t, a]`` (24,)."""
     rot = y[0:9].reshape(3, 3)
     w, w_t = y[12:15], y[18:21]
@@ -110,8 +114,15 @@ def _initial_state() -> np.ndarray:
 class _Sample:
     """One time sample: constant per-segment curvature, its rate and acceleration."""
 
-    def __init__(self, tail, pieces: list[Piece], curv: np.ndarray, rate: np.ndarray,
-                 accel: np.ndarray, options: IVPOptions) -> None:
+    def __init__(
+        self,
+        tail,
+        pieces: list[Piece],
+        curv: np.ndarray,
+        rate: np.ndarray,
+        accel: np.ndarray,
+        options: IVPOptions,
+    ) -> None:
         self.tail = tail
         self.pieces = pieces
         self.options = options
@@ -123,8 +134,14 @@ class _Sample:
         self.g = float(tail.gravity)
 
     def _solve(self, fun, s0: float, s1: float, y0: np.ndarray) -> np.ndarray:
-        sol = solve_ivp(fun, (s0, s1), y0, method=self.options.method,
-                        rtol=self.options.rtol, atol=self.options.atol)
+        sol = solve_ivp(
+            fun,
+            (s0, s1),
+            y0,
+            method=self.options.method,
+            rtol=self.options.rtol,
+            atol=self.options.atol,
+        )
         if not sol.success:
             raise RuntimeError(f"solve_ivp failed on [{s0}, {s1}]: {sol.message}")
         return sol.y[:, -1]
@@ -134,7 +151,9 @@ class _Sample:
         states = [_initial_state()]
         for s0, s1, seg in cuts:
             args = (self.hat_u[seg], self.u_t[seg], self.u_tt[seg])
-            states.append(self._solve(lambda s, y, a=args: _kinematics_rhs(y, *a), s0, s1, states[-1]))
+            states.append(
+                self._solve(lambda s, y, a=args: _kinematics_rhs(y, *a), s0, s1, states[-1])
+            )
         return states
 
     def loads_rhs(self, s: float, y: np.ndarray, seg: int, piece: Piece) -> np.ndarray:
@@ -186,8 +205,14 @@ def _cuts(tail, pieces: list[Piece], s_query: np.ndarray) -> list[tuple[float, f
     return cuts
 
 
-def solve_sample(tail, curvature: np.ndarray, rate: np.ndarray, acceleration: np.ndarray,
-                 s_query, options: IVPOptions | None = None) -> np.ndarray:
+def solve_sample(
+    tail,
+    curvature: np.ndarray,
+    rate: np.ndarray,
+    acceleration: np.ndarray,
+    s_query,
+    options: IVPOptions | None = None,
+) -> np.ndarray:
     """Loads at arc lengths ``s_query`` for one time sample.
 
     Parameters
@@ -209,8 +234,9 @@ def solve_sample(tail, curvature: np.ndarray, rate: np.ndarray, acceleration: np
     options = options or IVPOptions()
     s_query = np.atleast_1d(np.asarray(s_query, dtype=float))
     pieces = density_pieces(tail)
-    sample = _Sample(tail, pieces, np.asarray(curvature), np.asarray(rate),
-                     np.asarray(acceleration), options)
+    sample = _Sample(
+        tail, pieces, np.asarray(curvature), np.asarray(rate), np.asarray(acceleration), options
+    )
     cuts = _cuts(tail, pieces, s_query)
     states = sample.forward([(a, b, seg) for a, b, seg, _ in cuts])
     length = tail.length
@@ -230,7 +256,9 @@ def solve_sample(tail, curvature: np.ndarray, rate: np.ndarray, acceleration: np
     for k in range(len(cuts) - 1, -1, -1):
         s0, s1, seg, piece = cuts[k]
         y0 = np.concatenate([states[k + 1], loads])
-        y1 = sample._solve(lambda s, y, sg=seg, pc=piece: sample.loads_rhs(s, y, sg, pc), s1, s0, y0)
+        y1 = sample._solve(
+            lambda s, y, sg=seg, pc=piece: sample.loads_rhs(s, y, sg, pc), s1, s0, y0
+        )
         loads = y1[24:36]
         for body in bodies_at(s0):
             loads = sample.body_jump(loads, states[k], body)
@@ -251,10 +279,17 @@ def internal_loading_ivp(tail, trajectory, t, s, options: IVPOptions | None = No
     state = trajectory.evaluate(t_arr)
     res = np.empty((t_arr.size, s_arr.size, 12))
     for k in range(t_arr.size):
-        res[k] = solve_sample(tail, state.curvature[k], state.rate[k], state.acceleration[k],
-                              s_arr, options)
-    return IVPLoads(time=t_arr, s=s_arr, force_gravity=res[..., 0:3], moment_gravity=res[..., 3:6],
-                    force_inertia=res[..., 6:9], moment_inertia=res[..., 9:12])
+        res[k] = solve_sample(
+            tail, state.curvature[k], state.rate[k], state.acceleration[k], s_arr, options
+        )
+    return IVPLoads(
+        time=t_arr,
+        s=s_arr,
+        force_gravity=res[..., 0:3],
+        moment_gravity=res[..., 3:6],
+        force_inertia=res[..., 6:9],
+        moment_inertia=res[..., 9:12],
+    )
 
 
 def base_loading_ivp(tail, trajectory, t, options: IVPOptions | None = None) -> IVPLoads:

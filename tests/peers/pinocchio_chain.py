@@ -73,7 +73,9 @@ class Chain:
 
 def _nodes(tail, links_per_segment: int) -> np.ndarray:
     edges = np.concatenate([[0.0], np.cumsum([seg.length for seg in tail.segments])])
-    pts = [np.linspace(edges[i], edges[i + 1], links_per_segment + 1) for i in range(len(edges) - 1)]
+    pts = [
+        np.linspace(edges[i], edges[i + 1], links_per_segment + 1) for i in range(len(edges) - 1)
+    ]
     pts.append(np.array([min(b.s, edges[-1]) for b in tail.bodies]))
     pts = np.sort(np.concatenate(pts))
     keep = np.concatenate([[True], np.diff(pts) > 1e-12 * edges[-1]])
@@ -106,8 +108,9 @@ def build_chain(tail, links_per_segment: int, *, planar: bool = False) -> Chain:
     c_rot = 0.25 * tail.radius**2
     length = edges[-1]
     lengths = np.diff(nodes)
-    link_seg = np.clip(np.searchsorted(edges, 0.5 * (nodes[:-1] + nodes[1:]), side="right") - 1,
-                       0, n_seg - 1)
+    link_seg = np.clip(
+        np.searchsorted(edges, 0.5 * (nodes[:-1] + nodes[1:]), side="right") - 1, 0, n_seg - 1
+    )
     model = pin.Model()
     rows: list[np.ndarray] = []
     parent = 0
@@ -121,8 +124,11 @@ def build_chain(tail, links_per_segment: int, *, planar: bool = False) -> Chain:
         for seg, ell in parts:
             rx[2 * seg + 1] += -0.5 * ell  # theta_x = -gamma l, halved
             ry[2 * seg] += ell  # theta_y = beta l
-        axes = (((pin.JointModelRY(), ry),) if planar else
-                ((pin.JointModelRX(), rx), (pin.JointModelRY(), ry), (pin.JointModelRX(), rx)))
+        axes = (
+            ((pin.JointModelRY(), ry),)
+            if planar
+            else ((pin.JointModelRX(), rx), (pin.JointModelRY(), ry), (pin.JointModelRX(), rx))
+        )
         for joint, row in axes:
             parent = model.addJoint(parent, joint, placement, f"j{len(rows)}")
             rows.append(row)
@@ -134,14 +140,19 @@ def build_chain(tail, links_per_segment: int, *, planar: bool = False) -> Chain:
         here = [b for b in tail.bodies if abs(min(b.s, length) - s_j) <= 1e-12 * length]
         incoming = [(int(link_seg[j - 1]), 0.5 * lengths[j - 1])] if j > 0 else []
         outgoing = [(int(link_seg[j]), 0.5 * lengths[j])] if j < n_links else []
-        placement = (pin.SE3(np.eye(3), np.array([0.0, 0.0, lengths[j - 1]])) if j > 0
-                     else pin.SE3.Identity())
+        placement = (
+            pin.SE3(np.eye(3), np.array([0.0, 0.0, lengths[j - 1]]))
+            if j > 0
+            else pin.SE3.Identity()
+        )
         if here:
             jid = add_triple(incoming, placement)  # empty parts: a zero rotation at the base
             for body in here:
                 model.appendBodyToJoint(
-                    jid, pin.Inertia(body.mass, np.zeros(3), np.diag(body.inertia)),
-                    pin.SE3.Identity())
+                    jid,
+                    pin.Inertia(body.mass, np.zeros(3), np.diag(body.inertia)),
+                    pin.SE3.Identity(),
+                )
             placement = pin.SE3.Identity()
             parts_list = [outgoing] if outgoing else []
         elif not outgoing:
@@ -159,16 +170,23 @@ def build_chain(tail, links_per_segment: int, *, planar: bool = False) -> Chain:
             m0, m1, m2 = rho_moments(pieces, s_j, nodes[j + 1])
             c = m1 / m0
             lateral = c_rot * m0 + (m2 - m0 * c * c)
-            inertia = pin.Inertia(m0, np.array([0.0, 0.0, c]),
-                                  np.diag([lateral, lateral, 2.0 * c_rot * m0]))
+            inertia = pin.Inertia(
+                m0, np.array([0.0, 0.0, c]), np.diag([lateral, lateral, 2.0 * c_rot * m0])
+            )
             model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
     model.gravity = pin.Motion(np.array([-float(tail.gravity), 0.0, 0.0]), np.zeros(3))
-    return Chain(model=model, data=model.createData(), coefficients=np.array(rows),
-                 nodes=nodes, planar=planar)
+    return Chain(
+        model=model,
+        data=model.createData(),
+        coefficients=np.array(rows),
+        nodes=nodes,
+        planar=planar,
+    )
 
 
-def chain_base_loading(chain: Chain, curvature: np.ndarray, rate: np.ndarray,
-                       acceleration: np.ndarray) -> tuple[np.ndarray, ...]:
+def chain_base_loading(
+    chain: Chain, curvature: np.ndarray, rate: np.ndarray, acceleration: np.ndarray
+) -> tuple[np.ndarray, ...]:
     """Base wrench of the chain, split by cause.
 
     Parameters

@@ -86,7 +86,14 @@ STUDY_TABLE: tuple[dict[str, object], ...] = (
             (f"bending-angle-{n}pi6", f"$\\theta$ = {lab}", n * math.pi / 6)
             for n, lab in zip(
                 range(1, 7),
-                (f"${_PI}/6$", f"${_PI}/3$", f"${_PI}/2$", f"$2{_PI}/3$", f"$5{_PI}/6$", f"${_PI}$"),
+                (
+                    f"${_PI}/6$",
+                    f"${_PI}/3$",
+                    f"${_PI}/2$",
+                    f"$2{_PI}/3$",
+                    f"$5{_PI}/6$",
+                    f"${_PI}$",
+                ),
                 strict=True,
             )
         ),
@@ -101,7 +108,15 @@ STUDY_TABLE: tuple[dict[str, object], ...] = (
             (f"bending-plane-{n}pi6", f"$\\phi$ = {lab}", n * math.pi / 6)
             for n, lab in zip(
                 range(0, 7),
-                ("0", f"${_PI}/6$", f"${_PI}/3$", f"${_PI}/2$", f"$2{_PI}/3$", f"$5{_PI}/6$", f"${_PI}$"),
+                (
+                    "0",
+                    f"${_PI}/6$",
+                    f"${_PI}/3$",
+                    f"${_PI}/2$",
+                    f"$2{_PI}/3$",
+                    f"$5{_PI}/6$",
+                    f"${_PI}$",
+                ),
                 strict=True,
             )
         ),
@@ -135,7 +150,15 @@ STUDY_TABLE: tuple[dict[str, object], ...] = (
         "parameter": "tip density relative to base density [-]",
         "cases": tuple(
             (f"density-{b}-{t}", f"{b}%-to-{t}%", t / b)
-            for b, t in ((50, 100), (75, 100), (100, 100), (100, 75), (100, 50), (100, 25), (100, 0))
+            for b, t in (
+                (50, 100),
+                (75, 100),
+                (100, 100),
+                (100, 75),
+                (100, 50),
+                (100, 25),
+                (100, 0),
+            )
         ),
     },
     {
@@ -145,7 +168,8 @@ STUDY_TABLE: tuple[dict[str, object], ...] = (
         "part": "gravity",
         "parameter": "share of the mass in segment 1 [%]",
         "cases": tuple(
-            (f"mass-split-{p}-{100 - p}", f"{p}%-{100 - p}%", float(p)) for p in (30, 40, 50, 60, 70)
+            (f"mass-split-{p}-{100 - p}", f"{p}%-{100 - p}%", float(p))
+            for p in (30, 40, 50, 60, 70)
         ),
     },
 )
