@@ -27,6 +27,7 @@ ALLOWED = {
     "typing",
     "math",
     "collections",
+    "functools",
 }
 
 
