@@ -111,3 +111,18 @@ def test_output_has_ordinary_permissions(tmp_path):
     finally:
         os.umask(umask)
     assert out.stat().st_mode & 0o777 == 0o644
+
+
+def test_netcdf_holds_the_csv_columns(tmp_path):
+    import xarray as xr
+
+    csv, nc = tmp_path / "m4.csv", tmp_path / "m4.nc"
+    assert main_cli(["run", str(EXAMPLE), "--out", str(csv)]) == 0
+    assert main_cli(["run", str(EXAMPLE), "--out", str(nc), "--s-points", "5"]) == 0
+    table = np.loadtxt(csv, delimiter=",", skiprows=1)
+    with xr.open_dataset(nc) as ds:
+        np.testing.assert_array_equal(ds["time"], table[:, 0])
+        for j, name in enumerate(CSV_COLUMNS[1:], start=1):
+            np.testing.assert_array_equal(ds[name], table[:, j])
+            assert ds[name].attrs["units"] in ("N", "N m")
+        np.testing.assert_array_equal(ds["my_inr"], ds["base_moment_inertia"].sel(component="y"))

@@ -129,6 +129,20 @@ class Solution:
                     wrench.moment,
                     {"units": "N m", "long_name": f"internal moment m(s, t), {what[suffix]}"},
                 )
+        # the CSV's columns as named series too, so both files read alike
+        table = self.table()
+        for j, column in enumerate(CSV_COLUMNS[1:], start=1):
+            quantity, part = (column.split("_") + ["total"])[:2]
+            kind = "force" if quantity[0] == "f" else "moment"
+            label = {"total": "total", "grv": "gravitational part", "inr": "inertial part"}[part]
+            data[column] = (
+                ("time",),
+                table[:, j],
+                {
+                    "units": "N" if kind == "force" else "N m",
+                    "long_name": f"base {kind}, {quantity[1]} component, {label}",
+                },
+            )
         ds = xr.Dataset(data_vars=data, coords=coords)
         ds.attrs.update(
             {
