@@ -79,7 +79,7 @@ def test_round_trip(tmp_path):
     np.testing.assert_array_equal(again.trajectory.waypoints, case.trajectory.waypoints)
 
 
-BAD = [
+BAD = [  # (text in BASE, its replacement, the message expected)
     ("samples = 501", "samples = 1", "trajectory.samples: must be >= 2"),
     ("samples = 501", "samples = 2.5", "trajectory.samples: must be an integer"),
     ("radius = 0.01", "radus = 0.01", r"tail.radus: unknown key \(did you mean 'radius'\?\)"),
@@ -121,7 +121,12 @@ BAD = [
     ("plane = 0.0", "plane = 0.0\nbeta = [0, 0, 0]", r"trajectory.segments\[1\]: give either beta"),
     ("s = 0.5", "s = 0.6", r"tail.bodies\[0\].s: must lie on the tail"),
     ("s = 0.5", "s = -0.1", r"tail.bodies\[0\].s: must be >= 0"),
-    ("blend = 0.01", "blend = 0.2", "tail.blend: must be below half the shorter segment"),
+    ("samples = 501", "samples = 20000001", "trajectory.samples: must be <= 20,000,000"),
+    (
+        "beta = [0.0, 3.14159, 0.0]",
+        "beta = [0.0, 1e308, 0.0]",
+        r"trajectory.segments\[0\]: bends segment 0 by 2.5e\+307 rad",
+    ),
     (
         "inertia = [1e-5, 1e-5, 2e-5]",
         "inertia = [1e-5, 2e-5]",
@@ -172,3 +177,12 @@ def test_actuated_tables_are_validated_and_accepted(tmp_path):
     assert case.name == "M1"
     with pytest.raises(CaseError, match=r"material.youngs_modulus: must be a number, got string"):
         load_case(write(tmp_path, BASE + extra.replace("200e9", '"stiff"')))
+
+
+def test_blend_rule_applies_where_the_density_jumps(tmp_path):
+    """MODEL.md: w below half the shorter neighbour; no blend (and no rule) where continuous."""
+    wide = BASE.replace("blend = 0.01", "blend = 0.2")
+    assert load_case(write(tmp_path, wide)).tail.blend == 0.2  # uniform: nothing to blend
+    jump = wide.replace("mass = 1.125\n[[tail.bodies]]", "mass = 2.0\n[[tail.bodies]]")
+    with pytest.raises(CaseError, match=r"tail.blend: must be below half the shorter segment"):
+        load_case(write(tmp_path, jump))

@@ -320,3 +320,22 @@ def test_progress_callback_counts_every_sample():
         progress=lambda d, n: seen.append((d, n)),
     )
     assert seen == [(1000, 2500), (2000, 2500), (2500, 2500)]
+
+
+def test_unbounded_bending_is_refused():
+    """A bend beyond MAX_BEND_ANGLE would need unbounded quadrature pieces: a named error."""
+    from tailload import FunctionTrajectory
+    from tailload.loading import MAX_BEND_ANGLE
+
+    tail = Tail.uniform(length=0.5, mass=1.0)
+    k = 2.5 * MAX_BEND_ANGLE  # 1.25 x the limit over 0.5 m
+
+    def spin(t):
+        c = np.stack([k * np.ones_like(t), 0 * t], -1)[:, None, :]
+        return c, 0 * c, 0 * c
+
+    traj = FunctionTrajectory(function=spin, n_segments=1, duration=1.0)
+    with pytest.raises(
+        ValueError, match=r"trajectory.segments\[0\]: bends segment 0 by 1.25e\+03 rad"
+    ):
+        base_loading(tail, traj, [0.0, 1.0])

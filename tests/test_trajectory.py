@@ -54,3 +54,8 @@ def test_validation():
     bad = FunctionTrajectory(function=lambda t: (t, t, t), n_segments=1, duration=1.0)
     with pytest.raises(ValueError, match="function: curvature must have shape"):
         bad.evaluate([0.0])
+
+
+def test_ragged_waypoints_name_the_row():
+    with pytest.raises(ValueError, match=r"beta\[1\]: every segment needs the same number"):
+        WaypointTrajectory.from_beta(durations=[2.5, 2.5], beta=[[0, 1, 0], [0, 1]])

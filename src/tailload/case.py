@@ -18,12 +18,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tailload._toml import CaseError, build, check_keys, number, numbers, table, tables, type_name
+from tailload.loading import check_bend_angles
 from tailload.tail import Body, Segment, Tail
 from tailload.trajectory import WaypointTrajectory
 
 __all__ = ["Case", "CaseError", "load_case", "parse_case", "read_case_table"]
 
 DEFAULT_SAMPLES = 501
+#: Most time samples a case may ask for (about 150 MB of results per million samples).
+MAX_SAMPLES = 20_000_000
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -50,6 +53,11 @@ class Case:
     def __post_init__(self) -> None:
         if not isinstance(self.samples, int) or isinstance(self.samples, bool) or self.samples < 2:
             raise ValueError(f"samples: must be an integer >= 2, got {self.samples!r}")
+        if self.samples > MAX_SAMPLES:
+            raise ValueError(
+                f"samples: must be <= {MAX_SAMPLES:,} (about 150 MB of results per million "
+                f"samples), got {self.samples:,}"
+            )
         if self.trajectory.n_segments != len(self.tail.segments):
             raise ValueError(
                 f"trajectory.segments: need one per tail segment ({len(self.tail.segments)}), "
@@ -106,6 +114,11 @@ def _parse_trajectory(raw: dict[str, Any], n_segments: int) -> tuple[WaypointTra
         raise CaseError(f"trajectory.samples: must be an integer, got {type_name(samples)}")
     if samples < 2:
         raise CaseError(f"trajectory.samples: must be >= 2, got {samples}")
+    if samples > MAX_SAMPLES:
+        raise CaseError(
+            f"trajectory.samples: must be <= {MAX_SAMPLES:,} (about 150 MB of results per "
+            f"million samples), got {samples:,}"
+        )
     seg_tables = tables(raw["segments"], "trajectory.segments")
     if len(seg_tables) != n_segments:
         raise CaseError(
@@ -186,7 +199,16 @@ def parse_case(raw: Mapping[str, Any], *, default_name: str = "case") -> Case:
     trajectory, samples = _parse_trajectory(
         table(raw["trajectory"], "trajectory"), len(tail.segments)
     )
-    return Case(tail=tail, trajectory=trajectory, samples=samples, name=name)
+    check_bend_angles_named(tail, trajectory)
+    return build("", Case, tail=tail, trajectory=trajectory, samples=samples, name=name)
+
+
+def check_bend_angles_named(tail: Tail, trajectory: WaypointTrajectory) -> None:
+    """The engine's bend-angle limit, as a CaseError naming the trajectory segment."""
+    try:
+        check_bend_angles(tail, trajectory.max_curvature())
+    except ValueError as exc:
+        raise CaseError(str(exc)) from None
 
 
 def read_case_table(path: str | Path) -> dict[str, Any]:

@@ -55,6 +55,29 @@ __all__ = [
 Array = NDArray[np.float64]
 _E1 = np.array([1.0, 0.0, 0.0])  # x: gravity acts along -x (MODEL.md)
 
+#: Largest bending angle of one segment [rad] (|curvature| x length, ~159 turns); beyond it
+#: the quadrature would need an unbounded number of pieces.
+MAX_BEND_ANGLE = 1000.0
+
+
+def check_bend_angles(tail: Tail, k_max: Array) -> None:
+    """Raise ValueError unless every segment bends by at most :data:`MAX_BEND_ANGLE`.
+
+    Parameters
+    ----------
+    tail : Tail
+        The tail (segment lengths [m]).
+    k_max : ndarray, shape (n_seg,)
+        Largest bending magnitude of each segment [1/m].
+    """
+    for i, (k, seg) in enumerate(zip(k_max, tail.segments)):
+        angle = float(k) * seg.length
+        if not angle <= MAX_BEND_ANGLE:
+            raise ValueError(
+                f"trajectory.segments[{i}]: bends segment {i} by {angle:.3g} rad "
+                f"(|curvature| x length); at most {MAX_BEND_ANGLE:g} rad is supported"
+            )
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class QuadratureOptions:
@@ -383,7 +406,9 @@ def internal_loading(
         raise ValueError(f"s: must be one-dimensional, got shape {s_arr.shape}")
     tail.check_arc_lengths(s_arr)
     s_arr = np.minimum(s_arr, tail.length)
-    nodes = _build_nodes(tail, _max_curvature(trajectory, t_arr, chunks), np.unique(s_arr), options)
+    k_max = _max_curvature(trajectory, t_arr, chunks)
+    check_bend_angles(tail, k_max)
+    nodes = _build_nodes(tail, k_max, np.unique(s_arr), options)
     # a requested s gets the integral over pieces that start at or beyond it
     first_piece = np.searchsorted(nodes.piece_start, s_arr - 1e-15 * tail.length, side="left")
     seg_out = tail.segment_index(s_arr)

@@ -126,8 +126,8 @@ class Tail:
         frame. Default 9.81.
     blend : float
         Half-width [m] of the linear density blend at interior joints where the
-        density jumps; >= 0 and below half of the shorter neighbouring segment at
-        every interior joint (0 keeps the jumps sharp). Default 0.01.
+        density jumps; >= 0 and, at every joint where it applies, below half of the
+        shorter neighbouring segment (0 keeps the jumps sharp). Default 0.01.
     bodies : sequence of Body
         Rigid bodies on the tail, each with ``0 <= s <= L``. Default none.
 
@@ -164,7 +164,7 @@ class Tail:
                     f"bodies[{i}].s: must lie on the tail, 0 <= s <= L = {total:g} m, "
                     f"got {body.s:g} m"
                 )
-        for j in range(len(self.segments) - 1):  # MODEL.md: w < half the shorter neighbour
+        for j in self.jump_joints():  # MODEL.md: w < half the shorter neighbour, where it applies
             left = self.segments[j].length
             right = self.segments[j + 1].length
             if not self.blend < 0.5 * min(left, right):

@@ -91,6 +91,22 @@ def quintic_blend(tau: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
     return h, dh, ddh
 
 
+def _rows(name: str, values: ArrayLike) -> NDArray[np.float64]:
+    """A (n_seg, n_points) array of numbers, with errors naming the row."""
+    if isinstance(values, (list, tuple)) and values and isinstance(values[0], (list, tuple)):
+        lengths = [len(row) for row in values]
+        for i, n in enumerate(lengths):
+            if n != lengths[0]:
+                raise ValueError(
+                    f"{name}[{i}]: every segment needs the same number of waypoints "
+                    f"({lengths[0]}), got {n}"
+                )
+    try:
+        return np.atleast_2d(np.asarray(values, dtype=float))
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be numbers, one row per segment") from None
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class WaypointTrajectory:
     """Waypoints at span boundaries joined by rest-to-rest quintics.
@@ -160,8 +176,8 @@ class WaypointTrajectory:
         gamma : array_like, optional
             Same shape [1/m]; zeros when omitted.
         """
-        b = np.atleast_2d(np.asarray(beta, dtype=float))
-        g = np.zeros_like(b) if gamma is None else np.atleast_2d(np.asarray(gamma, dtype=float))
+        b = _rows("beta", beta)
+        g = np.zeros_like(b) if gamma is None else _rows("gamma", gamma)
         if g.shape != b.shape:
             raise ValueError(f"gamma: must have the shape of beta {b.shape}, got {g.shape}")
         return cls(durations=tuple(durations), waypoints=np.stack([b, g], axis=-1))
@@ -179,7 +195,7 @@ class WaypointTrajectory:
         ``beta = k cos(phi)``, ``gamma = k sin(phi)`` (paper Eq. 6). ``plane`` is a
         scalar, one value per segment, or the full ``(n_seg, n_spans + 1)`` array.
         """
-        k = np.atleast_2d(np.asarray(curvature, dtype=float))
+        k = _rows("curvature", curvature)
         phi = np.asarray(plane, dtype=float)
         if phi.ndim == 1 and phi.shape[0] == k.shape[0]:
             phi = phi[:, None]
