@@ -261,6 +261,27 @@ def test_examples_parse():
             '[parameters]\n"tail.segments.0.length" = []',
             r"tail.segments.0.length: empty value list",
         ),
+        (  # an empty table is an empty specification, not a nested level to skip (issue 4)
+            '[parameters]\n"tail.radius" = [0.01]\n"tail.segments.0.mass" = {}',
+            r"^parameters.tail.segments.0.mass: empty parameter specification \(empty value list\)",
+        ),
+        (
+            '[parameters]\n"tail.radius" = [0.01]\n[parameters.tail.segments.1.mass]\n',
+            r"^parameters.tail.segments.1.mass: empty parameter specification",
+        ),
+        ("[parameters.theta]\n", r"^parameters.theta: empty parameter specification"),
+        (
+            '[parameters]\n"tail.segments.0.length" = {values = []}',
+            r"^parameters.tail.segments.0.length: empty value list",
+        ),
+        (
+            '[parameters]\n"tail.radius" = [0.01]\n[derived]\n"tail.blend" = {}',
+            r"^derived.tail.blend: empty table",
+        ),
+        (
+            '[parameters]\n"tail.radius" = [0.01]\n[derived.tail.segments.1.mass]\n',
+            r"^derived.tail.segments.1.mass: empty table",
+        ),
         (
             '[parameters]\n"tail.segments.0.length" = {start = 0.1, stop = 0.2, step = 0}',
             r"step: bad range",

@@ -288,6 +288,16 @@ def test_cli_errors_before_any_work(tmp_path, capsys):
         "tail.segments[1].length:"
     ), err
     assert not out.exists() and not parts_directory(out).exists()
+    # an empty parameter table is refused (it used to vanish and the sweep ran without it)
+    empty = tmp_path / "empty.toml"
+    beta = '"trajectory.segments.1.beta.1" = [-3.0, 0.0, 3.0, 6.0]\n'
+    empty.write_text(SWEEP.replace(beta, beta + '"tail.segments.0.mass" = {}\n'))
+    assert main_cli(["sweep", str(empty), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(
+        "tailload: error: empty.toml: parameters.tail.segments.0.mass: empty parameter specification"
+    ), err
+    assert not out.exists() and not parts_directory(out).exists()
     assert main_cli(["sweep", str(sweep), "--out", str(tmp_path / "r.csv")]) == 2
     assert "--out: suffix must be one of .nc" in capsys.readouterr().err
     assert (

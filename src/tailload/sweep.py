@@ -376,7 +376,9 @@ def parse_sweep(
     if not isinstance(derived_raw, dict):
         raise SweepError('derived: must be a table of path = "expression"')
     derived = []
-    for path, expr in _flatten_specs(derived_raw, "", leaf=lambda v: not isinstance(v, dict)):
+    for path, expr in _flatten_specs(
+        derived_raw, "", leaf=lambda v: not isinstance(v, dict), section="derived"
+    ):
         if not isinstance(expr, str):
             raise SweepError(f"derived.{path}: must be an expression in a string, got {expr!r}")
         _check_target(base, path, f"derived.{path}")
@@ -452,9 +454,17 @@ def _copy(value: Any) -> Any:
 
 
 def _flatten_specs(
-    table: Mapping[str, Any], prefix: str, leaf: Callable[[Any], bool] | None = None
+    table: Mapping[str, Any],
+    prefix: str,
+    leaf: Callable[[Any], bool] | None = None,
+    *,
+    section: str = "parameters",
 ) -> list[tuple[str, Any]]:
-    """Flatten nested tables (TOML dotted keys) into ``(path, spec)`` pairs."""
+    """Flatten nested tables (TOML dotted keys) into ``(path, spec)`` pairs.
+
+    An empty table is never a nested level (it would silently vanish): it is an
+    error naming ``section.path``.
+    """
     if leaf is None:
 
         def leaf(v: Any) -> bool:
@@ -463,10 +473,19 @@ def _flatten_specs(
     out: list[tuple[str, Any]] = []
     for key, value in table.items():
         path = f"{prefix}.{key}" if prefix else str(key)
+        if isinstance(value, dict) and not value:
+            if section == "derived":
+                raise SweepError(
+                    f'derived.{path}: empty table; give an expression, e.g. {path} = "0.5 - ..."'
+                )
+            raise SweepError(
+                f"parameters.{path}: empty parameter specification (empty value list); give a "
+                "list of values, a range {start, stop, step or num} or a distribution"
+            )
         if leaf(value):
             out.append((path, value))
         else:
-            out.extend(_flatten_specs(value, path, leaf))
+            out.extend(_flatten_specs(value, path, leaf, section=section))
     return out
 
 
