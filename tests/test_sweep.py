@@ -408,3 +408,58 @@ def test_evaluator_arithmetic_errors():
         evaluate_expression("1 / (a.b - 1)", {"a.b": 1.0}, where="derived.x")
     with pytest.raises(SweepError, match="not finite|arithmetic error"):
         evaluate_expression("log(0 * a.b)", {"a.b": 1.0})
+
+
+# -- design size is bounded before anything is generated (issue 4) -------------------------------
+def test_huge_grid_is_refused_before_generation():
+    text = """
+[parameters]
+"tail.segments.0.mass" = {start = 0.5, stop = 1.5, num = 100000}
+"tail.segments.1.mass" = {start = 0.5, stop = 1.5, num = 100000}
+"""
+    message = error_of(text)  # used to be a numpy _ArrayMemoryError traceback from meshgrid
+    assert message.startswith("parameters: a grid design ([design] method = 'grid') of "), message
+    assert "100,000 x 100,000 values (tail.segments.0.mass x tail.segments.1.mass)" in message
+    assert "has 10,000,000,000 cases, more than the limit of 10,000,000 cases" in message
+
+
+@pytest.mark.parametrize("method", ["lhs", "random"])
+def test_huge_sample_is_refused(method):
+    text = f"""
+[design]
+method = "{method}"
+size = 10000001
+[parameters]
+"tail.segments.0.mass" = {{distribution = "uniform", low = 0.5, high = 1.5}}
+"""
+    message = error_of(text)
+    assert message.startswith(
+        f"design.size: a '{method}' design of 10,000,001 cases is more than the limit of "
+        "10,000,000 cases (tailload.sweep.MAX_CASES)"
+    ), message
+
+
+def test_range_longer_than_the_cap_is_refused():
+    message = error_of('[parameters]\n"tail.radius" = {start = 0.01, stop = 0.02, num = 10000001}')
+    assert message.startswith("parameters.tail.radius.num: bad range: 10,000,001 values"), message
+
+
+def test_design_size_is_the_number_of_cases_and_the_cap_is_inclusive(monkeypatch):
+    import tailload.sweep as sweep_module
+    from tailload.sweep import design_size
+
+    grid = '[parameters]\n"tail.radius" = [0.01, 0.011, 0.012]\n"tail.blend" = [0.01, 0.02, 0.03, 0.04]'
+    zipped = '[design]\nmethod = "zip"\n' + grid.replace(", 0.04]", "]")
+    lhs = (
+        '[design]\nmethod = "lhs"\nsize = 12\nseed = 3\n[parameters]\n'
+        '"tail.radius" = {distribution = "uniform", low = 0.005, high = 0.01}'
+    )
+    for text, n in ((grid, 12), (zipped, 3), (lhs, 12)):
+        sw = sweep_of(text)
+        assert design_size(sw) == n == generate_design(sw).n_cases
+    monkeypatch.setattr(sweep_module, "MAX_CASES", 12)
+    assert generate_design(sweep_of(grid)).n_cases == 12  # exactly at the limit: allowed
+    with pytest.raises(SweepError, match=r"has 15 cases, more than the limit of 12 cases"):
+        sweep_of(grid.replace("0.04]", "0.04, 0.05]"))
+    with pytest.raises(SweepError, match=r"design.size: a 'lhs' design of 13 cases"):
+        sweep_of(lhs.replace("size = 12", "size = 13"))

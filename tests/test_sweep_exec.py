@@ -384,3 +384,47 @@ def test_pareto_front_by_hand():
     a = [1.0, 2.0, 3.0, 2.0, 0.5, np.nan]
     b = [3.0, 2.0, 1.0, 2.5, 4.0, 0.0]
     np.testing.assert_array_equal(pareto_front(a, b), [4, 0, 1, 2])
+
+
+# -- memory of the results is bounded before any work (issue 4) ----------------------------------
+def test_series_memory_estimate_is_refused_before_any_work(tmp_path, capsys):
+    import tailload.sweep_exec as sweep_exec
+    from tailload.metrics import metric_names
+    from tailload.sweep_exec import check_result_size, result_bytes
+
+    big = SWEEP.replace("samples = 41", "samples = 5000000")
+    design = generate_design(parse_sweep(tomllib.loads(big)))
+    n_metrics = len(metric_names(2))
+    need = result_bytes(design, series=True)
+    assert need["samples"] == 5_000_000
+    assert need["metrics"] == 12 * n_metrics * 8
+    assert need["parameters"] == 12 * 3 * 8  # two swept, one derived
+    assert need["series"] == 12 * 5_000_000 * 19 * 8  # time + 18 series, float64
+    assert need["total"] == need["metrics"] + need["parameters"] + need["series"]
+    assert result_bytes(design)["series"] == 0
+    check_result_size(design)  # metrics only: 15 kB, fine
+    with pytest.raises(SweepError) as info:
+        run_design(design, parts_dir=tmp_path / "p", series=True, workers=1)
+    assert str(info.value).startswith(
+        "--series: 12 cases x 5,000,000 samples (trajectory.samples) x 19 series (time and the "
+        "18 base series) x 8 bytes = 8.5 GiB of series"
+    ), info.value
+    assert not (tmp_path / "p").exists()
+    sweep = tmp_path / "big.toml"
+    sweep.write_text(big)
+    out = tmp_path / "r.nc"
+    assert main_cli(["sweep", str(sweep), "--out", str(out), "--series"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tailload: error: big.toml: --series: 12 cases x 5,000,000 samples"), err
+    assert "more than the limit of 4.0 GiB (tailload.sweep_exec.MAX_RESULT_BYTES)" in err
+    assert not out.exists() and not parts_directory(out).exists()
+    # the metrics alone count too
+    sweep_exec_limit = 12 * n_metrics * 8 + 12 * 3 * 8
+    small = generate_design(parse_sweep(tomllib.loads(SWEEP)))
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(sweep_exec, "MAX_RESULT_BYTES", sweep_exec_limit)
+        check_result_size(small)  # exactly at the limit: allowed
+        mp.setattr(sweep_exec, "MAX_RESULT_BYTES", sweep_exec_limit - 1)
+        with pytest.raises(SweepError, match=rf"^design: 12 cases x {n_metrics} metrics x 8 bytes"):
+            run_design(small, parts_dir=tmp_path / "q", workers=1)
+    assert not (tmp_path / "q").exists()

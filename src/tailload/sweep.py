@@ -49,11 +49,18 @@ __all__ = [
     "evaluate_expression",
     "parameter_unit",
     "is_auxiliary",
+    "design_size",
     "DESIGN_METHODS",
+    "MAX_CASES",
     "DISTRIBUTIONS",
 ]
 
 DESIGN_METHODS = ("grid", "zip", "lhs", "random")
+
+#: Most cases a sweep may have. The design alone holds ``MAX_CASES x parameters`` floats
+#: (80 MB per parameter at the limit), and every case is validated before any work; larger
+#: design spaces are sampled (``lhs``/``random``) or split into several sweeps.
+MAX_CASES = 10_000_000
 
 #: Distribution name -> required arguments (sampled designs only).
 DISTRIBUTIONS: dict[str, tuple[str, ...]] = {
@@ -223,6 +230,48 @@ class Sweep:
             )
         if not self.parameters:
             raise SweepError("parameters: a sweep needs at least one parameter")
+        _check_size(self)
+
+
+def design_size(sweep: Sweep) -> int:
+    """Number of cases of a sweep, computed without generating them.
+
+    ``grid``: the product of the value counts (exact, in Python integers);
+    ``zip``: the length of the longest list; ``lhs``/``random``: ``design.size``.
+    """
+    if sweep.method == "grid":
+        return math.prod(len(p.values) for p in sweep.parameters)
+    if sweep.method == "zip":
+        return max(len(p.values) for p in sweep.parameters)
+    assert sweep.size is not None
+    return int(sweep.size)
+
+
+def _check_size(sweep: Sweep) -> None:
+    """Refuse a design of more than :data:`MAX_CASES` cases before anything is allocated."""
+    if sweep.method in ("lhs", "random") and sweep.size is None:
+        raise SweepError(f"design.size: required for a '{sweep.method}' design")
+    n = design_size(sweep)
+    if n <= MAX_CASES:
+        return
+    limit = f"more than the limit of {MAX_CASES:,} cases (tailload.sweep.MAX_CASES)"
+    if sweep.method == "grid":
+        counts = " x ".join(f"{len(p.values):,}" for p in sweep.parameters)
+        paths = " x ".join(p.path for p in sweep.parameters)
+        raise SweepError(
+            f"parameters: a grid design ([design] method = 'grid') of {counts} values ({paths}) "
+            f"has {n:,} cases, {limit}; give fewer values, split the sweep, or sample the space "
+            f"([design] method = 'lhs', size = N)"
+        )
+    if sweep.method == "zip":
+        raise SweepError(
+            f"parameters: a zip design ([design] method = 'zip') of lists of {n:,} values has "
+            f"{n:,} cases, {limit}; split the sweep"
+        )
+    raise SweepError(
+        f"design.size: a '{sweep.method}' design of {n:,} cases is {limit}; "
+        f"give a smaller size or split the sweep"
+    )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -620,6 +669,11 @@ def _parse_values(path: str, spec: Any, method: str) -> Parameter:
         num = spec["num"]
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise SweepError(f"{key}.num: bad range: must be an integer >= 1, got {num!r}")
+        if num > MAX_CASES:
+            raise SweepError(
+                f"{key}.num: bad range: {num:,} values, more than the limit of {MAX_CASES:,} "
+                "cases (tailload.sweep.MAX_CASES)"
+            )
         values = np.linspace(start, stop, num) if num > 1 else np.array([start])
     else:
         step = _number(spec["step"], f"{key}.step")
@@ -631,8 +685,11 @@ def _parse_values(path: str, spec: Any, method: str) -> Parameter:
                 f"{key}: bad range: step {step:g} moves away from stop {stop:g} (start {start:g})"
             )
         n = int(math.floor(count + 1e-9)) + 1
-        if n > 10_000_000:
-            raise SweepError(f"{key}: bad range: {n} values is too many")
+        if n > MAX_CASES:
+            raise SweepError(
+                f"{key}: bad range: {n:,} values, more than the limit of {MAX_CASES:,} cases "
+                "(tailload.sweep.MAX_CASES)"
+            )
         values = start + step * np.arange(n)
         if abs(values[-1] - stop) <= 1e-9 * max(abs(step), abs(stop)):
             values[-1] = stop
@@ -871,6 +928,7 @@ def generate_design(sweep: Sweep) -> Design:
     """
     params = sweep.parameters
     paths = tuple(p.path for p in params)
+    _check_size(sweep)  # before meshgrid or sampling allocates anything
     if sweep.method == "grid":
         axes = [np.asarray(p.values, dtype=float) for p in params]
         mesh = np.meshgrid(*axes, indexing="ij")

@@ -72,7 +72,12 @@ def main(args: argparse.Namespace) -> int:
     """Run ``tailload sweep``."""
     from tailload.io import atomic_path, netcdf_engine
     from tailload.sweep import SweepError, generate_design, load_sweep, validate_design
-    from tailload.sweep_exec import default_workers, parts_directory, run_design
+    from tailload.sweep_exec import (
+        check_result_size,
+        default_workers,
+        parts_directory,
+        run_design,
+    )
 
     _check_output(args.out, "--out", (".nc",))
     if args.table is not None:
@@ -84,6 +89,12 @@ def main(args: argparse.Namespace) -> int:
     sweep = load_sweep(args.sweep)
     try:
         design = generate_design(sweep)
+        if args.series and "trajectory.samples" in design.names:
+            raise SweepError(
+                "parameters.trajectory.samples: --series needs the same number of samples in "
+                "every case"
+            )
+        check_result_size(design, args.series)  # before validating millions of cases
         validate_design(design)
     except SweepError as exc:
         raise SweepError(f"{args.sweep.name}: {exc}") from None

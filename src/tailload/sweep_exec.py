@@ -53,10 +53,18 @@ __all__ = [
     "default_workers",
     "parts_directory",
     "build_dataset",
+    "result_bytes",
+    "check_result_size",
+    "MAX_RESULT_BYTES",
 ]
 
 _PART_RE = re.compile(r"cases-(\d{8})-(\d{8})\.nc")
 MANIFEST = "manifest.json"
+
+#: Most memory [bytes] the assembled results of a sweep may need (4 GiB): the metrics,
+#: parameters and, with ``series``, the time and 18 base series of every case are held
+#: in memory as float64 while the dataset is assembled and written.
+MAX_RESULT_BYTES = 4 * 2**30
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -192,6 +200,67 @@ def _manifest(design: Design, series: bool, names: tuple[str, ...]) -> dict[str,
     }
 
 
+# -- memory ---------------------------------------------------------------------------------
+def result_bytes(design: Design, series: bool = False) -> dict[str, int]:
+    """Memory the assembled results of a design need, by part, without computing anything.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    series : bool
+        Whether the base series are kept.
+
+    Returns
+    -------
+    dict
+        ``metrics`` (``n_cases x n_metrics x 8``), ``parameters``
+        (``n_cases x n_names x 8``), ``series`` (``n_cases x samples x 19 x 8``: time and
+        the 18 series; 0 without ``series``), ``samples`` (time samples per case) and
+        ``total`` [bytes].
+    """
+    n = design.n_cases
+    n_metrics = len(metric_names(len(design.sweep.base["tail"]["segments"])))
+    samples = int(design.sweep.base["trajectory"]["samples"])
+    if "trajectory.samples" in design.names:
+        samples = int(np.max(design.values[:, design.names.index("trajectory.samples")]))
+    out = {
+        "metrics": n * n_metrics * 8,
+        "parameters": n * len(design.names) * 8,
+        "series": n * samples * (1 + len(SERIES)) * 8 if series else 0,
+        "samples": samples,
+    }
+    out["total"] = out["metrics"] + out["parameters"] + out["series"]
+    return out
+
+
+def check_result_size(design: Design, series: bool = False) -> None:
+    """Refuse a sweep whose results would need more than :data:`MAX_RESULT_BYTES`.
+
+    Raises
+    ------
+    SweepError
+        With the estimate: cases, samples, series and bytes (before any work starts).
+    """
+    need = result_bytes(design, series)
+    if need["total"] <= MAX_RESULT_BYTES:
+        return
+    n = design.n_cases
+    limit = f"{MAX_RESULT_BYTES / 2**30:.1f} GiB (tailload.sweep_exec.MAX_RESULT_BYTES)"
+    total = f"{need['total'] / 2**30:.1f} GiB"
+    if series and need["series"] > 0:
+        raise SweepError(
+            f"--series: {n:,} cases x {need['samples']:,} samples (trajectory.samples) x "
+            f"{1 + len(SERIES)} series (time and the 18 base series) x 8 bytes = "
+            f"{need['series'] / 2**30:.1f} GiB of series ({total} with the metrics), more than "
+            f"the limit of {limit}; run without --series, or with fewer cases or samples"
+        )
+    raise SweepError(
+        f"design: {n:,} cases x {need['metrics'] // (8 * n):,} metrics x 8 bytes = {total} of "
+        f"results, more than the limit of {limit}; split the sweep into smaller ones"
+    )
+
+
 # -- running -------------------------------------------------------------------------------
 def run_design(
     design: Design,
@@ -250,6 +319,7 @@ def run_design(
         raise SweepError(
             "parameters.trajectory.samples: --series needs the same number of samples in every case"
         )
+    check_result_size(design, series)
     parts = Path(parts_dir)
     manifest = _manifest(design, series, names)
     existing = _existing_parts(parts) if parts.is_dir() else []
