@@ -1,6 +1,7 @@
 """Sweep execution: independence of chunking and workers, resume after an interruption,
 a Dask LocalCluster, series output, the command line and plots."""
 
+import re
 import subprocess
 import sys
 import tomllib
@@ -428,3 +429,64 @@ def test_series_memory_estimate_is_refused_before_any_work(tmp_path, capsys):
         with pytest.raises(SweepError, match=rf"^design: 12 cases x {n_metrics} metrics x 8 bytes"):
             run_design(small, parts_dir=tmp_path / "q", workers=1)
     assert not (tmp_path / "q").exists()
+
+
+# -- a resumed sweep's rate counts only the cases computed in this run (issue 4) -----------------
+def test_progress_rate_and_eta_ignore_resumed_cases():
+    from tailload.sweep_cli import _progress_bar
+
+    now = [100.0]
+    bar = _progress_bar(1000, clock=lambda: now[0])
+    update = bar.__enter__()
+    try:
+        update(600, 1000)  # run_design's first call: 600 cases resumed from disk
+        fields = bar.progress.tasks[0].fields
+        assert (fields["rate"], fields["eta"]) == ("-- cases/s", "--:--")
+        now[0] += 2.0
+        update(700, 1000)  # 100 computed in 2 s (not 700 in 2 s)
+        fields = bar.progress.tasks[0].fields
+        assert fields["rate"] == "50.0 cases/s"
+        assert fields["eta"] == "0:00:06"  # 300 left at 50 cases/s
+        assert bar.progress.tasks[0].completed == 700
+    finally:
+        bar.__exit__(None, None, None)
+
+
+def test_summary_line_counts_only_computed_cases():
+    from tailload.sweep_cli import _summary
+
+    assert _summary("s", 12, 12, 2.0, "r.nc", "r.nc.parts") == (
+        "s: 12 cases in 2.0 s (6.0 cases/s) -> r.nc"
+    )
+    assert _summary("s", 12, 4, 2.0, "r.nc", "r.nc.parts") == (
+        "s: 12 cases (4 computed in this run, 8 resumed from r.nc.parts) in 2.0 s "
+        "(2.0 cases/s) -> r.nc"
+    )
+    assert "(-- cases/s)" in _summary("s", 12, 0, 0.5, "r.nc", "r.nc.parts")
+
+
+def test_cli_resume_reports_the_rate_of_new_cases(tmp_path, capsys):
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(SWEEP)
+    out = tmp_path / "r.nc"
+    d = generate_design(parse_sweep(tomllib.loads(SWEEP)))
+
+    def stop_after_two(count):
+        if count == 2:
+            raise Stop
+
+    with pytest.raises(Stop):
+        run_design(d, parts_dir=parts_directory(out), workers=1, chunk=4, on_chunk=stop_after_two)
+    capsys.readouterr()
+    assert main_cli(["sweep", str(sweep), "--out", str(out), "--workers", "1", "--resume"]) == 0
+    line = capsys.readouterr().err.strip().splitlines()[-1]
+    m = re.fullmatch(
+        r"small: 12 cases \((\d+) computed in this run, (\d+) resumed from r\.nc\.parts\) "
+        r"in ([\d.]+) s \(([\d.]+) cases/s\) -> .*r\.nc",
+        line,
+    )
+    assert m, line
+    computed, resumed, elapsed, rate = int(m[1]), int(m[2]), float(m[3]), float(m[4])
+    assert (computed, resumed) == (4, 8)
+    # the printed rate is computed / elapsed (both rounded for printing), not 12 / elapsed
+    assert computed / (elapsed + 0.05) - 0.05 <= rate <= computed / max(elapsed - 0.05, 1e-3) + 0.05

@@ -105,6 +105,7 @@ def main(args: argparse.Namespace) -> int:
     where = f"Dask scheduler {scheduler}" if scheduler else f"{workers} local worker(s)"
     print(f"{sweep.name}: {design.n_cases} cases ({sweep.method}) on {where}", file=sys.stderr)
     start = time.perf_counter()
+    stats: dict[str, Any] = {}
     with _progress_bar(design.n_cases) as progress:
         ds = run_design(
             design,
@@ -116,6 +117,7 @@ def main(args: argparse.Namespace) -> int:
             resume=args.resume,
             progress=progress,
             keep_parts=True,
+            stats=stats,
         )
     with atomic_path(args.out) as tmp:
         ds.to_netcdf(tmp, engine=netcdf_engine())
@@ -125,13 +127,44 @@ def main(args: argparse.Namespace) -> int:
 
     shutil.rmtree(parts_directory(args.out), ignore_errors=True)
     elapsed = time.perf_counter() - start
-    extra = f" and {args.table}" if args.table else ""
-    print(
-        f"{sweep.name}: {design.n_cases} cases in {elapsed:.1f} s "
-        f"({design.n_cases / max(elapsed, 1e-9):.1f} cases/s) -> {args.out}{extra}",
-        file=sys.stderr,
+    targets = f"{args.out} and {args.table}" if args.table else f"{args.out}"
+    summary = _summary(
+        sweep.name,
+        design.n_cases,
+        stats["cases_computed"],
+        elapsed,
+        targets,
+        parts_directory(args.out).name,
     )
+    print(summary, file=sys.stderr)
     return 0
+
+
+def _summary(name: str, total: int, computed: int, elapsed: float, targets: str, parts: str) -> str:
+    """The closing line; the rate counts only the cases computed in this run (not resumed ones).
+
+    Parameters
+    ----------
+    name : str
+        Sweep name.
+    total : int
+        Cases in the results.
+    computed : int
+        Cases computed in this run (``total`` minus those resumed from ``parts``).
+    elapsed : float
+        Wall time of this run [s].
+    targets : str
+        Files written.
+    parts : str
+        Name of the parts directory the other cases came from.
+    """
+    rate = f"{computed / elapsed:.1f} cases/s" if computed and elapsed > 0 else "-- cases/s"
+    if computed == total:
+        return f"{name}: {total} cases in {elapsed:.1f} s ({rate}) -> {targets}"
+    return (
+        f"{name}: {total} cases ({computed} computed in this run, {total - computed} resumed "
+        f"from {parts}) in {elapsed:.1f} s ({rate}) -> {targets}"
+    )
 
 
 class _progress_bar:
@@ -141,12 +174,13 @@ class _progress_bar:
     resumed from disk do not count), so it is steady even when chunks finish in bursts.
     """
 
-    def __init__(self, total: int) -> None:
+    def __init__(self, total: int, clock: Any = time.perf_counter) -> None:
         self.total = total
+        self.clock = clock
         self.progress: Any = None
         self.task: Any = None
         self.first_done: int | None = None
-        self.start = time.perf_counter()
+        self.start = clock()
 
     def __enter__(self) -> Any:
         from rich.console import Console
@@ -173,14 +207,14 @@ class _progress_bar:
         self.task = self.progress.add_task(
             "sweep", total=self.total, rate="-- cases/s", eta="--:--"
         )
-        self.start = time.perf_counter()
+        self.start = self.clock()
         return self.update
 
     def update(self, done: int, total: int) -> None:
-        if self.first_done is None:
+        if self.first_done is None:  # the first call reports the cases resumed from disk
             self.first_done = done
-            self.start = time.perf_counter()
-        elapsed = time.perf_counter() - self.start
+            self.start = self.clock()
+        elapsed = self.clock() - self.start
         computed = done - self.first_done
         rate = computed / elapsed if computed and elapsed > 0 else None
         if rate is None:
