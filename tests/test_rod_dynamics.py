@@ -259,7 +259,7 @@ def test_simulate_command_csv_and_bad_input(tmp_path, capsys):
     out = tmp_path / "sim.csv"
     assert main_cli(["simulate", str(case), "--out", str(out), "--nodes", "15"]) == 0
     data = np.loadtxt(out, delimiter=",", skiprows=1)
-    assert data.shape == (81, 16)
+    assert data.shape == (81, 28)  # run's 19 columns, prescribed wrench, tip
     bad = tmp_path / "bad.nc"
     assert main_cli(["simulate", str(case), "--out", str(bad), "--alpha", "0.3"]) == 2
     assert "alpha" in capsys.readouterr().err and not bad.exists()

@@ -32,7 +32,7 @@ Example (``examples/actuated_m1.toml``)::
 
     [simulation]
     nodes = 51
-    time_step = 0.005          # s
+    time_step = 0.005          # s; the duration must be a whole number of steps
     alpha = -0.2               # BDF-alpha parameter, -0.5 <= alpha <= 0
     control = "position"       # or "force"
 """
@@ -76,7 +76,10 @@ class SimulationSettings:
     nodes : int
         Arc-length nodes of the rod, >= 3 (joints and bodies are added). Default 51.
     time_step : float
-        Time step [s], > 0. Default 0.005.
+        Time step [s], > 0. Default 0.005. In an :class:`ActuatedCase` it must also
+        fit the trajectory: at most its duration, the duration a whole number of
+        steps (within 1e-9 relative: the BDF-alpha formula needs a constant step),
+        and at most 10,000,000 steps (:func:`tailload.rod.time_grid`).
     alpha : float
         BDF-alpha parameter, ``-0.5 <= alpha <= 0`` (0: BDF2, -0.5: trapezoidal,
         energy-conserving). Default -0.2.
@@ -140,6 +143,13 @@ class ActuatedCase:
                     f"actuation.segments[{i}].radius: must exceed material.core_radius "
                     f"({self.material.core_radius:g} m), got {layout.radius:g} m"
                 )
+        # the forward model's time grid must fit the trajectory (checked here, so a
+        # case file with a bad [simulation].time_step fails on loading)
+        from tailload.rod import time_steps
+
+        time_steps(
+            self.case.trajectory.duration, self.simulation.time_step, key="simulation.time_step"
+        )
 
 
 # -- the tables ----------------------------------------------------------------------------

@@ -64,7 +64,10 @@ from tailload.material import Material
 from tailload.tail import Tail
 
 __all__ = [
+    "ConvergenceError",
     "RodModel",
+    "time_grid",
+    "time_steps",
     "RodState",
     "StaticSolution",
     "DynamicSolution",
@@ -72,6 +75,68 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
+
+#: What to try when the shooting does not converge (named by the case-file keys).
+CONVERGENCE_HINT = (
+    "try a stiffer core (material.youngs_modulus), a smaller or larger "
+    "simulation.time_step, more simulation.nodes, or simulation.alpha nearer -0.5 "
+    "(less numerical damping) or 0 (more), and inputs within what the core can bend to"
+)
+
+#: Largest scaled tip residual accepted from the statics (and, dynamics, at a round-off floor).
+STATIC_ACCEPT = 1e-6
+
+#: Most time steps one simulation may take.
+MAX_STEPS = 10_000_000
+
+
+class ConvergenceError(RuntimeError):
+    """The shooting method found no equilibrium (statics) or no step (dynamics).
+
+    The message says where (``t`` [s], the scaled tip residual) and what to try.
+    Raised instead of returning a state that does not satisfy the boundary conditions.
+    """
+
+
+def time_grid(duration: float, time_step: float, *, key: str = "time_step") -> Array:
+    """The simulation's times ``0, dt, 2 dt, ..., duration`` [s], shape (n_steps + 1,).
+
+    The BDF-alpha formula needs a constant step, so ``duration`` must be a whole
+    number of steps (within 1e-9 relative); the last time is set to ``duration``
+    exactly. At most :data:`MAX_STEPS` steps.
+
+    Raises
+    ------
+    ValueError
+        Naming ``key`` (the time step) or ``duration`` and the rule broken.
+    """
+    steps = time_steps(duration, time_step, key=key)
+    times = np.arange(steps + 1, dtype=float) * time_step
+    times[-1] = duration
+    return times
+
+
+def time_steps(duration: float, time_step: float, *, key: str = "time_step") -> int:
+    """The number of steps of :func:`time_grid` (the same checks, no array)."""
+    if not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration: must be > 0, got {duration}")
+    if not (math.isfinite(time_step) and time_step > 0):
+        raise ValueError(f"{key}: must be > 0, got {time_step}")
+    if time_step > duration * (1.0 + 1e-9):
+        raise ValueError(f"{key}: must be <= the duration ({duration:g} s), got {time_step:g} s")
+    ratio = duration / time_step
+    if ratio > MAX_STEPS:
+        raise ValueError(
+            f"{key}: {duration:g} s in steps of {time_step:g} s is {ratio:.3g} steps, "
+            f"more than {MAX_STEPS:,}; use a larger {key}"
+        )
+    steps = round(ratio)
+    if abs(steps * time_step - duration) > 1e-9 * duration:
+        raise ValueError(
+            f"{key}: the duration ({duration:g} s) must be a whole number of steps, "
+            f"got {time_step:g} s ({ratio:.6g} steps; e.g. {duration / max(steps, 1):.6g} s)"
+        )
+    return int(steps)
 
 
 # ---------------------------------------------------------------------------------------
@@ -704,6 +769,12 @@ class DynamicSolution:
         Tensions [N] and displacements (reference length minus path length) [m].
     iterations : ndarray of int, shape (n_t,)
         Residual evaluations (kernel calls) spent on each step.
+    base_force_gravity, base_moment_gravity : ndarray, shape (n_t, 3)
+        Gravitational part of the base wrench [N], [N m], base frame: the weight of
+        the current shape (core and bodies, the rod's own mass discretisation;
+        :meth:`RodModel.weight`). The inertial part is the total minus this.
+    internal_force_gravity, internal_moment_gravity : ndarray, shape (n_t, n_nodes, 3)
+        The same for the internal loads: the weight of the part distal to each node.
     """
 
     time: Array
@@ -723,11 +794,35 @@ class DynamicSolution:
     actuator_force: Array
     actuator_displacement: Array
     iterations: NDArray[np.int64]
+    base_force_gravity: Array
+    base_moment_gravity: Array
+    internal_force_gravity: Array
+    internal_moment_gravity: Array
 
     @property
     def tip_position(self) -> Array:
         """Tip path [m], shape (n_t, 3), base frame."""
         return self.position[:, -1]
+
+    @property
+    def base_force_inertia(self) -> Array:
+        """Inertial part of the base force, total minus gravity [N], shape (n_t, 3)."""
+        return self.base_force - self.base_force_gravity
+
+    @property
+    def base_moment_inertia(self) -> Array:
+        """Inertial part of the base moment, total minus gravity [N m], shape (n_t, 3)."""
+        return self.base_moment - self.base_moment_gravity
+
+    @property
+    def internal_force_inertia(self) -> Array:
+        """Inertial part of the internal force [N], shape (n_t, n_nodes, 3)."""
+        return self.internal_force - self.internal_force_gravity
+
+    @property
+    def internal_moment_inertia(self) -> Array:
+        """Inertial part of the internal moment [N m], shape (n_t, n_nodes, 3)."""
+        return self.internal_moment - self.internal_moment_gravity
 
 
 # ---------------------------------------------------------------------------------------
@@ -926,6 +1021,11 @@ class RodModel:
         Returns
         -------
         StaticSolution
+
+        Raises
+        ------
+        ConvergenceError
+            When no equilibrium is found (scaled residual above 1e-6).
         """
         from scipy.optimize import root
 
@@ -955,8 +1055,14 @@ class RodModel:
             taut = new_taut
         x = x0
         tau = x[6:] if control == "position" else target
+        residual = float(np.max(np.abs(res)))
+        if not residual <= max(tol, STATIC_ACCEPT):  # also catches NaN
+            raise ConvergenceError(
+                f"rod: statics did not converge at t = 0 s (the initial equilibrium; scaled "
+                f"tip residual {residual:.3g}); {CONVERGENCE_HINT}"
+            )
         state = self._state(ws, tau, 0.0, hist_e, hist_n)
-        return StaticSolution(state=state, residual=float(np.max(np.abs(res))), iterations=nfev)
+        return StaticSolution(state=state, residual=residual, iterations=nfev)
 
     def _taut(
         self, tau: Array, target: Array, lengths: Array, taut: NDArray[np.bool_] | None
@@ -1039,9 +1145,10 @@ class RodModel:
         Parameters
         ----------
         duration : float
-            Simulated time [s], > 0; ``round(duration / time_step)`` steps.
+            Simulated time [s], > 0, a whole number of time steps (within 1e-9
+            relative; :func:`time_grid`).
         time_step : float
-            Time step [s], > 0.
+            Time step [s], ``0 < time_step <= duration``, at most 10,000,000 steps.
         alpha : float
             BDF-alpha parameter, ``-0.5 <= alpha <= 0``.
         forces : callable, optional
@@ -1053,7 +1160,7 @@ class RodModel:
         tol : float
             Tolerance on the scaled residual of every step.
         max_iterations : int
-            Newton iterations per step before giving up (RuntimeError).
+            Newton iterations per step before giving up (:class:`ConvergenceError`).
         progress : callable, optional
             Called as ``progress(step, steps)``.
 
@@ -1061,9 +1168,15 @@ class RodModel:
         -------
         DynamicSolution
             Every step from ``t = 0`` (the initial equilibrium) to the end.
+
+        Raises
+        ------
+        ValueError
+            A time step that does not fit ``duration`` (:func:`time_grid`).
+        ConvergenceError
+            When the shooting finds no solution of a step (or of the initial statics).
         """
-        if not (math.isfinite(duration) and duration > 0):
-            raise ValueError(f"duration: must be > 0, got {duration}")
+        times = time_grid(duration, time_step)
         c0, c1, c2, d1 = bdf_alpha_coefficients(time_step, alpha)
         if forces is not None and displacements is not None:
             raise ValueError("forces: give forces or displacements, not both")
@@ -1088,8 +1201,7 @@ class RodModel:
                 initial = self.statics(displacements=target_at(0.0))
             else:
                 initial = self.statics(forces=target_at(0.0))
-        steps = int(round(duration / time_step))
-        times: Array = np.arange(steps + 1, dtype=float) * time_step
+        steps = times.size - 1
         st0 = initial.state
         n_nodes, n_e = self.s.size, st0.curvature.shape[0]
         # history: eval-point (p, p_t, u, v, w) and node (p, p_t, w), at rest
@@ -1205,14 +1317,66 @@ class RodModel:
             self._record(out, i, ws, tau, c0, hist_n)
             if progress is not None:
                 progress(i, steps)
+        f_grv, m_grv = self.weight(out["position"])
         return DynamicSolution(
             time=times,
             s=self.s.copy(),
             base_force=out["internal_force"][:, 0].copy(),
             base_moment=out["internal_moment"][:, 0].copy(),
             iterations=iters,
+            base_force_gravity=f_grv[:, 0].copy(),
+            base_moment_gravity=m_grv[:, 0].copy(),
+            internal_force_gravity=f_grv,
+            internal_moment_gravity=m_grv,
             **out,
         )
+
+    def weight(self, position: ArrayLike) -> tuple[Array, Array]:
+        """Gravitational loads of shapes: the weight of the part distal to every node.
+
+        The rod's own mass discretisation: the core's density at the two ends of
+        every interval with trapezoid weights ``h / 2`` (what the shooting integrates,
+        so a static base force is exactly ``-M g x``) and the bodies at their nodes.
+        On the proximal side of node ``k`` (as the internal loads), the distal part
+        is the right half of interval ``k``, every later node's lumped mass and the
+        body at ``k``; its weight ``-dm g x`` acts at the node positions.
+
+        Parameters
+        ----------
+        position : array_like, shape (n_t, n_nodes, 3)
+            Node positions [m], base frame (e.g. ``DynamicSolution.position``).
+
+        Returns
+        -------
+        force, moment : ndarray, shape (n_t, n_nodes, 3)
+            Force [N] and moment about each node [N m] that the weight of the distal
+            part applies on the proximal part, base frame; ``[:, 0]`` is the
+            gravitational part of the base wrench the tail exerts on the robot.
+        """
+        g = self._grid
+        p = np.asarray(position, dtype=float)
+        n_nodes = g["s"].size
+        if p.ndim != 3 or p.shape[1:] != (n_nodes, 3):
+            raise ValueError(f"position: need shape (n_t, {n_nodes}, 3), got {p.shape}")
+        lumped = g["mass_node_total"]  # (n_nodes,) kg
+        # mass strictly distal of node k (nodes k+1 ...) and its first moment
+        later = np.concatenate([np.cumsum(lumped[::-1])[::-1][1:], [0.0]])
+        wp = lumped[None, :, None] * p
+        later_p = np.concatenate(
+            [np.cumsum(wp[:, ::-1], axis=1)[:, ::-1][:, 1:], np.zeros((p.shape[0], 1, 3))], axis=1
+        )
+        # at node k itself: the right half of interval k and the body (no arm)
+        own = g["mass_n"].copy()
+        own[:-1] += 0.5 * g["h"] * g["rho_a"][0::2]
+        gravity = self.tail.gravity
+        force = np.zeros(p.shape)
+        force[..., 0] = -gravity * (own + later)[None, :]
+        # sum_j (p_j - p_k) x (-w_j g e_x), e_x = (1, 0, 0): c x e_x = (0, c_z, -c_y)
+        arm = later_p - later[None, :, None] * p
+        moment = np.zeros(p.shape)
+        moment[..., 1] = -gravity * arm[..., 2]
+        moment[..., 2] = gravity * arm[..., 1]
+        return force, moment
 
     def _actuator_base_wrench(self, tau: Array, u: Array, v: Array) -> Array:
         """The actuators' share ``sum_k tau_k (t_k, r_k x t_k)`` of the base wrench."""
@@ -1375,7 +1539,10 @@ def _newton(
         fresh = True
     if norm < tol or norm < accept:
         return x, jac, calls
-    raise RuntimeError(f"rod: shooting did not converge at t = {t:g} s (residual {norm:.3g})")
+    raise ConvergenceError(
+        f"rod: shooting did not converge at t = {t:g} s (scaled tip residual {norm:.3g} after "
+        f"{max_iterations} Newton iterations); {CONVERGENCE_HINT}"
+    )
 
 
 def _build_grid(

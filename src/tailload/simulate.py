@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from tailload.actuated_case import ActuatedCase, SimulationSettings
 from tailload.actuation import RequiredActuation, required_actuation
-from tailload.rod import DynamicSolution, RodModel
+from tailload.rod import DynamicSolution, RodModel, time_grid
 
 if TYPE_CHECKING:
     import xarray
@@ -40,6 +40,7 @@ __all__ = [
     "ClosedLoop",
     "close_loop",
     "closed_loop_dataset",
+    "forward_table",
     "plot_closed_loop",
     "paper_actuated_case",
     "paper_closed_loop_figure",
@@ -78,6 +79,10 @@ class ClosedLoop:
         The forward simulation (time steps ``time``).
     prescribed_base_force, prescribed_base_moment : ndarray, shape (n_t, 3)
         ``tailload.base_loading`` of the prescribed motion [N], [N m], base frame.
+    prescribed_base_force_gravity, prescribed_base_moment_gravity : ndarray, shape (n_t, 3)
+        Its gravitational part (Eq. 4) [N], [N m].
+    prescribed_base_force_inertia, prescribed_base_moment_inertia : ndarray, shape (n_t, 3)
+        Its inertial part (Eq. 5) [N], [N m].
     prescribed_tip : ndarray, shape (n_t, 3)
         Prescribed tip path [m], base frame.
     """
@@ -89,6 +94,10 @@ class ClosedLoop:
     prescribed_base_force: Array
     prescribed_base_moment: Array
     prescribed_tip: Array
+    prescribed_base_force_gravity: Array
+    prescribed_base_moment_gravity: Array
+    prescribed_base_force_inertia: Array
+    prescribed_base_moment_inertia: Array
 
     @property
     def time(self) -> Array:
@@ -137,16 +146,22 @@ def close_loop(
     ClosedLoop
         The forward run (from static rest at the trajectory's start) beside the
         prescribed loading and tip path on the same time steps.
+
+    Raises
+    ------
+    ValueError
+        ``simulation.time_step`` that does not fit the trajectory (see
+        :func:`tailload.rod.time_grid`) or whose results would not fit in memory;
+        ``inputs`` of the wrong shape.
+    tailload.rod.ConvergenceError
+        When the forward model finds no solution of a step.
     """
     from tailload import base_loading, compute_kinematics
 
     settings = settings or actuated.simulation
     case = actuated.case
     tail, traj = case.tail, case.trajectory
-    duration = traj.duration
-    steps = int(round(duration / settings.time_step))
-    t = np.arange(steps + 1) * settings.time_step
-    t = np.minimum(t, duration)
+    t = time_grid(traj.duration, settings.time_step, key="simulation.time_step")
     req = required_actuation(
         tail,
         traj,
@@ -158,6 +173,7 @@ def close_loop(
     rod = RodModel(
         tail=tail, material=actuated.material, actuation=actuated.actuation, nodes=settings.nodes
     )
+    _check_memory(rod, t.size - 1)
     t_in, table = (t, req.displacement if settings.control == "position" else req.force)
     if inputs is not None:
         t_in, table = np.asarray(inputs[0], dtype=float), np.asarray(inputs[1], dtype=float)
@@ -189,7 +205,33 @@ def close_loop(
         prescribed_base_force=base.total.force,
         prescribed_base_moment=base.total.moment,
         prescribed_tip=tip,
+        prescribed_base_force_gravity=base.gravity.force,
+        prescribed_base_moment_gravity=base.gravity.moment,
+        prescribed_base_force_inertia=base.inertia.force,
+        prescribed_base_moment_inertia=base.inertia.moment,
     )
+
+
+def _check_memory(rod: RodModel, steps: int) -> None:
+    """Refuse a run whose stored results would exceed this machine's memory."""
+    import os
+
+    n_nodes = rod.s.size
+    n_e = 2 * (n_nodes - 1)
+    # per step: position, velocity, rotation (9), angular velocity, n, m and their
+    # gravity parts (node arrays), four evaluation-point arrays, two actuator arrays
+    per_step = 8 * (n_nodes * (3 * 7 + 9) + 4 * 3 * n_e + 2 * rod.n_actuators)
+    need = per_step * (steps + 1)
+    try:
+        have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return
+    if need > 0.5 * have:
+        raise ValueError(
+            f"simulation.time_step: {steps:,} steps of a {n_nodes}-node rod need about "
+            f"{need / 1e9:.3g} GB for the results, more than half this machine's memory "
+            f"({have / 1e9:.3g} GB); use a larger simulation.time_step or fewer simulation.nodes"
+        )
 
 
 def _take(req: RequiredActuation, n: int) -> RequiredActuation:
@@ -209,16 +251,42 @@ def _take(req: RequiredActuation, n: int) -> RequiredActuation:
     )
 
 
+def forward_table(result: ClosedLoop) -> Array:
+    """The forward base series in the order of ``tailload.results.CSV_COLUMNS``, (n_t, 19).
+
+    ``t``, the total base force and moment, their gravitational part (the weight of
+    the forward shape) and their inertial part (total minus gravity); N, N m, s.
+    """
+    fw = result.forward
+    return np.column_stack(
+        [
+            fw.time,
+            fw.base_force,
+            fw.base_moment,
+            fw.base_force_gravity,
+            fw.base_moment_gravity,
+            fw.base_force_inertia,
+            fw.base_moment_inertia,
+        ]
+    )
+
+
 def closed_loop_dataset(result: ClosedLoop) -> xarray.Dataset:
-    """The NetCDF layout of ``tailload simulate``.
+    """The NetCDF layout of ``tailload simulate``: that of ``tailload run`` plus more.
 
     Dimensions ``time``, ``s`` (node arc length), ``component`` (x, y, z) and
-    ``actuator``. Variables: ``base_force``, ``base_moment`` (time, component), as
-    in ``tailload run`` (the wrench the tail exerts on the robot, base frame);
-    ``prescribed_base_force``, ``prescribed_base_moment`` (the prescribed motion's,
-    ``tailload.base_loading``); ``position`` (time, s, component), ``tip_position``
-    and ``prescribed_tip_position`` (time, component); ``internal_force``,
-    ``internal_moment`` (time, s, component); ``actuator_force``,
+    ``actuator``. As in ``tailload run`` (``tailload.results.Solution.to_dataset``),
+    for the forward model: ``base_force``, ``base_moment`` and their parts
+    ``base_force_gravity``, ``base_moment_gravity`` (the weight of the forward
+    shape, ``tailload.rod.RodModel.weight``), ``base_force_inertia``,
+    ``base_moment_inertia`` (total minus gravity), all (time, component), the wrench
+    the tail exerts on the robot, base frame; the 18 series of the CSV
+    (``fx`` ... ``mz_inr``, (time,)); ``internal_force``, ``internal_moment`` and
+    their ``_gravity`` and ``_inertia`` parts (time, s, component). The prescribed
+    motion's (``tailload.base_loading``): ``prescribed_base_force``,
+    ``prescribed_base_moment`` and their ``_gravity`` and ``_inertia`` parts. Further:
+    ``position`` (time, s, component), ``tip_position`` and
+    ``prescribed_tip_position`` (time, component); ``actuator_force``,
     ``actuator_displacement`` (time, actuator, forward run) and
     ``required_actuator_force``, ``required_actuator_displacement``,
     ``servo_torque``, ``servo_angle`` (required actuation), ``feasible`` (time).
@@ -226,83 +294,149 @@ def closed_loop_dataset(result: ClosedLoop) -> xarray.Dataset:
     import xarray as xr
 
     import tailload
+    from tailload.results import CSV_COLUMNS
 
     fw = result.forward
     req = result.required
     comp = ("time", "component")
+    field3 = ("time", "s", "component")
     coords = {
         "time": ("time", fw.time, {"units": "s", "long_name": "time"}),
         "s": ("s", fw.s, {"units": "m", "long_name": "arc length of the rod nodes (reference)"}),
         "component": ("component", np.array(["x", "y", "z"]), {"long_name": "base-frame axis"}),
         "actuator": ("actuator", np.array(req.actuators.names), {"long_name": "actuator"}),
     }
+    what = {
+        "": "total",
+        "_gravity": "gravitational part (weight of the forward shape)",
+        "_inertia": "inertial part (total - gravitational)",
+    }
     on_robot = "the tail exerts on the robot (forward model)"
-    data = {
-        "base_force": (comp, fw.base_force, {"units": "N", "long_name": f"force {on_robot}"}),
-        "base_moment": (
+    data: dict[str, Any] = {}
+    base = {
+        "": (fw.base_force, fw.base_moment),
+        "_gravity": (fw.base_force_gravity, fw.base_moment_gravity),
+        "_inertia": (fw.base_force_inertia, fw.base_moment_inertia),
+    }
+    for suffix, (force, moment) in base.items():
+        data[f"base_force{suffix}"] = (
             comp,
-            fw.base_moment,
-            {"units": "N m", "long_name": f"moment about the base point {on_robot}"},
-        ),
-        "prescribed_base_force": (
+            force,
+            {"units": "N", "long_name": f"force {on_robot}, {what[suffix]}"},
+        )
+        data[f"base_moment{suffix}"] = (
             comp,
-            result.prescribed_base_force,
-            {"units": "N", "long_name": "base force of the prescribed motion (Eqs. 2-5)"},
-        ),
-        "prescribed_base_moment": (
-            comp,
-            result.prescribed_base_moment,
-            {"units": "N m", "long_name": "base moment of the prescribed motion (Eqs. 2-5)"},
-        ),
-        "position": (
-            ("time", "s", "component"),
-            fw.position,
-            {"units": "m", "long_name": "centre line p(s, t)"},
-        ),
-        "tip_position": (comp, fw.tip_position, {"units": "m", "long_name": "tip path"}),
-        "prescribed_tip_position": (
-            comp,
-            result.prescribed_tip,
-            {"units": "m", "long_name": "prescribed tip path"},
-        ),
-        "internal_force": (
-            ("time", "s", "component"),
-            fw.internal_force,
-            {"units": "N", "long_name": "total internal force n(s, t), proximal side"},
-        ),
-        "internal_moment": (
-            ("time", "s", "component"),
-            fw.internal_moment,
-            {"units": "N m", "long_name": "total internal moment m(s, t), proximal side"},
-        ),
-        "actuator_force": (
-            ("time", "actuator"),
-            fw.actuator_force,
-            {"units": "N", "long_name": "actuator tension in the forward run"},
-        ),
-        "actuator_displacement": (
-            ("time", "actuator"),
-            fw.actuator_displacement,
-            {"units": "m", "long_name": "actuator displacement in the forward run (pulled > 0)"},
-        ),
-        "required_actuator_force": (
-            ("time", "actuator"),
-            req.force,
-            {"units": "N", "long_name": "required actuator tension"},
-        ),
-        "required_actuator_displacement": (
-            ("time", "actuator"),
-            req.displacement,
-            {"units": "m", "long_name": "required actuator displacement"},
-        ),
-        "servo_torque": (("time", "actuator"), req.servo_torque, {"units": "N m"}),
-        "servo_angle": (("time", "actuator"), req.servo_angle, {"units": "rad"}),
-        "feasible": (
+            moment,
+            {
+                "units": "N m",
+                "long_name": f"moment about the base point {on_robot}, {what[suffix]}",
+            },
+        )
+    internal = {
+        "": (fw.internal_force, fw.internal_moment),
+        "_gravity": (fw.internal_force_gravity, fw.internal_moment_gravity),
+        "_inertia": (fw.internal_force_inertia, fw.internal_moment_inertia),
+    }
+    for suffix, (force, moment) in internal.items():
+        data[f"internal_force{suffix}"] = (
+            field3,
+            force,
+            {"units": "N", "long_name": f"internal force n(s, t), proximal side, {what[suffix]}"},
+        )
+        data[f"internal_moment{suffix}"] = (
+            field3,
+            moment,
+            {
+                "units": "N m",
+                "long_name": f"internal moment m(s, t), proximal side, {what[suffix]}",
+            },
+        )
+    table = forward_table(result)
+    for j, column in enumerate(CSV_COLUMNS[1:], start=1):
+        quantity, part = (column.split("_") + ["total"])[:2]
+        kind = "force" if quantity[0] == "f" else "moment"
+        label = {"total": "total", "grv": "gravitational part", "inr": "inertial part"}[part]
+        data[column] = (
             ("time",),
-            req.feasible.astype(np.int8),
-            {"long_name": "1 where the required actuation is within the servo limits"},
+            table[:, j],
+            {
+                "units": "N" if kind == "force" else "N m",
+                "long_name": f"base {kind}, {quantity[1]} component, {label} (forward model)",
+            },
+        )
+    prescribed = {
+        "": (result.prescribed_base_force, result.prescribed_base_moment, "total"),
+        "_gravity": (
+            result.prescribed_base_force_gravity,
+            result.prescribed_base_moment_gravity,
+            "gravitational part (Eq. 4)",
+        ),
+        "_inertia": (
+            result.prescribed_base_force_inertia,
+            result.prescribed_base_moment_inertia,
+            "inertial part (Eq. 5)",
         ),
     }
+    for suffix, (force, moment, label) in prescribed.items():
+        data[f"prescribed_base_force{suffix}"] = (
+            comp,
+            force,
+            {"units": "N", "long_name": f"base force of the prescribed motion, {label}"},
+        )
+        data[f"prescribed_base_moment{suffix}"] = (
+            comp,
+            moment,
+            {"units": "N m", "long_name": f"base moment of the prescribed motion, {label}"},
+        )
+    data.update(
+        {
+            "position": (field3, fw.position, {"units": "m", "long_name": "centre line p(s, t)"}),
+            "tip_position": (comp, fw.tip_position, {"units": "m", "long_name": "tip path"}),
+            "prescribed_tip_position": (
+                comp,
+                result.prescribed_tip,
+                {"units": "m", "long_name": "prescribed tip path"},
+            ),
+            "actuator_force": (
+                ("time", "actuator"),
+                fw.actuator_force,
+                {"units": "N", "long_name": "actuator tension in the forward run"},
+            ),
+            "actuator_displacement": (
+                ("time", "actuator"),
+                fw.actuator_displacement,
+                {
+                    "units": "m",
+                    "long_name": "actuator displacement in the forward run (pulled > 0)",
+                },
+            ),
+            "required_actuator_force": (
+                ("time", "actuator"),
+                req.force,
+                {"units": "N", "long_name": "required actuator tension"},
+            ),
+            "required_actuator_displacement": (
+                ("time", "actuator"),
+                req.displacement,
+                {"units": "m", "long_name": "required actuator displacement"},
+            ),
+            "servo_torque": (
+                ("time", "actuator"),
+                req.servo_torque,
+                {"units": "N m", "long_name": "required servo torque"},
+            ),
+            "servo_angle": (
+                ("time", "actuator"),
+                req.servo_angle,
+                {"units": "rad", "long_name": "required servo angle"},
+            ),
+            "feasible": (
+                ("time",),
+                req.feasible.astype(np.int8),
+                {"long_name": "1 where the required actuation is within the servo limits"},
+            ),
+        }
+    )
     ds = xr.Dataset(data_vars=data, coords=coords)
     settings = result.actuated.simulation
     ds.attrs.update(
@@ -428,13 +562,22 @@ def read_inputs(path: str | Path, names: tuple[str, ...], control: str) -> tuple
     """
     p = Path(path)
     try:
-        with p.open() as fh:
-            header = fh.readline().strip().split(",")
-        data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
+        lines = [line for line in p.read_text().splitlines() if line.strip()]
     except FileNotFoundError:
         raise ValueError(f"--inputs: {p}: file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"--inputs: {p}: cannot read ({exc})") from None
+    if not lines:
+        raise ValueError(f"--inputs: {p.name}: empty file (need a header and >= 2 rows)")
+    header = [c.strip() for c in lines[0].split(",")]
+    if len(lines) < 3:
+        raise ValueError(
+            f"--inputs: {p.name}: need a header and >= 2 data rows, got {len(lines) - 1} rows"
+        )
+    try:
+        data = np.loadtxt(lines[1:], delimiter=",", ndmin=2)
     except ValueError as exc:
-        raise ValueError(f"--inputs: {p}: not a numeric CSV ({exc})") from None
+        raise ValueError(f"--inputs: {p.name}: not a numeric CSV ({exc})") from None
     prefix = "displacement_" if control == "position" else "force_"
     wanted = ["t"] + [prefix + name for name in names]
     missing = [c for c in wanted if c not in header]
@@ -502,11 +645,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-#: CSV columns of ``tailload simulate --out X.csv``.
-SIMULATE_CSV_COLUMNS = (
-    "t,fx,fy,fz,mx,my,mz,fx_prescribed,fy_prescribed,fz_prescribed,"
-    "mx_prescribed,my_prescribed,mz_prescribed,tip_x,tip_y,tip_z"
-).split(",")
+def _csv_columns() -> list[str]:
+    from tailload.results import CSV_COLUMNS
+
+    prescribed = [f"{c}_prescribed" for c in CSV_COLUMNS[1:7]]
+    return list(CSV_COLUMNS) + prescribed + ["tip_x", "tip_y", "tip_z"]
+
+
+#: CSV columns of ``tailload simulate --out X.csv``: those of ``tailload run``
+#: (``tailload.results.CSV_COLUMNS``, the forward model's series), then the
+#: prescribed motion's total base wrench and the forward tip path.
+SIMULATE_CSV_COLUMNS = _csv_columns()
 
 
 def main(args: argparse.Namespace) -> int:
@@ -515,6 +664,7 @@ def main(args: argparse.Namespace) -> int:
 
     from tailload.actuated_case import load_actuated_case
     from tailload.io import atomic_path, netcdf_engine, write_table_csv
+    from tailload.rod import time_steps
 
     suffix = args.out.suffix.lower()
     if suffix not in (".nc", ".csv"):
@@ -534,8 +684,12 @@ def main(args: argparse.Namespace) -> int:
         settings = replace(actuated.simulation, **overrides)
     except ValueError as exc:
         raise ValueError(f"--{str(exc).replace('_', '-')}") from None
-    actuated = replace(actuated, simulation=settings)
-    steps = int(round(actuated.case.trajectory.duration / settings.time_step))
+    try:
+        actuated = replace(actuated, simulation=settings)
+    except ValueError as exc:
+        where = " (--time-step)" if args.time_step is not None else ""
+        raise ValueError(f"{args.case.name}: {exc}{where}") from None
+    steps = time_steps(actuated.case.trajectory.duration, settings.time_step)
     inputs = None
     if args.inputs is not None:
         from tailload.actuation import actuators
@@ -549,15 +703,12 @@ def main(args: argparse.Namespace) -> int:
         with atomic_path(args.out) as tmp:
             ds.to_netcdf(tmp, engine=netcdf_engine())
     else:
-        fw = result.forward
         table = np.column_stack(
             [
-                fw.time,
-                fw.base_force,
-                fw.base_moment,
+                forward_table(result),
                 result.prescribed_base_force,
                 result.prescribed_base_moment,
-                fw.tip_position,
+                result.forward.tip_position,
             ]
         )
         write_table_csv(args.out, SIMULATE_CSV_COLUMNS, table + 0.0)
