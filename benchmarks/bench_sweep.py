@@ -1,19 +1,24 @@
 """Benchmark of design-space sweeps: 10,000 two-segment designs x 501 samples, metrics only.
 
-Run from the repository root::
+Run from the repository root, on a quiet machine (check ``uptime``: other jobs on the
+cores stretch every wall time)::
 
     python benchmarks/bench_sweep.py            # everything (about 4 minutes on 2 cores)
     python benchmarks/bench_sweep.py --quick    # smaller sizes, no full serial run
 
 Reports cases per second for: the engine alone (one case), serial execution, local
 process batches (all cores), and a 2-worker Dask LocalCluster; scaling with the number
-of cases and of time samples; the time to generate and validate the design.
+of cases and of time samples; the time to generate and validate the design. A full run
+writes everything to ``benchmarks/results/sweep.json`` (``--quick`` writes only with
+``--json PATH``).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import platform
 import tempfile
 import time
 import tomllib
@@ -27,6 +32,7 @@ from tailload.sweep import generate_design, parse_sweep, validate_design
 from tailload.sweep_exec import default_workers, run_design
 
 ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results" / "sweep.json"
 
 SWEEP = """
 name = "bench"
@@ -81,18 +87,42 @@ def timed(fn, *args, **kwargs):
     return time.perf_counter() - t0, out
 
 
-def run(design, **kwargs):
-    """Wall time [s], the dataset, and a description with worker CPU per case."""
+def run(design, record: dict | None = None, **kwargs):
+    """Wall time [s], the dataset, and a description with worker CPU per case.
+
+    ``record`` (a dict) is filled with the figures of the run for the JSON results.
+    """
     stats: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
         t, ds = timed(run_design, design, parts_dir=Path(tmp) / "parts", stats=stats, **kwargs)
     n = design.n_cases
+    load = os.getloadavg()[0]
     info = (
         f"worker CPU {stats['cpu_seconds'] / n * 1e3:.2f} ms/case, {stats['chunks']} chunks of "
         f"<= {stats['chunk']}, assembly {stats['assemble_seconds']:.2f} s, "
-        f"load avg {os.getloadavg()[0]:.1f}"
+        f"load avg {load:.1f}"
     )
+    if record is not None:
+        record.update(
+            cases=n,
+            wall_seconds=t,
+            cases_per_second=n / t,
+            wall_ms_per_case=t / n * 1e3,
+            worker_cpu_ms_per_case=stats["cpu_seconds"] / n * 1e3,
+            chunks=stats["chunks"],
+            chunk=stats["chunk"],
+            assemble_seconds=stats["assemble_seconds"],
+            load_average_after=load,
+        )
     return t, ds, info
+
+
+def write_results(res: dict, path: Path) -> None:
+    """Write the results as JSON, atomically (a temporary file renamed into place)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(res, indent=2) + "\n")
+    tmp.replace(path)
 
 
 def main() -> None:
@@ -105,17 +135,36 @@ def main() -> None:
     parser.add_argument(
         "--strong", action="store_true", help="bends up to 8 1/m instead of pi/2 per segment"
     )
+    parser.add_argument(
+        "--json",
+        type=Path,
+        help=f"results file (default: {RESULTS.relative_to(ROOT)} for a full run, none with --quick)",
+    )
     args = parser.parse_args()
     global BEND
     BEND = STRONG_BEND if args.strong else PAPER_BEND
-    print(
-        f"design: {'strong bends, |beta| <= 8 1/m' if args.strong else 'paper range, |beta L_i| <= pi/2'}"
-    )
+    bend = "strong bends, |beta| <= 8 1/m" if args.strong else "paper range, |beta L_i| <= pi/2"
+    print(f"design: {bend}")
     n = args.cases
     workers = default_workers()
-    print(
-        f"machine: {os.cpu_count()} cores, {workers} usable; load average {os.getloadavg()[0]:.2f}"
-    )
+    load0 = os.getloadavg()
+    print(f"machine: {os.cpu_count()} cores, {workers} usable; load average {load0[0]:.2f}")
+    res: dict = {
+        "benchmark": "benchmarks/bench_sweep.py",
+        "design": (
+            "Latin hypercube of two-segment designs (examples/m4.toml base): L1 0.15..0.35 m, "
+            "L2 = 0.5 - L1, m1 0.7..1.6 kg, m2 0.3..1.2 kg, spans 0.5..3 s, " + bend
+        ),
+        "samples": 501,
+        "metrics": "all (base wrench statistics, joint peaks, tip path)",
+        "quick": bool(args.quick),
+        "machine": {
+            "cores": os.cpu_count(),
+            "usable": workers,
+            "python": platform.python_version(),
+            "load_average_start": list(load0),
+        },
+    }
 
     # engine alone, 50 representative cases, in this process
     d1 = design_of(50)
@@ -126,18 +175,23 @@ def main() -> None:
         f"case_metrics alone (501 samples, all metrics): {per * 1e3:.2f} ms/case "
         f"-> {1 / per:.0f} cases/s per core"
     )
+    res["engine_ms_per_case"] = per * 1e3
 
     t_gen, design = timed(design_of, n)
     t_val, _ = timed(validate_design, design)
     print(f"generate {n} designs: {t_gen:.2f} s; validate every case (parse_case): {t_val:.2f} s")
+    res["generate_seconds"], res["validate_seconds"] = t_gen, t_val
 
     serial_n = 500 if args.quick else 2000
-    t_ser, ref, info = run(design_of(serial_n), workers=1)
+    res["serial"] = {"workers": 1}
+    t_ser, ref, info = run(design_of(serial_n), res["serial"], workers=1)
     rate_ser = serial_n / t_ser
     print(f"serial, {serial_n} cases: {t_ser:.1f} s  ({rate_ser:.1f} cases/s); {info}")
 
-    t_loc, ds, info = run(design, workers=workers)
+    res["local"] = {"workers": workers}
+    t_loc, ds, info = run(design, res["local"], workers=workers)
     rate_loc = n / t_loc
+    res["local"]["speedup_vs_serial"] = rate_loc / rate_ser
     print(
         f"local processes x{workers}, {n} cases: {t_loc:.1f} s  ({rate_loc:.1f} cases/s); "
         f"speed-up vs serial {rate_loc / rate_ser:.2f}; {info}"
@@ -150,11 +204,16 @@ def main() -> None:
         with LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
         ) as cl:
-            t_dask, ds_dask, info = run(design, scheduler=cl.scheduler_address)
+            res["dask"] = {
+                "workers": 2,
+                "cluster": "LocalCluster(n_workers=2, threads_per_worker=1)",
+            }
+            t_dask, ds_dask, info = run(design, res["dask"], scheduler=cl.scheduler_address)
         rate_dask = n / t_dask
         same = all(
             np.array_equal(ds[v].values, ds_dask[v].values, equal_nan=True) for v in ds.data_vars
         )
+        res["dask"].update(speedup_vs_serial=rate_dask / rate_ser, identical_to_local=same)
         print(
             f"Dask LocalCluster 2 workers, {n} cases: {t_dask:.1f} s  ({rate_dask:.1f} cases/s); "
             f"speed-up vs serial {rate_dask / rate_ser:.2f}; identical to local: {same}; {info}"
@@ -162,15 +221,27 @@ def main() -> None:
 
     print("scaling with cases (local processes):")
     sizes = (500, 1000, 2000) if args.quick else (1000, 2000, 4000, 8000)
+    res["scaling_cases"] = []
     for size in sizes:
-        t, _, info = run(design_of(size), workers=workers)
+        rec: dict = {"workers": workers}
+        t, _, info = run(design_of(size), rec, workers=workers)
+        res["scaling_cases"].append(rec)
         print(f"  {size:6d} cases: {t:6.1f} s  {t / size * 1e3:6.2f} ms/case; {info}")
     print("scaling with samples (local processes, 1000 cases):")
+    res["scaling_samples"] = []
     for samples in (101, 251, 501, 1001):
-        t, _, info = run(design_of(1000, samples), workers=workers)
+        rec = {"workers": workers, "samples": samples}
+        t, _, info = run(design_of(1000, samples), rec, workers=workers)
+        rec["wall_us_per_sample"] = t / 1000 / samples * 1e6
+        res["scaling_samples"].append(rec)
         print(
             f"  {samples:5d} samples: {t:6.1f} s  {t / 1000 / samples * 1e6:6.2f} us/sample; {info}"
         )
+    res["machine"]["load_average_end"] = list(os.getloadavg())
+    target = args.json if args.json is not None else (None if args.quick else RESULTS)
+    if target is not None:
+        write_results(res, target)
+        print(f"written {target}")
 
 
 if __name__ == "__main__":
