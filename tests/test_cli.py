@@ -126,3 +126,28 @@ def test_netcdf_holds_the_csv_columns(tmp_path):
             np.testing.assert_array_equal(ds[name], table[:, j])
             assert ds[name].attrs["units"] in ("N", "N m")
         np.testing.assert_array_equal(ds["my_inr"], ds["base_moment_inertia"].sel(component="y"))
+
+
+def test_solver_failure_is_one_line(tmp_path, capsys, monkeypatch):
+    """A forward model that does not converge ends in one line and exit 1, no traceback."""
+    import tailload.cli
+    from tailload.rod import ConvergenceError
+
+    def fail(args):
+        raise ConvergenceError("rod: shooting did not converge at t = 0.005 s (residual 3e-2)")
+
+    monkeypatch.setattr(tailload.cli, "main", fail)
+    assert main_cli(["run", str(EXAMPLE), "--out", str(tmp_path / "x.csv")]) == 1
+    err = capsys.readouterr().err
+    assert err == "tailload: error: rod: shooting did not converge at t = 0.005 s (residual 3e-2)\n"
+
+
+def test_other_runtime_errors_are_not_hidden(tmp_path, monkeypatch):
+    import tailload.cli
+
+    def bug(args):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(tailload.cli, "main", bug)
+    with pytest.raises(RuntimeError, match="a bug"):
+        main_cli(["run", str(EXAMPLE), "--out", str(tmp_path / "x.csv")])

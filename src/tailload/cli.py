@@ -156,6 +156,20 @@ def main_cli(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:  # includes CaseError: bad input, named
         print(f"tailload: error: {exc}", file=sys.stderr)
         return 2
+    except MemoryError:
+        print(
+            "tailload: error: out of memory: the run is too large for this machine "
+            "(fewer samples, arc lengths or cases)",
+            file=sys.stderr,
+        )
+        return 1
+    except RuntimeError as exc:
+        from tailload.rod import ConvergenceError
+
+        if not isinstance(exc, ConvergenceError):
+            raise
+        print(f"tailload: error: {exc}", file=sys.stderr)
+        return 1
     except OSError as exc:  # unwritable output and the like
         name = f" {exc.filename}" if exc.filename else ""
         print(f"tailload: error:{name} {exc.strerror or exc}", file=sys.stderr)
