@@ -1,6 +1,7 @@
 """Forward Cosserat statics by shooting: closed forms, tendon model, cross-checks."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -223,3 +224,29 @@ def test_any_static_equilibrium_loads_the_robot_with_the_weight_only(tensions, m
     lumped = rod._grid["mass_node_total"]
     moment = -np.cross(state.position, np.array([9.81, 0.0, 0.0])).T @ lumped
     np.testing.assert_allclose(state.base_moment, moment, atol=2e-3 * 5.52)
+
+
+@pytest.mark.parametrize("nodes", [21, 51, 101])
+def test_zero_displacements_hold_the_tail_with_the_upper_cables(nodes):
+    # Every servo at zero (the actuators keep their reference length): the rods hold
+    # segment 1, and segment 2 sagging under gravity stretches its two upper cables
+    # (at +-60 deg from x), which pull equally, while the lower one (180 deg) is slack.
+    # At 51 nodes the active-set solve once stalled at a residual of 0.02 and, before
+    # ConvergenceError, the simulation silently started from that non-equilibrium.
+    from tailload.actuated_case import load_actuated_case
+
+    ac = load_actuated_case(Path(__file__).resolve().parents[1] / "examples" / "actuated_m1.toml")
+    rod = RodModel(tail=ac.case.tail, material=ac.material, actuation=ac.actuation, nodes=nodes)
+    sol = rod.statics(displacements=np.zeros(6))
+    assert sol.residual < 1e-10
+    st = sol.state
+    tau = st.actuator_force
+    acts = rod.actuator_set
+    delta = acts.end - st.actuator_length
+    np.testing.assert_allclose(delta[:3], 0.0, atol=1e-12)  # rods hold their length
+    cab = [3, 4, 5]  # s2_cable0 (60 deg), s2_cable1 (180 deg), s2_cable2 (300 deg)
+    assert tau[cab[0]] > 10.0 and tau[cab[0]] == pytest.approx(tau[cab[2]], rel=1e-8)
+    np.testing.assert_allclose(delta[[cab[0], cab[2]]], 0.0, atol=1e-12)
+    assert tau[cab[1]] == 0.0 or abs(tau[cab[1]]) < 1e-9
+    assert delta[cab[1]] >= -1e-12  # slack: it has length to spare
+    np.testing.assert_allclose(st.base_force, [-2.25 * 9.81, 0.0, 0.0], atol=1e-9)

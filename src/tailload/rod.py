@@ -1037,16 +1037,31 @@ class RodModel:
         taut = None
         if control == "position":
             taut = x0[6:] > 0.0
+        x_start = x0.copy()
         nfev = 0
         for _ in range(2 * self.n_actuators + 2):  # active set of the cables
             fun = self._residual_fn(control, target, 0.0, hist_e, hist_n, ws, taut)
-            xs0 = x0 / fun.scale[: x0.size]  # type: ignore[attr-defined]
-            sol = root(fun, xs0, method="hybr", tol=tol * 1e-2, options={"xtol": 1e-14})
-            if not np.all(np.abs(fun(sol.x)) < max(tol, 1e-10)):
-                sol = root(fun, sol.x, method="lm", options={"xtol": 1e-15, "ftol": 1e-15})
-            nfev += int(sol.nfev)
-            res = fun(sol.x)
-            x0 = sol.x * fun.scale[: sol.x.size]  # type: ignore[attr-defined]
+            scale = fun.scale[: x0.size]  # type: ignore[attr-defined]
+            starts = [x0 / scale]
+            if control == "position" and taut is not None:
+                # fallback: the straight pose's guess with the taut cables pulling
+                alt = x_start.copy()
+                alt[6:][taut] = np.maximum(alt[6:][taut], self._force_scale())
+                starts.append(alt / scale)
+            best = None
+            for xs0 in starts:
+                sol = root(fun, xs0, method="hybr", tol=tol * 1e-2, options={"xtol": 1e-14})
+                if not np.all(np.abs(fun(sol.x)) < max(tol, 1e-10)):
+                    sol = root(fun, sol.x, method="lm", options={"xtol": 1e-15, "ftol": 1e-15})
+                nfev += int(sol.nfev)
+                norm = float(np.max(np.abs(fun(sol.x))))
+                if best is None or norm < best[0]:
+                    best = (norm, sol.x)
+                if norm <= max(tol, STATIC_ACCEPT):
+                    break
+            assert best is not None
+            res = fun(best[1])  # leaves the chosen state in the workspace
+            x0 = best[1] * scale
             if control != "position":
                 break
             new_taut = self._taut(x0[6:], target, ws["len"], taut)
