@@ -284,3 +284,17 @@ def test_simulate_csv_uses_run_columns(tmp_path):
     data = np.loadtxt(out, delimiter=",", skiprows=1)
     assert data.shape == (81, 28)
     np.testing.assert_allclose(data[:, 1:7], data[:, 7:13] + data[:, 13:19], atol=1e-9)
+
+
+def test_results_larger_than_memory_are_refused_naming_the_time_step(tmp_path, capsys, monkeypatch):
+    # 81 steps of a 21-node rod store about 0.7 MB of results; on a "machine" of 1 MB
+    # (half of it allowed) the run is refused before it starts.
+    import os
+
+    real = os.sysconf
+    fake = {"SC_PAGE_SIZE": 4096, "SC_PHYS_PAGES": 256}
+    monkeypatch.setattr(os, "sysconf", lambda name: fake.get(name) or real(name))
+    out = tmp_path / "x.nc"
+    assert main_cli(["simulate", str(_case(tmp_path)), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "simulation.time_step" in err and "GB" in err and not out.exists()
