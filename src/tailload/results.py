@@ -26,13 +26,44 @@ from tailload.loading import (
 if TYPE_CHECKING:
     import xarray
 
-__all__ = ["Solution", "solve", "default_arc_lengths", "CSV_COLUMNS"]
+__all__ = ["Solution", "solve", "default_arc_lengths", "csv_series_variables", "CSV_COLUMNS"]
 
 #: Header of the CSV written by ``tailload run`` (N, N m, s; base frame).
 CSV_COLUMNS = (
     "t,fx,fy,fz,mx,my,mz,fx_grv,fy_grv,fz_grv,mx_grv,my_grv,mz_grv,"
     "fx_inr,fy_inr,fz_inr,mx_inr,my_inr,mz_inr"
 ).split(",")
+
+
+def csv_series_variables(table: NDArray[np.float64], note: str = "") -> dict[str, object]:
+    """The 18 base-wrench series of a ``(n_t, 19)`` table as ``(time,)`` dataset variables.
+
+    Parameters
+    ----------
+    table : ndarray, shape (n_t, 19)
+        Columns in :data:`CSV_COLUMNS` order (time [s], then forces [N] and moments [N m]).
+    note : str
+        Appended to every long name (e.g. ``" (forward model)"``).
+
+    Returns
+    -------
+    dict
+        ``{column: (("time",), values, {"units": ..., "long_name": ...})}`` for xarray.
+    """
+    out: dict[str, object] = {}
+    labels = {"total": "total", "grv": "gravitational part", "inr": "inertial part"}
+    for j, column in enumerate(CSV_COLUMNS[1:], start=1):
+        quantity, part = (column.split("_") + ["total"])[:2]
+        kind = "force" if quantity[0] == "f" else "moment"
+        out[column] = (
+            ("time",),
+            table[:, j],
+            {
+                "units": "N" if kind == "force" else "N m",
+                "long_name": f"base {kind}, {quantity[1]} component, {labels[part]}{note}",
+            },
+        )
+    return out
 
 
 def default_arc_lengths(case: Case, points: int = 101) -> NDArray[np.float64]:
@@ -130,19 +161,7 @@ class Solution:
                     {"units": "N m", "long_name": f"internal moment m(s, t), {what[suffix]}"},
                 )
         # the CSV's columns as named series too, so both files read alike
-        table = self.table()
-        for j, column in enumerate(CSV_COLUMNS[1:], start=1):
-            quantity, part = (column.split("_") + ["total"])[:2]
-            kind = "force" if quantity[0] == "f" else "moment"
-            label = {"total": "total", "grv": "gravitational part", "inr": "inertial part"}[part]
-            data[column] = (
-                ("time",),
-                table[:, j],
-                {
-                    "units": "N" if kind == "force" else "N m",
-                    "long_name": f"base {kind}, {quantity[1]} component, {label}",
-                },
-            )
+        data.update(csv_series_variables(self.table()))
         ds = xr.Dataset(data_vars=data, coords=coords)
         ds.attrs.update(
             {

@@ -294,7 +294,7 @@ def closed_loop_dataset(result: ClosedLoop) -> xarray.Dataset:
     import xarray as xr
 
     import tailload
-    from tailload.results import CSV_COLUMNS
+    from tailload.results import csv_series_variables
 
     fw = result.forward
     req = result.required
@@ -351,19 +351,7 @@ def closed_loop_dataset(result: ClosedLoop) -> xarray.Dataset:
                 "long_name": f"internal moment m(s, t), proximal side, {what[suffix]}",
             },
         )
-    table = forward_table(result)
-    for j, column in enumerate(CSV_COLUMNS[1:], start=1):
-        quantity, part = (column.split("_") + ["total"])[:2]
-        kind = "force" if quantity[0] == "f" else "moment"
-        label = {"total": "total", "grv": "gravitational part", "inr": "inertial part"}[part]
-        data[column] = (
-            ("time",),
-            table[:, j],
-            {
-                "units": "N" if kind == "force" else "N m",
-                "long_name": f"base {kind}, {quantity[1]} component, {label} (forward model)",
-            },
-        )
+    data.update(csv_series_variables(forward_table(result), " (forward model)"))
     prescribed = {
         "": (result.prescribed_base_force, result.prescribed_base_moment, "total"),
         "_gravity": (
