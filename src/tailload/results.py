@@ -26,13 +26,60 @@ from tailload.loading import (
 if TYPE_CHECKING:
     import xarray
 
-__all__ = ["Solution", "solve", "default_arc_lengths", "csv_series_variables", "CSV_COLUMNS"]
+__all__ = [
+    "Solution",
+    "solve",
+    "default_arc_lengths",
+    "csv_series_variables",
+    "wrench_variables",
+    "CSV_COLUMNS",
+]
 
 #: Header of the CSV written by ``tailload run`` (N, N m, s; base frame).
 CSV_COLUMNS = (
     "t,fx,fy,fz,mx,my,mz,fx_grv,fy_grv,fz_grv,mx_grv,my_grv,mz_grv,"
     "fx_inr,fy_inr,fz_inr,mx_inr,my_inr,mz_inr"
 ).split(",")
+
+
+def wrench_variables(
+    prefix: str,
+    dims: tuple[str, ...],
+    parts: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]],
+    labels: dict[str, str],
+    *,
+    force_name: str,
+    moment_name: str,
+) -> dict[str, object]:
+    """Force [N] and moment [N m] dataset variables ``{prefix}force{suffix}``, ``{prefix}moment{suffix}``.
+
+    Parameters
+    ----------
+    prefix : str
+        E.g. ``"base_"`` or ``"internal_"``.
+    dims : tuple of str
+        Dimensions of every array, components last.
+    parts : dict
+        ``{suffix: (force, moment)}``, e.g. suffixes ``""``, ``"_gravity"``, ``"_inertia"``.
+    labels : dict
+        ``{suffix: text}`` put in place of ``{part}`` in the long names.
+    force_name, moment_name : str
+        Long-name templates with a ``{part}`` field.
+    """
+    out: dict[str, object] = {}
+    for suffix, (force, moment) in parts.items():
+        part = labels[suffix]
+        out[f"{prefix}force{suffix}"] = (
+            dims,
+            force,
+            {"units": "N", "long_name": force_name.format(part=part)},
+        )
+        out[f"{prefix}moment{suffix}"] = (
+            dims,
+            moment,
+            {"units": "N m", "long_name": moment_name.format(part=part)},
+        )
+    return out
 
 
 def csv_series_variables(table: NDArray[np.float64], note: str = "") -> dict[str, object]:
@@ -131,35 +178,30 @@ class Solution:
             "_gravity": "gravitational part (Eq. 4)",
             "_inertia": "inertial part (Eq. 5)",
         }
-        for suffix, wrench in parts.items():
-            data[f"base_force{suffix}"] = (
+        data.update(
+            wrench_variables(
+                "base_",
                 ("time", "component"),
-                wrench.force,
-                {"units": "N", "long_name": f"force the tail exerts on the robot, {what[suffix]}"},
+                {k: (w.force, w.moment) for k, w in parts.items()},
+                what,
+                force_name="force the tail exerts on the robot, {part}",
+                moment_name="moment about the base point the tail exerts on the robot, {part}",
             )
-            data[f"base_moment{suffix}"] = (
-                ("time", "component"),
-                wrench.moment,
-                {
-                    "units": "N m",
-                    "long_name": f"moment about the base point the tail exerts on the robot, {what[suffix]}",
-                },
-            )
+        )
         if self.internal is not None:
             il = self.internal
             coords["s"] = ("s", il.s, {"units": "m", "long_name": "arc length from the base"})
             iparts = {"": il.total, "_gravity": il.gravity, "_inertia": il.inertia}
-            for suffix, wrench in iparts.items():
-                data[f"internal_force{suffix}"] = (
+            data.update(
+                wrench_variables(
+                    "internal_",
                     ("time", "s", "component"),
-                    wrench.force,
-                    {"units": "N", "long_name": f"internal force n(s, t), {what[suffix]}"},
+                    {k: (w.force, w.moment) for k, w in iparts.items()},
+                    what,
+                    force_name="internal force n(s, t), {part}",
+                    moment_name="internal moment m(s, t), {part}",
                 )
-                data[f"internal_moment{suffix}"] = (
-                    ("time", "s", "component"),
-                    wrench.moment,
-                    {"units": "N m", "long_name": f"internal moment m(s, t), {what[suffix]}"},
-                )
+            )
         # the CSV's columns as named series too, so both files read alike
         data.update(csv_series_variables(self.table()))
         ds = xr.Dataset(data_vars=data, coords=coords)

@@ -294,7 +294,7 @@ def closed_loop_dataset(result: ClosedLoop) -> xarray.Dataset:
     import xarray as xr
 
     import tailload
-    from tailload.results import csv_series_variables
+    from tailload.results import csv_series_variables, wrench_variables
 
     fw = result.forward
     req = result.required
@@ -318,64 +318,51 @@ def closed_loop_dataset(result: ClosedLoop) -> xarray.Dataset:
         "_gravity": (fw.base_force_gravity, fw.base_moment_gravity),
         "_inertia": (fw.base_force_inertia, fw.base_moment_inertia),
     }
-    for suffix, (force, moment) in base.items():
-        data[f"base_force{suffix}"] = (
+    data.update(
+        wrench_variables(
+            "base_",
             comp,
-            force,
-            {"units": "N", "long_name": f"force {on_robot}, {what[suffix]}"},
+            base,
+            what,
+            force_name=f"force {on_robot}, {{part}}",
+            moment_name=f"moment about the base point {on_robot}, {{part}}",
         )
-        data[f"base_moment{suffix}"] = (
-            comp,
-            moment,
-            {
-                "units": "N m",
-                "long_name": f"moment about the base point {on_robot}, {what[suffix]}",
-            },
-        )
+    )
     internal = {
         "": (fw.internal_force, fw.internal_moment),
         "_gravity": (fw.internal_force_gravity, fw.internal_moment_gravity),
         "_inertia": (fw.internal_force_inertia, fw.internal_moment_inertia),
     }
-    for suffix, (force, moment) in internal.items():
-        data[f"internal_force{suffix}"] = (
+    data.update(
+        wrench_variables(
+            "internal_",
             field3,
-            force,
-            {"units": "N", "long_name": f"internal force n(s, t), proximal side, {what[suffix]}"},
+            internal,
+            what,
+            force_name="internal force n(s, t), proximal side, {part}",
+            moment_name="internal moment m(s, t), proximal side, {part}",
         )
-        data[f"internal_moment{suffix}"] = (
-            field3,
-            moment,
-            {
-                "units": "N m",
-                "long_name": f"internal moment m(s, t), proximal side, {what[suffix]}",
-            },
-        )
+    )
     data.update(csv_series_variables(forward_table(result), " (forward model)"))
     prescribed = {
-        "": (result.prescribed_base_force, result.prescribed_base_moment, "total"),
-        "_gravity": (
-            result.prescribed_base_force_gravity,
-            result.prescribed_base_moment_gravity,
-            "gravitational part (Eq. 4)",
-        ),
-        "_inertia": (
-            result.prescribed_base_force_inertia,
-            result.prescribed_base_moment_inertia,
-            "inertial part (Eq. 5)",
-        ),
+        "": (result.prescribed_base_force, result.prescribed_base_moment),
+        "_gravity": (result.prescribed_base_force_gravity, result.prescribed_base_moment_gravity),
+        "_inertia": (result.prescribed_base_force_inertia, result.prescribed_base_moment_inertia),
     }
-    for suffix, (force, moment, label) in prescribed.items():
-        data[f"prescribed_base_force{suffix}"] = (
+    data.update(
+        wrench_variables(
+            "prescribed_base_",
             comp,
-            force,
-            {"units": "N", "long_name": f"base force of the prescribed motion, {label}"},
+            prescribed,
+            {
+                "": "total",
+                "_gravity": "gravitational part (Eq. 4)",
+                "_inertia": "inertial part (Eq. 5)",
+            },
+            force_name="base force of the prescribed motion, {part}",
+            moment_name="base moment of the prescribed motion, {part}",
         )
-        data[f"prescribed_base_moment{suffix}"] = (
-            comp,
-            moment,
-            {"units": "N m", "long_name": f"base moment of the prescribed motion, {label}"},
-        )
+    )
     data.update(
         {
             "position": (field3, fw.position, {"units": "m", "long_name": "centre line p(s, t)"}),
