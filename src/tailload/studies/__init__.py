@@ -48,6 +48,16 @@ Array = NDArray[np.float64]
 Part = Literal["total", "gravity", "inertia"]
 
 _PI = "\\pi"
+#: Legend labels of n pi/6 for n = 0..6 (matplotlib mathtext).
+_PI_SIXTHS = (
+    "0",
+    f"${_PI}/6$",
+    f"${_PI}/3$",
+    f"${_PI}/2$",
+    f"$2{_PI}/3$",
+    f"$5{_PI}/6$",
+    f"${_PI}$",
+)
 
 #: The studies, as data. Each entry: ``name``, ``title``, ``figures`` (paper figure
 #: numbers), ``part`` (the loading the figure shows: total or gravity), ``parameter``
@@ -84,18 +94,8 @@ STUDY_TABLE: tuple[dict[str, object], ...] = (
         "parameter": "bending angle theta [rad]",
         "cases": tuple(
             (f"bending-angle-{n}pi6", f"$\\theta$ = {lab}", n * math.pi / 6)
-            for n, lab in zip(
-                range(1, 7),
-                (
-                    f"${_PI}/6$",
-                    f"${_PI}/3$",
-                    f"${_PI}/2$",
-                    f"$2{_PI}/3$",
-                    f"$5{_PI}/6$",
-                    f"${_PI}$",
-                ),
-                strict=True,
-            )
+            for n, lab in enumerate(_PI_SIXTHS)
+            if n >= 1
         ),
     },
     {
@@ -106,19 +106,7 @@ STUDY_TABLE: tuple[dict[str, object], ...] = (
         "parameter": "bending-plane angle phi [rad]",
         "cases": tuple(
             (f"bending-plane-{n}pi6", f"$\\phi$ = {lab}", n * math.pi / 6)
-            for n, lab in zip(
-                range(0, 7),
-                (
-                    "0",
-                    f"${_PI}/6$",
-                    f"${_PI}/3$",
-                    f"${_PI}/2$",
-                    f"$2{_PI}/3$",
-                    f"$5{_PI}/6$",
-                    f"${_PI}$",
-                ),
-                strict=True,
-            )
+            for n, lab in enumerate(_PI_SIXTHS)
         ),
     },
     {
