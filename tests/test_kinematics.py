@@ -143,3 +143,10 @@ def test_zero_curvature_is_smooth():
         # series of (1 - cos)/k and sin/k
         np.testing.assert_allclose(tip[0], 0.5 * theta / 2 * (1 - theta**2 / 12), rtol=1e-12)
         np.testing.assert_allclose(tip[2], 0.5 * (1 - theta**2 / 6), rtol=1e-15)
+
+
+def test_motion_too_fast_to_represent_is_named():
+    tail = Tail.uniform(length=0.5, mass=1.0)
+    traj = WaypointTrajectory.from_beta(durations=[1e-200, 1.0], beta=[[0.0, 3.0, 0.0]])
+    with pytest.raises(ValueError, match=r"trajectory: the motion is too fast .* t = 5e-201 s"):
+        compute_kinematics(tail, traj, [0.0, 0.5e-200], [0.5])

@@ -339,3 +339,11 @@ def test_unbounded_bending_is_refused():
         ValueError, match=r"trajectory.segments\[0\]: bends segment 0 by 1.25e\+03 rad"
     ):
         base_loading(tail, traj, [0.0, 1.0])
+
+
+def test_motion_too_fast_to_represent_is_named():
+    """Rates of 1e200 1/(m s) square to overflow: one named error, not inf loads or warnings."""
+    tail = Tail.uniform(length=0.5, mass=1.0)
+    traj = WaypointTrajectory.from_beta(durations=[1e-200, 1.0], beta=[[0.0, 3.0, 0.0]])
+    with pytest.raises(ValueError, match=r"trajectory: the motion is too fast .* t = 5e-201 s"):
+        base_loading(tail, traj, [0.0, 0.5e-200])  # tau = 1/2: finite rate, zero acceleration

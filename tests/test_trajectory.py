@@ -59,3 +59,10 @@ def test_validation():
 def test_ragged_waypoints_name_the_row():
     with pytest.raises(ValueError, match=r"beta\[1\]: every segment needs the same number"):
         WaypointTrajectory.from_beta(durations=[2.5, 2.5], beta=[[0, 1, 0], [0, 1]])
+
+
+def test_overflowing_span_is_named():
+    traj = WaypointTrajectory.from_beta(durations=[1e-200, 1.0], beta=[[0.0, 3.0, 0.0]])
+    with pytest.raises(ValueError, match=r"durations\[0\]: span of 1e-200 s is too short"):
+        traj.evaluate([0.25e-200])  # tau = 1/4: the acceleration is 3 x 7.5 / 1e-400
+    assert np.isfinite(traj.evaluate([0.0, 0.5]).acceleration).all()

@@ -386,7 +386,8 @@ def compute_kinematics(
     seg_idx = tail.segment_index(s_arr)
     joints = tail.joints
     sigmas = [s_arr[seg_idx == i] - joints[i] for i in range(len(tail.segments))]
-    frames = propagate(tail, state, sigmas, want_rotation=True)
+    with np.errstate(over="ignore", invalid="ignore"):  # reported below, by time
+        frames = propagate(tail, state, sigmas, want_rotation=True)
     n_t, n_s = t_arr.shape[0], s_arr.shape[0]
     fields = {
         name: np.empty((n_t, n_s, 3))
@@ -405,6 +406,12 @@ def compute_kinematics(
             arr[:, mask] = getattr(frame, name)
         assert frame.rotation is not None
         rotation[:, mask] = frame.rotation
+    bad = ~np.all([np.isfinite(a).all(axis=(1, 2)) for a in fields.values()], axis=0)
+    if np.any(bad):
+        raise ValueError(
+            f"trajectory: the motion is too fast to represent: the kinematics overflow at "
+            f"t = {t_arr[np.argmax(bad)]:g} s (check the span durations and the curvature changes)"
+        )
     return Kinematics(time=t_arr, s=s_arr, rotation=rotation, **fields)
 
 

@@ -60,6 +60,16 @@ _E1 = np.array([1.0, 0.0, 0.0])  # x: gravity acts along -x (MODEL.md)
 MAX_BEND_ANGLE = 1000.0
 
 
+def _check_finite_loads(t: Array, result: dict[str, Array], sl: slice) -> None:
+    """Raise ValueError at the first time whose loads overflowed (a motion far too fast)."""
+    bad = ~(np.isfinite(result["fi"][sl]) & np.isfinite(result["mi"][sl])).all(axis=(1, 2))
+    if np.any(bad):
+        raise ValueError(
+            f"trajectory: the motion is too fast to represent: the inertial loads overflow at "
+            f"t = {t[np.argmax(bad)]:g} s (check the span durations and the curvature changes)"
+        )
+
+
 def check_bend_angles(tail: Tail, k_max: Array) -> None:
     """Raise ValueError unless every segment bends by at most :data:`MAX_BEND_ANGLE`.
 
@@ -431,45 +441,48 @@ def internal_loading(
     mass_beyond = sum((m.sum(axis=0) for m in mats), np.zeros(n_s))
     result = {k: np.zeros((n_t, n_s, 3)) for k in ("fg", "fi", "mg", "mi")}
     result["fg"][..., 0] = -g * mass_beyond
-    for sl in chunks:
-        part = trajectory.evaluate(t_arr[sl])
-        m_t = part.curvature.shape[0]
-        sums = np.zeros((8, m_t, n_s))
-        frames = propagate_nodes(tail, part, sigmas, want_velocity=False)
-        for node, mat in zip(frames, mats):
-            if mat.shape[0]:
-                sums += _integrands(node, c_rot) @ mat  # (8, m_t, n) @ (n, n_s)
-        n_grv = np.broadcast_to(result["fg"][sl], (m_t, n_s, 3))
-        n_inr = -np.moveaxis(sums[0:3], 0, -1)
-        big_inr = np.moveaxis(sums[3:6], 0, -1)
-        big_grv = np.zeros((m_t, n_s, 3))
-        big_grv[..., 1] = g * sums[7]
-        big_grv[..., 2] = -g * sums[6]
-        if tail.bodies:
-            bframes, order = _body_frames(tail, part)
-            bq_grv, bq_inr, bm_grv, bm_inr = _body_terms(tail, bframes, g)
-            include = body_s[order][None, :] >= s_arr[:, None] - 1e-15 * tail.length
-            inc = include.astype(float)  # (n_s, n_b)
-            n_grv = n_grv - np.einsum("sb,tbi->tsi", inc, bq_grv)
-            n_inr = n_inr - np.einsum("sb,tbi->tsi", inc, bq_inr)
-            big_grv = big_grv + np.einsum("sb,tbi->tsi", inc, bm_grv)
-            big_inr = big_inr + np.einsum("sb,tbi->tsi", inc, bm_inr)
-        if need_positions:
-            p_out = np.empty((m_t, n_s, 3))
-            for i, frame in enumerate(frames):
-                cols = slice(n_quad[i], None)
-                p_out[:, seg_out == i] = np.stack([c[:, cols] for c in frame.position], axis=-1)
-            mg = -big_grv - _cross(p_out, n_grv)
-            mi = -big_inr - _cross(p_out, n_inr)
-        else:  # the base: p(0) = 0
-            mg, mi = -big_grv, -big_inr
-        # (+ 0.0 turns the negative zeros of negated sums into plain zeros)
-        result["fg"][sl] = n_grv + 0.0
-        result["fi"][sl] = n_inr + 0.0
-        result["mg"][sl] = mg + 0.0
-        result["mi"][sl] = mi + 0.0
-        if progress is not None:
-            progress(sl.stop, n_t)
+    # overflow in a too-fast motion is reported below, by time, not as numpy warnings
+    with np.errstate(over="ignore", invalid="ignore"):
+        for sl in chunks:
+            part = trajectory.evaluate(t_arr[sl])
+            m_t = part.curvature.shape[0]
+            sums = np.zeros((8, m_t, n_s))
+            frames = propagate_nodes(tail, part, sigmas, want_velocity=False)
+            for node, mat in zip(frames, mats):
+                if mat.shape[0]:
+                    sums += _integrands(node, c_rot) @ mat  # (8, m_t, n) @ (n, n_s)
+            n_grv = np.broadcast_to(result["fg"][sl], (m_t, n_s, 3))
+            n_inr = -np.moveaxis(sums[0:3], 0, -1)
+            big_inr = np.moveaxis(sums[3:6], 0, -1)
+            big_grv = np.zeros((m_t, n_s, 3))
+            big_grv[..., 1] = g * sums[7]
+            big_grv[..., 2] = -g * sums[6]
+            if tail.bodies:
+                bframes, order = _body_frames(tail, part)
+                bq_grv, bq_inr, bm_grv, bm_inr = _body_terms(tail, bframes, g)
+                include = body_s[order][None, :] >= s_arr[:, None] - 1e-15 * tail.length
+                inc = include.astype(float)  # (n_s, n_b)
+                n_grv = n_grv - np.einsum("sb,tbi->tsi", inc, bq_grv)
+                n_inr = n_inr - np.einsum("sb,tbi->tsi", inc, bq_inr)
+                big_grv = big_grv + np.einsum("sb,tbi->tsi", inc, bm_grv)
+                big_inr = big_inr + np.einsum("sb,tbi->tsi", inc, bm_inr)
+            if need_positions:
+                p_out = np.empty((m_t, n_s, 3))
+                for i, frame in enumerate(frames):
+                    cols = slice(n_quad[i], None)
+                    p_out[:, seg_out == i] = np.stack([c[:, cols] for c in frame.position], axis=-1)
+                mg = -big_grv - _cross(p_out, n_grv)
+                mi = -big_inr - _cross(p_out, n_inr)
+            else:  # the base: p(0) = 0
+                mg, mi = -big_grv, -big_inr
+            # (+ 0.0 turns the negative zeros of negated sums into plain zeros)
+            result["fg"][sl] = n_grv + 0.0
+            result["fi"][sl] = n_inr + 0.0
+            result["mg"][sl] = mg + 0.0
+            result["mi"][sl] = mi + 0.0
+            _check_finite_loads(t_arr[sl], result, sl)
+            if progress is not None:
+                progress(sl.stop, n_t)
     gravity = Wrench(result["fg"], result["mg"])
     inertia = Wrench(result["fi"], result["mi"])
     return InternalLoading(

@@ -235,10 +235,18 @@ class WaypointTrajectory:
         q0 = self.waypoints[:, span, :].transpose(1, 0, 2)  # (n_t, n_seg, 2)
         dq = (self.waypoints[:, span + 1, :] - self.waypoints[:, span, :]).transpose(1, 0, 2)
         # outside [0, total] the tail rests: rates vanish (tau is clipped, dh = ddh = 0 there)
-        inv_t = (1.0 / dur[span])[:, None, None]
-        curvature = q0 + dq * h[:, None, None]
-        rate = dq * dh[:, None, None] * inv_t
-        acceleration = dq * ddh[:, None, None] * inv_t * inv_t
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+            inv_t = (1.0 / dur[span])[:, None, None]
+            curvature = q0 + dq * h[:, None, None]
+            rate = dq * dh[:, None, None] * inv_t
+            acceleration = dq * ddh[:, None, None] * inv_t * inv_t
+        finite = np.isfinite(rate) & np.isfinite(acceleration)
+        if not np.all(finite):
+            j = int(span[np.argwhere(~finite)[0, 0]])
+            raise ValueError(
+                f"durations[{j}]: span of {dur[j]:g} s is too short for its waypoint change: "
+                "the curvature rate or acceleration overflows"
+            )
         return CurvatureState(curvature, rate, acceleration)
 
     def max_curvature(self) -> NDArray[np.float64]:
