@@ -1,4 +1,4 @@
-"""Real-time factor of the forward Cosserat model (``tailload.rod``).
+"""Real-time factor of the forward Cosserat model (``tailload.actuated.rod``).
 
 The paper's two-segment tail (Table 1: L = 0.5 m, 2.25 kg, r = 0.01 m), actuated:
 a spring-steel core of 2 mm radius (E = 200 GPa), three rods on segment 1 and three
@@ -22,8 +22,9 @@ import time
 
 import numpy as np
 
-from tailload.actuated_case import SimulationSettings
-from tailload.simulate import close_loop, paper_actuated_case
+from tailload.cases.actuated_case import SimulationSettings
+from tailload.paper.closed_loop import paper_actuated_case
+from tailload.results.closed_loop import close_loop
 
 
 def run(mode: str, **settings: object) -> dict[str, float]:
@@ -61,8 +62,8 @@ def pure_python_shot_time() -> float:
     """Seconds per shot without numba (a subprocess with TAILLOAD_NO_NUMBA=1)."""
     code = (
         "import time\n"
-        "from tailload.simulate import paper_actuated_case\n"
-        "from tailload.rod import RodModel\n"
+        "from tailload.results.closed_loop import paper_actuated_case\n"
+        "from tailload.actuated.rod import RodModel\n"
         "a = paper_actuated_case('M1')\n"
         "rod = RodModel(tail=a.case.tail, material=a.material, actuation=a.actuation, nodes=51)\n"
         "import numpy as np\n"
@@ -122,7 +123,7 @@ def main() -> None:
 
         pe = peer.run_pyelastica(50)
         from tailload import Segment, Tail
-        from tailload.rod import RodModel
+        from tailload.actuated.rod import RodModel
 
         tail = Tail(segments=(Segment(length=0.5, mass=2.25),), radius=0.0025)
         straight = Tail(segments=tail.segments, radius=0.0025, gravity=0.0)

@@ -26,10 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
-from tailload.case import parse_case
-from tailload.metrics import case_metrics
-from tailload.sweep import generate_design, parse_sweep, validate_design
-from tailload.sweep_exec import default_workers, run_design
+from tailload.cases.tail_case import parse_case
+from tailload.sweeps.design import generate_design, parse_sweep, validate_design
+from tailload.sweeps.execution import default_workers, run_design
+from tailload.sweeps.metrics import case_metrics
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results" / "sweep.json"

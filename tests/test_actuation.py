@@ -9,8 +9,7 @@ import pytest
 from scipy.optimize import lsq_linear
 
 from tailload import Tail, WaypointTrajectory, compute_kinematics
-from tailload.actuated_case import load_actuated_case, parse_actuated_case
-from tailload.actuation import (
+from tailload.actuated.actuation import (
     Actuation,
     SegmentActuation,
     Servo,
@@ -19,8 +18,9 @@ from tailload.actuation import (
     required_actuation,
     shape_displacement,
 )
-from tailload.case import CaseError, read_case_table
-from tailload.material import Material
+from tailload.actuated.material import Material
+from tailload.cases.actuated_case import load_actuated_case, parse_actuated_case
+from tailload.cases.tail_case import CaseError, read_case_table
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "actuated_m1.toml"
 STEEL = Material(youngs_modulus=200e9, poisson_ratio=0.3, core_radius=0.002)
@@ -173,7 +173,7 @@ def test_forces_solve_the_bounded_least_squares_problem():
     assert np.all(res.force[:, res.actuators.cable] >= 0.0)
     # rebuild the fit problem independently
     from tailload import internal_loading
-    from tailload.actuation import _fit_points  # the same quadrature points
+    from tailload.actuated.actuation import _fit_points  # the same quadrature points
 
     s, w = _fit_points(case.tail, 8)
     kin = compute_kinematics(case.tail, case.trajectory, t, s)
@@ -260,7 +260,7 @@ def test_cli_rejects_bad_suffix_without_writing(tmp_path):
 
 
 def test_registered_command_and_errors(tmp_path, capsys):
-    from tailload.case import dump_toml
+    from tailload.cases.tail_case import dump_toml
     from tailload.cli import main_cli
 
     out = tmp_path / "a.csv"

@@ -9,10 +9,10 @@ import pytest
 from PIL import Image
 
 from tailload import base_loading, compute_kinematics
-from tailload.animate import animate_case, animation_data
-from tailload.case import load_case
+from tailload.cases.tail_case import load_case
 from tailload.cli import main_cli
-from tailload.studies import case_path
+from tailload.paper.studies import case_path
+from tailload.plotting.animation import animate_case, animation_data
 
 M4 = case_path("modes-M4")
 PLANE = case_path("bending-plane-2pi6")
@@ -97,7 +97,7 @@ def test_mp4_without_ffmpeg_is_a_clear_error(tmp_path, monkeypatch):
 
 
 def test_failure_leaves_no_file(tmp_path, monkeypatch):
-    import tailload.animate as anim
+    import tailload.plotting.animation as anim
 
     real = anim._writer
 

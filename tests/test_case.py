@@ -5,7 +5,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from tailload.case import CaseError, case_table, dump_toml, load_case, parse_case
+from tailload.cases.tail_case import CaseError, case_table, dump_toml, load_case, parse_case
 
 BASE = textwrap.dedent(
     """

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tailload.cli import main_cli
-from tailload.results import CSV_COLUMNS
+from tailload.results.solution import CSV_COLUMNS
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "m4.toml"
 
@@ -92,9 +92,9 @@ def test_console_script_has_no_traceback(tmp_path):
 
 
 def test_netcdf_size_guard(tmp_path, capsys, monkeypatch):
-    import tailload.cli
+    import tailload.cli.run
 
-    monkeypatch.setattr(tailload.cli, "NETCDF_LIMIT", 1000)
+    monkeypatch.setattr(tailload.cli.run, "NETCDF_LIMIT", 1000)
     out = tmp_path / "big.nc"
     assert main_cli(["run", str(EXAMPLE), "--out", str(out)]) == 2
     assert "--s-points: internal loads of 501 samples" in capsys.readouterr().err
@@ -130,24 +130,24 @@ def test_netcdf_holds_the_csv_columns(tmp_path):
 
 def test_solver_failure_is_one_line(tmp_path, capsys, monkeypatch):
     """A forward model that does not converge ends in one line and exit 1, no traceback."""
-    import tailload.cli
-    from tailload.rod import ConvergenceError
+    import tailload.cli.run
+    from tailload.actuated.rod import ConvergenceError
 
     def fail(args):
         raise ConvergenceError("rod: shooting did not converge at t = 0.005 s (residual 3e-2)")
 
-    monkeypatch.setattr(tailload.cli, "main", fail)
+    monkeypatch.setattr(tailload.cli.run, "main", fail)
     assert main_cli(["run", str(EXAMPLE), "--out", str(tmp_path / "x.csv")]) == 1
     err = capsys.readouterr().err
     assert err == "tailload: error: rod: shooting did not converge at t = 0.005 s (residual 3e-2)\n"
 
 
 def test_other_runtime_errors_are_not_hidden(tmp_path, monkeypatch):
-    import tailload.cli
+    import tailload.cli.run
 
     def bug(args):
         raise RuntimeError("a bug")
 
-    monkeypatch.setattr(tailload.cli, "main", bug)
+    monkeypatch.setattr(tailload.cli.run, "main", bug)
     with pytest.raises(RuntimeError, match="a bug"):
         main_cli(["run", str(EXAMPLE), "--out", str(tmp_path / "x.csv")])

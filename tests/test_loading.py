@@ -325,7 +325,7 @@ def test_progress_callback_counts_every_sample():
 def test_unbounded_bending_is_refused():
     """A bend beyond MAX_BEND_ANGLE would need unbounded quadrature pieces: a named error."""
     from tailload import FunctionTrajectory
-    from tailload.loading import MAX_BEND_ANGLE
+    from tailload.model.loading import MAX_BEND_ANGLE
 
     tail = Tail.uniform(length=0.5, mass=1.0)
     k = 2.5 * MAX_BEND_ANGLE  # 1.25 x the limit over 0.5 m

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from tailload.material import Material
+from tailload.actuated.material import Material
 
 
 def test_section_stiffnesses_of_a_solid_circle():

@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 
 from tailload import Tail, WaypointTrajectory, base_loading, compute_kinematics
-from tailload.case import Case
-from tailload.metrics import (
+from tailload.cases.tail_case import Case
+from tailload.sweeps.metrics import (
     SERIES,
     STATISTICS,
     case_metrics,

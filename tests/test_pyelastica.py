@@ -26,8 +26,8 @@ import pytest
 elastica = pytest.importorskip("elastica")
 
 from tailload import Segment, Tail  # noqa: E402
-from tailload.material import Material  # noqa: E402
-from tailload.rod import RodModel  # noqa: E402
+from tailload.actuated.material import Material  # noqa: E402
+from tailload.actuated.rod import RodModel  # noqa: E402
 
 LENGTH, MASS, RADIUS, YOUNG = 0.5, 2.25, 0.0025, 200e9
 DURATION = 0.45

@@ -13,12 +13,12 @@ import re
 import numpy as np
 import pytest
 
-from tailload.case import load_case
+from tailload.cases.tail_case import load_case
 from tailload.cli import main_cli
-from tailload.io import netcdf_engine
-from tailload.report import QUARTER_CIRCLE_DROP
-from tailload.reproduce import FORWARD_MODES, NETCDF_NAME, prepare_out_dir, reproduce
-from tailload.studies import case_files, case_path
+from tailload.paper.claims import QUARTER_CIRCLE_DROP
+from tailload.paper.reproduce import FORWARD_MODES, NETCDF_NAME, prepare_out_dir, reproduce
+from tailload.paper.studies import case_files, case_path
+from tailload.results.files import netcdf_engine
 
 FIGURES = (
     "fig05_mode_shapes",
@@ -265,9 +265,9 @@ def test_closed_loop_in_the_netcdf(result):
 
 
 def test_closed_loop_section_numbers_match_a_direct_call(result, tmp_path):
-    """The report's numbers are those of tailload.simulate.paper_closed_loop_figure (issue 5)."""
-    from tailload.report import LOOP_TOLERANCE
-    from tailload.simulate import paper_closed_loop_figure
+    """The report's numbers are those of tailload.results.closed_loop.paper_closed_loop_figure (issue 5)."""
+    from tailload.paper.claims import LOOP_TOLERANCE
+    from tailload.paper.closed_loop import paper_closed_loop_figure
 
     direct = paper_closed_loop_figure(tmp_path / "m1.png", mode="M1", control="position", span=2.5)
     assert (tmp_path / "m1.png").stat().st_size > 10_000
@@ -325,8 +325,9 @@ def test_closed_loop_section_in_the_report(result):
 
 
 def test_no_forward_leaves_the_loop_out(result, monkeypatch, capsys):
-    import tailload.reproduce as rp
-    from tailload.report import render_markdown
+    import tailload.cli.reproduce as cli_reproduce
+    import tailload.paper.reproduce as rp
+    from tailload.paper.report import render_markdown
 
     seen = {}
 
@@ -336,7 +337,7 @@ def test_no_forward_leaves_the_loop_out(result, monkeypatch, capsys):
             out=result.out, files=(), claims=result.claims, figures=(), runs={}, elapsed=0.0
         )
 
-    monkeypatch.setattr(rp, "reproduce", fake)
+    monkeypatch.setattr(cli_reproduce, "reproduce", fake)
     assert main_cli(["reproduce", "--out", str(result.out), "--no-forward"]) == 0
     assert seen["forward"] == ()
     assert "closing the loop" not in capsys.readouterr().err

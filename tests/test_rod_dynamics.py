@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from tailload import Segment, Tail
-from tailload.actuation import Actuation, SegmentActuation
-from tailload.material import Material
-from tailload.rod import RodModel, bdf_alpha_coefficients
+from tailload.actuated.actuation import Actuation, SegmentActuation
+from tailload.actuated.material import Material
+from tailload.actuated.rod import RodModel, bdf_alpha_coefficients
 
 STEEL = dict(youngs_modulus=200e9, poisson_ratio=0.3)
 ONE_CABLE = Actuation(segments=(SegmentActuation(kind="cable", count=3, radius=0.008),))
@@ -195,7 +195,8 @@ def test_inputs_are_validated():
 # -- closing the paper's loop and tailload simulate -----------------------------------------
 @pytest.fixture(scope="module")
 def closed_m1():
-    from tailload.simulate import close_loop, paper_actuated_case
+    from tailload.paper.closed_loop import paper_actuated_case
+    from tailload.results.closed_loop import close_loop
 
     return close_loop(paper_actuated_case("M1"))
 
@@ -216,7 +217,8 @@ def test_required_actuation_of_m1_reproduces_the_prescribed_motion_and_loading(c
 
 
 def test_closed_loop_figure(closed_m1, tmp_path):
-    from tailload.simulate import paper_closed_loop_figure, plot_closed_loop
+    from tailload.paper.closed_loop import paper_closed_loop_figure
+    from tailload.plotting.closed_loop import plot_closed_loop
 
     fig = plot_closed_loop(closed_m1, tmp_path / "m1.png")
     assert (tmp_path / "m1.png").stat().st_size > 10_000
@@ -226,7 +228,7 @@ def test_closed_loop_figure(closed_m1, tmp_path):
 
 
 def _short_case(tmp_path, **simulation):
-    from tailload.case import dump_toml, read_case_table
+    from tailload.cases.tail_case import dump_toml, read_case_table
 
     raw = read_case_table(Path(__file__).resolve().parents[1] / "examples" / "actuated_m1.toml")
     raw["trajectory"]["durations"] = [0.4, 0.4]

@@ -16,9 +16,9 @@ from tailload import (
     base_loading,
     compute_kinematics,
 )
-from tailload.actuation import Actuation, SegmentActuation, required_actuation
-from tailload.material import Material
-from tailload.rod import RodModel
+from tailload.actuated.actuation import Actuation, SegmentActuation, required_actuation
+from tailload.actuated.material import Material
+from tailload.actuated.rod import RodModel
 
 STEEL = dict(youngs_modulus=200e9, poisson_ratio=0.3)
 
@@ -233,7 +233,7 @@ def test_zero_displacements_hold_the_tail_with_the_upper_cables(nodes):
     # (at +-60 deg from x), which pull equally, while the lower one (180 deg) is slack.
     # At 51 nodes the active-set solve once stalled at a residual of 0.02 and, before
     # ConvergenceError, the simulation silently started from that non-equilibrium.
-    from tailload.actuated_case import load_actuated_case
+    from tailload.cases.actuated_case import load_actuated_case
 
     ac = load_actuated_case(Path(__file__).resolve().parents[1] / "examples" / "actuated_m1.toml")
     rod = RodModel(tail=ac.case.tail, material=ac.material, actuation=ac.actuation, nodes=nodes)

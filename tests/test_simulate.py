@@ -7,11 +7,11 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from tailload import Body, Segment, Tail
-from tailload.actuation import Actuation, SegmentActuation
+from tailload.actuated.actuation import Actuation, SegmentActuation
+from tailload.actuated.material import Material
+from tailload.actuated.rod import MAX_STEPS, ConvergenceError, RodModel, time_grid
 from tailload.cli import main_cli
-from tailload.material import Material
-from tailload.results import CSV_COLUMNS
-from tailload.rod import MAX_STEPS, ConvergenceError, RodModel, time_grid
+from tailload.results.solution import CSV_COLUMNS
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "actuated_m1.toml"
 STEEL = dict(youngs_modulus=200e9, poisson_ratio=0.3)
@@ -19,7 +19,7 @@ ONE_CABLE = Actuation(segments=(SegmentActuation(kind="cable", count=3, radius=0
 
 
 def _case(tmp_path, *, material=None, durations=(0.4, 0.4), **simulation):
-    from tailload.case import dump_toml, read_case_table
+    from tailload.cases.tail_case import dump_toml, read_case_table
 
     raw = read_case_table(EXAMPLE)
     raw["trajectory"]["durations"] = list(durations)
@@ -32,10 +32,10 @@ def _case(tmp_path, *, material=None, durations=(0.4, 0.4), **simulation):
 
 # -- 1. non-convergence is a ConvergenceError, one line, no output ------------------------
 def test_convergence_error_is_a_runtime_error_and_exported():
-    import tailload.rod
+    import tailload.actuated.rod
 
     assert issubclass(ConvergenceError, RuntimeError)
-    assert "ConvergenceError" in tailload.rod.__all__
+    assert "ConvergenceError" in tailload.actuated.rod.__all__
 
 
 def test_too_soft_core_raises_convergence_error_in_statics():
@@ -80,8 +80,8 @@ def test_simulate_command_soft_core_one_line_error_and_no_output(tmp_path, capsy
 def test_simulate_command_inputs_beyond_the_core_one_line_error(tmp_path, capsys, start):
     # Servo displacements ramping by 1 m (the tail is 0.5 m long) cannot be followed:
     # from zero (the reviewer's repro) and from the required actuation's start.
-    from tailload.actuated_case import load_actuated_case
-    from tailload.actuation import required_actuation
+    from tailload.actuated.actuation import required_actuation
+    from tailload.cases.actuated_case import load_actuated_case
 
     case = _case(tmp_path)
     actuated = load_actuated_case(case)
@@ -125,8 +125,8 @@ def test_time_grid_ends_at_the_duration():
     ],
 )
 def test_case_time_step_must_fit_the_trajectory(tmp_path, time_step, match):
-    from tailload.actuated_case import load_actuated_case
-    from tailload.case import CaseError
+    from tailload.cases.actuated_case import load_actuated_case
+    from tailload.cases.tail_case import CaseError
 
     text = EXAMPLE.read_text().replace("time_step = 0.005 ", f"time_step = {time_step!r} ")
     path = tmp_path / "c.toml"
@@ -269,7 +269,7 @@ def test_slow_ramp_gravity_part_matches_statics_and_prescribed(slow_run):
 
 
 def test_simulate_csv_uses_run_columns(tmp_path):
-    from tailload.simulate import SIMULATE_CSV_COLUMNS
+    from tailload.results.closed_loop import SIMULATE_CSV_COLUMNS
 
     case = _case(tmp_path, control="force")
     out = tmp_path / "sim.csv"

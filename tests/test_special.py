@@ -1,11 +1,11 @@
-"""The entire functions F_m behind the closed-form kinematics (tailload._special)."""
+"""The entire functions F_m behind the closed-form kinematics (tailload.model.special_functions)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from tailload._special import angle_functions
+from tailload.model.special_functions import angle_functions
 
 
 def _series(x: float, m: int) -> float:

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from tailload import base_loading
-from tailload.studies import (
+from tailload.paper.studies import (
     STUDY_NAMES,
     STUDY_TABLE,
     case_files,

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tailload.case import parse_case
-from tailload.sweep import (
+from tailload.cases.tail_case import parse_case
+from tailload.sweeps.design import (
     SweepError,
     apply_values,
     evaluate_expression,
@@ -435,7 +435,7 @@ size = 10000001
     message = error_of(text)
     assert message.startswith(
         f"design.size: a '{method}' design of 10,000,001 cases is more than the limit of "
-        "10,000,000 cases (tailload.sweep.MAX_CASES)"
+        "10,000,000 cases (tailload.sweeps.design.MAX_CASES)"
     ), message
 
 
@@ -445,8 +445,8 @@ def test_range_longer_than_the_cap_is_refused():
 
 
 def test_design_size_is_the_number_of_cases_and_the_cap_is_inclusive(monkeypatch):
-    import tailload.sweep as sweep_module
-    from tailload.sweep import design_size
+    import tailload.sweeps.design as sweep_module
+    from tailload.sweeps.design import design_size
 
     grid = '[parameters]\n"tail.radius" = [0.01, 0.011, 0.012]\n"tail.blend" = [0.01, 0.02, 0.03, 0.04]'
     zipped = '[design]\nmethod = "zip"\n' + grid.replace(", 0.04]", "]")

@@ -12,11 +12,11 @@ import pytest
 import xarray as xr
 
 from tailload import base_loading
-from tailload.case import parse_case
+from tailload.cases.tail_case import parse_case
 from tailload.cli import main_cli
-from tailload.metrics import SERIES
-from tailload.sweep import SweepError, generate_design, parse_sweep, validate_design
-from tailload.sweep_exec import parts_directory, plan_chunks, run_design
+from tailload.sweeps.design import SweepError, generate_design, parse_sweep, validate_design
+from tailload.sweeps.execution import parts_directory, plan_chunks, run_design
+from tailload.sweeps.metrics import SERIES
 
 SWEEP = """
 name = "small"
@@ -330,7 +330,7 @@ def test_cli_subprocess(example, tmp_path):
 
 
 def test_sampled_design_dataset_and_plots(tmp_path):
-    from tailload.sweep_plot import pareto_front
+    from tailload.sweeps.plots import pareto_front
 
     text = (
         SWEEP.split("[parameters]")[0]
@@ -380,7 +380,7 @@ seed = 3
 
 
 def test_pareto_front_by_hand():
-    from tailload.sweep_plot import pareto_front
+    from tailload.sweeps.plots import pareto_front
 
     a = [1.0, 2.0, 3.0, 2.0, 0.5, np.nan]
     b = [3.0, 2.0, 1.0, 2.5, 4.0, 0.0]
@@ -389,9 +389,9 @@ def test_pareto_front_by_hand():
 
 # -- memory of the results is bounded before any work (issue 4) ----------------------------------
 def test_series_memory_estimate_is_refused_before_any_work(tmp_path, capsys):
-    import tailload.sweep_exec as sweep_exec
-    from tailload.metrics import metric_names
-    from tailload.sweep_exec import check_result_size, result_bytes
+    import tailload.sweeps.execution as sweep_exec
+    from tailload.sweeps.execution import check_result_size, result_bytes
+    from tailload.sweeps.metrics import metric_names
 
     big = SWEEP.replace("samples = 41", "samples = 5000000")
     design = generate_design(parse_sweep(tomllib.loads(big)))
@@ -417,7 +417,7 @@ def test_series_memory_estimate_is_refused_before_any_work(tmp_path, capsys):
     assert main_cli(["sweep", str(sweep), "--out", str(out), "--series"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("tailload: error: big.toml: --series: 12 cases x 5,000,000 samples"), err
-    assert "more than the limit of 4.0 GiB (tailload.sweep_exec.MAX_RESULT_BYTES)" in err
+    assert "more than the limit of 4.0 GiB (tailload.sweeps.execution.MAX_RESULT_BYTES)" in err
     assert not out.exists() and not parts_directory(out).exists()
     # the metrics alone count too
     sweep_exec_limit = 12 * n_metrics * 8 + 12 * 3 * 8
@@ -433,7 +433,7 @@ def test_series_memory_estimate_is_refused_before_any_work(tmp_path, capsys):
 
 # -- a resumed sweep's rate counts only the cases computed in this run (issue 4) -----------------
 def test_progress_rate_and_eta_ignore_resumed_cases():
-    from tailload.sweep_cli import _progress_bar
+    from tailload.cli.sweep import _progress_bar
 
     now = [100.0]
     bar = _progress_bar(1000, clock=lambda: now[0])
@@ -453,7 +453,7 @@ def test_progress_rate_and_eta_ignore_resumed_cases():
 
 
 def test_summary_line_counts_only_computed_cases():
-    from tailload.sweep_cli import _summary
+    from tailload.cli.sweep import _summary
 
     assert _summary("s", 12, 12, 2.0, "r.nc", "r.nc.parts") == (
         "s: 12 cases in 2.0 s (6.0 cases/s) -> r.nc"

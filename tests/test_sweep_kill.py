@@ -9,8 +9,8 @@ import numpy as np
 import xarray as xr
 
 from tailload.cli import main_cli
-from tailload.sweep import generate_design, load_sweep
-from tailload.sweep_exec import parts_directory, run_design
+from tailload.sweeps.design import generate_design, load_sweep
+from tailload.sweeps.execution import parts_directory, run_design
 
 SWEEP = """
 name = "kill"

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from tailload import Segment, Tail, WaypointTrajectory, base_loading
-from tailload.sweep import generate_design, load_sweep, parse_sweep, validate_design
-from tailload.sweep_exec import run_design
+from tailload.sweeps.design import generate_design, load_sweep, parse_sweep, validate_design
+from tailload.sweeps.execution import run_design
 
 SWEEPS = Path(__file__).resolve().parents[1] / "examples" / "sweeps"
 G, M, L = 9.81, 2.25, 0.5  # Table 1

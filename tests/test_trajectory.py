@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from tailload import FunctionTrajectory, WaypointTrajectory
-from tailload.trajectory import quintic_blend
+from tailload.model.trajectory import quintic_blend
 
 
 def test_quintic_boundary_conditions():

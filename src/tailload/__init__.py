@@ -1,12 +1,23 @@
 """tailload: the loading a continuum robotic tail exerts on the robot that carries it.
 
-The numerical core follows Rone & Ben-Tzvi, ASME IDETC 2014 (DETC2014-34678), with
-the conventions of ``MODEL.md``. See ``docs/conventions.md`` for frames, signs and
-array shapes.
+The numerical core follows Rone & Ben-Tzvi, ASME IDETC 2014 (DETC2014-34678). See
+``docs/conventions.md`` for frames, signs and array shapes.
+
+Subpackages, in the order the data flows:
+
+- :mod:`tailload.model`: tail, trajectory, kinematics, loading (numpy and scipy only);
+- :mod:`tailload.actuated`: material, actuators, the forward Cosserat rod model;
+- :mod:`tailload.cases`: reading and validating case files;
+- :mod:`tailload.results`: solving a case, closing the loop, writing output files;
+- :mod:`tailload.plotting`: the figure style, the closed-loop figure, animations;
+- :mod:`tailload.sweeps`: design-space sweeps: files, designs, execution, metrics, plots;
+- :mod:`tailload.paper`: the paper's studies, claims, figures, report and reproduction;
+- :mod:`tailload.cli`: the ``tailload`` command.
 """
 
-from tailload.kinematics import Kinematics, compute_kinematics
-from tailload.loading import (
+from tailload import _moved
+from tailload.model.kinematics import Kinematics, compute_kinematics
+from tailload.model.loading import (
     BaseLoading,
     InternalLoading,
     QuadratureOptions,
@@ -14,8 +25,8 @@ from tailload.loading import (
     base_loading,
     internal_loading,
 )
-from tailload.tail import Body, Segment, Tail
-from tailload.trajectory import (
+from tailload.model.tail import Body, Segment, Tail
+from tailload.model.trajectory import (
     CurvatureState,
     FunctionTrajectory,
     Trajectory,
@@ -23,6 +34,8 @@ from tailload.trajectory import (
 )
 
 __version__ = "0.1.0"
+
+_moved.install()
 
 __all__ = [
     "Body",

@@ -1,0 +1,7 @@
+"""The actuated tail: core material, rods and cables, servos, and the forward model.
+
+:mod:`~tailload.actuated.material` (elastic core), :mod:`~tailload.actuated.actuation`
+(actuator layout and the required actuation of a prescribed motion),
+:mod:`~tailload.actuated.rod` (the forward Cosserat rod: statics and dynamics by
+shooting). Numerical only: numpy, scipy and numba.
+"""

@@ -1,0 +1,455 @@
+"""Actuation of the tail: rods and cables per segment, servos, required actuation.
+
+Layout (paper, "System description": segment 1 driven by rods, segment 2 by
+cables, pulled by rotary servos). Every segment has ``count >= 3`` actuators, all
+of one ``kind``: ``rod`` (push-pull) or ``cable`` (tension only). They run
+parallel to the core at the routing ``radius``, actuator ``k`` of a segment at
+the angle ``offset + 2 pi k / count`` in the cross-section frame, measured from
+``x`` toward ``y``, i.e. at ``r_k = radius (cos theta_k, sin theta_k, 0)``. Each one
+starts at the base (its servo sits in the robot), passes the disks of the
+proximal segments and ends on the last disk of its own segment. A positive force
+is a pull (tension) [N]; a positive displacement pulls the actuator into the
+robot [m].
+
+Required actuation for a prescribed motion (``required_actuation``): the total
+internal moment ``m(s, t)`` of the cross-section (from
+:func:`tailload.internal_loading`) is carried by the core and by the actuators
+crossing the section. For a constant-curvature segment the actuators' tangents
+are the core's (``t_k = R e3``), so in the cross-section frame
+
+    R^T m = K_bt u + B_bt u_t + sum_k tau_k (r_k x e3)
+
+(the total-wrench form of the Rucker & Webster tendon model, IEEE T-RO 2011).
+The forces are the least-squares fit of this over the arc length (Gauss points
+per segment) at every time, one linear solve for all times. Because the
+actuators of a segment are equally spaced, a uniform force on all of them adds
+no moment: the minimum-norm solution plus the smallest uniform shift that makes
+every cable's tension >= 0 is a solution of the bounded least-squares problem
+(cables >= 0, rods free) with the same residual, and that shift is the least
+pretension. The residual left (the moment the actuators cannot supply, because
+the gravitational and inertial moment varies along a segment while the
+actuators' moment does not) is reported, as are the servo limits broken.
+
+Displacements follow from the path length of each routed actuator; with no
+torsion or shear ``|p_k,s| = 1 + eps - (u x r_k) . e3``, so that
+
+    delta_k = int_0^{s_end} (beta r_x + gamma r_y - eps) ds
+
+where ``eps = n_c,z / (E A)`` is the core's axial strain under the axial load it
+carries (the total axial force minus the actuators' pulls); without it a
+position-controlled servo would fight the core's compression (rigid actuators
+on a stiff core make the tension very sensitive to length errors).
+
+Servo: angle ``delta / r_p`` [rad], torque ``tau r_p`` [N m].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from tailload.actuated.material import Material
+from tailload.model.checks import check_positive, check_real
+from tailload.model.kinematics import compute_kinematics
+from tailload.model.loading import internal_loading
+from tailload.model.tail import Tail
+from tailload.model.trajectory import Trajectory
+
+__all__ = [
+    "ACTUATOR_KINDS",
+    "SegmentActuation",
+    "Actuation",
+    "Servo",
+    "Actuators",
+    "RequiredActuation",
+    "actuators",
+    "required_actuation",
+]
+
+Array = NDArray[np.float64]
+
+#: Actuator kinds: push-pull rods and tension-only cables.
+ACTUATOR_KINDS = ("rod", "cable")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SegmentActuation:
+    """The actuators that end at one segment's last disk.
+
+    Parameters
+    ----------
+    kind : str
+        ``"rod"`` (push-pull) or ``"cable"`` (tension only).
+    count : int
+        Number of actuators, >= 3, equally spaced around the core.
+    radius : float
+        Routing radius [m], > 0 (distance of the actuators from the core axis).
+    offset : float
+        Angle of the first actuator [rad] in the cross-section frame, from ``x``
+        toward ``y``. Default 0 (on the ``+x`` side: pulling it bends up).
+    """
+
+    kind: str
+    count: int
+    radius: float
+    offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in ACTUATOR_KINDS:
+            raise ValueError(f"type: must be one of {', '.join(ACTUATOR_KINDS)}, got {self.kind!r}")
+        if isinstance(self.count, bool) or not isinstance(self.count, (int, np.integer)):
+            raise ValueError(f"count: must be an integer, got {type(self.count).__name__}")
+        if self.count < 3:
+            raise ValueError(f"count: must be >= 3, got {self.count}")
+        check_positive("radius", self.radius)
+        check_real("offset", self.offset)
+
+    def angles(self) -> Array:
+        """Angles ``theta_k`` of the actuators [rad], shape (count,)."""
+        return self.offset + 2.0 * np.pi * np.arange(self.count) / self.count
+
+    def positions(self) -> Array:
+        """Routing offsets ``(r_x, r_y)`` in the cross-section frame [m], shape (count, 2)."""
+        th = self.angles()
+        return self.radius * np.column_stack([np.cos(th), np.sin(th)])
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Actuation:
+    """Actuator layouts, one per tail segment, base to tip.
+
+    Parameters
+    ----------
+    segments : sequence of SegmentActuation
+        One per tail segment.
+    """
+
+    segments: tuple[SegmentActuation, ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "segments", tuple(self.segments))
+        if not self.segments:
+            raise ValueError("segments: need one actuation layout per tail segment")
+        for i, seg in enumerate(self.segments):
+            if not isinstance(seg, SegmentActuation):
+                raise ValueError(
+                    f"segments[{i}]: must be a SegmentActuation, got {type(seg).__name__}"
+                )
+
+    @classmethod
+    def paper(cls, *, radius: float = 0.008, count: int = 3) -> Actuation:
+        """The paper's hybrid layout: rods on segment 1, cables on segment 2.
+
+        The cables are turned by half a spacing (``pi / count``) so that they pass
+        between the rods.
+        """
+        return cls(
+            segments=(
+                SegmentActuation(kind="rod", count=count, radius=radius),
+                SegmentActuation(kind="cable", count=count, radius=radius, offset=math.pi / count),
+            )
+        )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Servo:
+    """The rotary servo that winds each actuator on a pulley.
+
+    Parameters
+    ----------
+    pulley_radius : float
+        Pulley radius ``r_p`` [m], > 0.
+    max_torque : float
+        Torque limit [N m], > 0; default infinite.
+    max_angle : float
+        Limit on ``|angle|`` from the straight pose [rad], > 0; default infinite.
+    """
+
+    pulley_radius: float = 0.01
+    max_torque: float = math.inf
+    max_angle: float = math.inf
+
+    def __post_init__(self) -> None:
+        check_positive("pulley_radius", self.pulley_radius)
+        for name in ("max_torque", "max_angle"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+                raise ValueError(f"{name}: must be a number, got {type(value).__name__}")
+            if math.isnan(value) or not value > 0:
+                raise ValueError(f"{name}: must be > 0, got {value}")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Actuators:
+    """All actuators of a tail, flattened (segment 1's first).
+
+    Attributes
+    ----------
+    names : tuple of str
+        ``"s{segment}_{kind}{k}"``, 1-based segment, 0-based actuator.
+    segment : ndarray of int, shape (n_a,)
+        0-based index of the segment where each actuator ends.
+    cable : ndarray of bool, shape (n_a,)
+        True for tension-only cables.
+    end : ndarray, shape (n_a,)
+        Arc length where each actuator ends [m].
+    position : ndarray, shape (n_a, 2)
+        Routing offset ``(r_x, r_y)`` in the cross-section frame [m].
+    """
+
+    names: tuple[str, ...]
+    segment: NDArray[np.intp]
+    cable: NDArray[np.bool_]
+    end: Array
+    position: Array = field(repr=False)
+
+    @property
+    def count(self) -> int:
+        """Number of actuators."""
+        return len(self.names)
+
+
+def actuators(tail: Tail, actuation: Actuation) -> Actuators:
+    """Flatten the layouts of ``actuation`` on ``tail``.
+
+    Raises
+    ------
+    ValueError
+        If the number of layouts differs from the number of segments.
+    """
+    if len(actuation.segments) != len(tail.segments):
+        raise ValueError(
+            f"actuation.segments: need one per tail segment ({len(tail.segments)}), "
+            f"got {len(actuation.segments)}"
+        )
+    joints = tail.joints
+    names, seg, cable, end, pos = [], [], [], [], []
+    for i, layout in enumerate(actuation.segments):
+        for k, r in enumerate(layout.positions()):
+            names.append(f"s{i + 1}_{layout.kind}{k}")
+            seg.append(i)
+            cable.append(layout.kind == "cable")
+            end.append(joints[i + 1])
+            pos.append(r)
+    return Actuators(
+        names=tuple(names),
+        segment=np.array(seg, dtype=np.intp),
+        cable=np.array(cable, dtype=bool),
+        end=np.array(end, dtype=float),
+        position=np.array(pos, dtype=float).reshape(-1, 2),
+    )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RequiredActuation:
+    """What the actuators must deliver for a prescribed motion.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n_t,)
+        Times [s].
+    actuators : Actuators
+        The actuators (columns of the arrays below).
+    force : ndarray, shape (n_t, n_a)
+        Actuator force [N], tension > 0; cables >= 0.
+    displacement : ndarray, shape (n_t, n_a)
+        Actuator displacement [m], > 0 pulled into the robot.
+    servo_angle : ndarray, shape (n_t, n_a)
+        Servo angle ``displacement / r_p`` [rad].
+    servo_torque : ndarray, shape (n_t, n_a)
+        Servo torque ``force r_p`` [N m].
+    residual : ndarray, shape (n_t,)
+        RMS over the arc length of the bending moment the actuators cannot supply [N m].
+    torque_ok, angle_ok : ndarray of bool, shape (n_t, n_a)
+        Whether each servo is within its torque and angle limit.
+    feasible : ndarray of bool, shape (n_t,)
+        True where every servo is within its limits (cables never push by construction).
+    """
+
+    time: Array
+    actuators: Actuators
+    force: Array
+    displacement: Array
+    servo_angle: Array
+    servo_torque: Array
+    residual: Array
+    torque_ok: NDArray[np.bool_]
+    angle_ok: NDArray[np.bool_]
+    feasible: NDArray[np.bool_]
+
+    def columns(self) -> list[str]:
+        """CSV header: ``t``, then per actuator force, displacement, servo angle and
+        torque, then ``residual_moment`` and ``feasible``."""
+        cols = ["t"]
+        for what in ("force", "displacement", "servo_angle", "servo_torque"):
+            cols += [f"{what}_{name}" for name in self.actuators.names]
+        return cols + ["residual_moment", "feasible"]
+
+    def table(self) -> Array:
+        """The arrays as one table ``(n_t, 2 + 4 n_a)`` in the order of :meth:`columns`."""
+        return (
+            np.column_stack(
+                [
+                    self.time,
+                    self.force,
+                    self.displacement,
+                    self.servo_angle,
+                    self.servo_torque,
+                    self.residual,
+                    self.feasible.astype(float),
+                ]
+            )
+            + 0.0
+        )
+
+
+def _fit_points(tail: Tail, per_segment: int) -> tuple[Array, Array]:
+    """Gauss-Legendre points and weights per segment [m], [m]."""
+    x, w = np.polynomial.legendre.leggauss(per_segment)
+    s, wt = [], []
+    for a, b in zip(tail.joints[:-1], tail.joints[1:]):
+        s.append(0.5 * (a + b) + 0.5 * (b - a) * x)
+        wt.append(0.5 * (b - a) * w)
+    return np.concatenate(s), np.concatenate(wt)
+
+
+def moment_matrix(acts: Actuators, s: Array) -> Array:
+    """Bending moment of unit actuator forces at arc lengths ``s``.
+
+    Returns
+    -------
+    ndarray, shape (n_s, 2, n_a)
+        ``(r_k x e3)_{x,y} = (r_y, -r_x)`` [m] where actuator ``k`` crosses ``s``
+        (``s < end_k``), else 0; cross-section frame.
+    """
+    crosses = (s[:, None] < acts.end[None, :] * (1.0 - 1e-12)).astype(float)
+    col = np.stack([acts.position[:, 1], -acts.position[:, 0]])  # (2, n_a)
+    return crosses[:, None, :] * col[None, :, :]
+
+
+def shape_displacement(tail: Tail, acts: Actuators, curvature: Array) -> Array:
+    """Actuator displacements of constant-curvature segments.
+
+    Parameters
+    ----------
+    tail : Tail
+        The tail (segment lengths).
+    acts : Actuators
+        The actuators.
+    curvature : ndarray, shape (n_t, n_seg, 2)
+        ``(beta, gamma)`` per segment [1/m].
+
+    Returns
+    -------
+    ndarray, shape (n_t, n_a)
+        ``delta_k = sum_{j <= seg_k} L_j (beta_j r_x + gamma_j r_y)`` [m].
+    """
+    lengths = np.array([seg.length for seg in tail.segments])
+    upto = (np.arange(len(tail.segments))[:, None] <= acts.segment[None, :]).astype(float)
+    # (n_t, n_seg, 2) x (n_a, 2) -> (n_t, n_seg, n_a)
+    per = np.einsum("tjc,ac->tja", curvature, acts.position) * lengths[None, :, None]
+    return np.einsum("tja,ja->ta", per, upto)
+
+
+def required_actuation(
+    tail: Tail,
+    trajectory: Trajectory,
+    t: ArrayLike,
+    *,
+    material: Material,
+    actuation: Actuation,
+    servo: Servo | None = None,
+    points_per_segment: int = 16,
+) -> RequiredActuation:
+    """Actuator forces and displacements that produce a prescribed motion.
+
+    Parameters
+    ----------
+    tail : Tail
+        The tail (mass, gravity, bodies).
+    trajectory : Trajectory
+        The prescribed motion.
+    t : array_like, shape (n_t,)
+        Times [s].
+    material : Material
+        The elastic core.
+    actuation : Actuation
+        The actuator layout.
+    servo : Servo, optional
+        Pulley and limits; default ``Servo()``.
+    points_per_segment : int
+        Gauss points per segment of the least-squares fit, >= 1. Default 16.
+
+    Returns
+    -------
+    RequiredActuation
+        Arrays ``(n_t, n_a)``; see the module notes for the method.
+    """
+    servo = servo or Servo()
+    if points_per_segment < 1:
+        raise ValueError(f"points_per_segment: must be >= 1, got {points_per_segment}")
+    acts = actuators(tail, actuation)
+    for i, layout in enumerate(actuation.segments):
+        if not layout.radius > material.core_radius:
+            raise ValueError(
+                f"actuation.segments[{i}].radius: must exceed material.core_radius "
+                f"({material.core_radius:g} m), got {layout.radius:g} m"
+            )
+    t_arr = np.atleast_1d(np.asarray(t, dtype=float))
+    s, w = _fit_points(tail, points_per_segment)
+    internal = internal_loading(tail, trajectory, t_arr, s)
+    kin = compute_kinematics(tail, trajectory, t_arr, s)
+    # body-frame total moment R^T m, (n_t, n_s, 3)
+    m_body = np.einsum("tsji,tsj->tsi", kin.rotation, internal.total.moment)
+    state = trajectory.evaluate(t_arr)
+    seg = tail.segment_index(s)
+    k_bt = material.stiffness_bending_torsion()
+    b_bt = material.damping_bending_torsion()
+
+    def bend(c: Array) -> Array:  # (beta, gamma) -> (u_x, u_y) = (-gamma, beta)
+        return np.stack([-c[..., 1], c[..., 0]], axis=-1)
+
+    u = bend(state.curvature)[:, seg]  # (n_t, n_s, 2)
+    u_t = bend(state.rate)[:, seg]
+    core = k_bt[None, None, :2] * u + b_bt[None, None, :2] * u_t
+    rhs = m_body[..., :2] - core  # moment the actuators must supply, (n_t, n_s, 2)
+    a_mat = moment_matrix(acts, s)  # (n_s, 2, n_a)
+    sw = np.sqrt(w)[:, None]
+    a_w = (a_mat * sw[:, :, None]).reshape(-1, acts.count)
+    b_w = (rhs * sw[None]).reshape(t_arr.size, -1)
+    pinv = np.linalg.pinv(a_w)
+    force = b_w @ pinv.T  # min-norm least squares, (n_t, n_a)
+    for i in range(len(tail.segments)):
+        mask = acts.cable & (acts.segment == i)
+        if np.any(mask):
+            shift = np.maximum(0.0, -np.min(force[:, mask], axis=1))
+            force[:, mask] += shift[:, None]
+    resid = b_w - force @ a_w.T
+    residual = np.sqrt(np.sum(resid**2, axis=1) / tail.length)
+    # path-length change: bending, minus the core's axial strain under the load
+    # (eps = n_core,z / EA, with n_core = R^T n - sum of the actuators' pulls)
+    n_axial = np.einsum("tsj,tsj->ts", kin.rotation[..., 2], internal.total.force)
+    crossing = s[:, None] < acts.end[None, :] * (1.0 - 1e-12)  # (n_s, n_a): actuator crosses s
+    n_core = n_axial - force @ crossing.T.astype(float)
+    strain = n_core / material.axial_stiffness
+    upto = (seg[:, None] <= acts.segment[None, :]).astype(float)  # (n_s, n_a)
+    disp = shape_displacement(tail, acts, state.curvature) - (strain * w) @ upto
+    angle = disp / servo.pulley_radius
+    torque = force * servo.pulley_radius
+    torque_ok = np.abs(torque) <= servo.max_torque
+    angle_ok = np.abs(angle) <= servo.max_angle
+    return RequiredActuation(
+        time=t_arr,
+        actuators=acts,
+        force=force,
+        displacement=disp,
+        servo_angle=angle,
+        servo_torque=torque,
+        residual=residual,
+        torque_ok=torque_ok,
+        angle_ok=angle_ok,
+        feasible=np.all(torque_ok & angle_ok, axis=1),
+    )

@@ -1,0 +1,88 @@
+"""The ``tailload`` command line: the dispatcher.
+
+Every sub-command lives in a module of this package that provides ``COMMAND`` (its name), ``HELP``
+(one line), ``add_arguments(parser)`` and ``main(args) -> int``; this module only
+dispatches. Bad input of any kind ends with one line ``tailload: error: ...`` on
+stderr and exit status 2, never a traceback, never a partial output file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+from types import ModuleType
+
+__all__ = ["main_cli", "build_parser"]
+
+#: Modules that provide sub-commands, in the order ``--help`` lists them.
+COMMAND_MODULES: tuple[str, ...] = (
+    "tailload.cli.run",
+    "tailload.cli.sweep",
+    "tailload.cli.plot",
+    "tailload.cli.reproduce",
+    "tailload.cli.animate",
+    "tailload.cli.actuation",
+    "tailload.cli.simulate",
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"tailload: error: {message}\n")
+
+
+def _modules() -> list[ModuleType]:
+    return [importlib.import_module(name) for name in COMMAND_MODULES]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every sub-command."""
+    from tailload import __version__
+
+    parser = _Parser(
+        prog="tailload",
+        description="Loading a continuum robotic tail exerts on the robot carrying it "
+        "(Rone & Ben-Tzvi, IDETC 2014).",
+    )
+    parser.add_argument("--version", action="version", version=f"tailload {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for module in _modules():
+        p = sub.add_parser(module.COMMAND, help=module.HELP, description=module.HELP)
+        module.add_arguments(p)
+        p.set_defaults(_module=module)
+    return parser
+
+
+def main_cli(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``tailload`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._module.main(args))
+    except ValueError as exc:  # includes CaseError: bad input, named
+        print(f"tailload: error: {exc}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(
+            "tailload: error: out of memory: the run is too large for this machine "
+            "(fewer samples, arc lengths or cases)",
+            file=sys.stderr,
+        )
+        return 1
+    except RuntimeError as exc:
+        from tailload.actuated.rod import ConvergenceError
+
+        if not isinstance(exc, ConvergenceError):
+            raise
+        print(f"tailload: error: {exc}", file=sys.stderr)
+        return 1
+    except OSError as exc:  # unwritable output and the like
+        name = f" {exc.filename}" if exc.filename else ""
+        print(f"tailload: error:{name} {exc.strerror or exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("tailload: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,147 @@
+"""``tailload simulate``: forward Cosserat dynamics of an actuated case."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tailload.plotting.closed_loop import plot_closed_loop
+from tailload.results.closed_loop import (
+    SIMULATE_CSV_COLUMNS,
+    close_loop,
+    closed_loop_dataset,
+    forward_table,
+    read_inputs,
+)
+
+__all__ = [
+    "COMMAND",
+    "HELP",
+    "add_arguments",
+    "main",
+]
+
+COMMAND = "simulate"
+
+
+HELP = "forward Cosserat dynamics of an actuated case driven by its required actuation (NetCDF)"
+
+
+# -- command line ------------------------------------------------------------------------
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``tailload simulate``."""
+    parser.add_argument("case", type=Path, help="actuated case file (TOML), see docs/actuation.md")
+    parser.add_argument(
+        "--out", type=Path, required=True, help="output: .nc (everything) or .csv (base series)"
+    )
+    parser.add_argument(
+        "--control", choices=("position", "force"), help="override [simulation].control"
+    )
+    parser.add_argument("--nodes", type=int, help="override [simulation].nodes")
+    parser.add_argument("--time-step", type=float, help="override [simulation].time_step [s]")
+    parser.add_argument("--alpha", type=float, help="override [simulation].alpha")
+    parser.add_argument("--figure", type=Path, help="also save the comparison figure (e.g. .png)")
+    parser.add_argument(
+        "--inputs",
+        type=Path,
+        help="drive with this CSV (t, displacement_<actuator> or force_<actuator> columns, "
+        "e.g. an edited output of tailload actuation) instead of the required actuation",
+    )
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run ``tailload simulate``."""
+    from dataclasses import replace
+
+    from tailload.actuated.rod import time_steps
+    from tailload.cases.actuated_case import load_actuated_case
+    from tailload.results.files import atomic_path, netcdf_engine, write_table_csv
+
+    suffix = args.out.suffix.lower()
+    if suffix not in (".nc", ".csv"):
+        raise ValueError(f"--out: suffix must be .nc or .csv, got '{suffix}'")
+    actuated = load_actuated_case(args.case)
+    overrides = {
+        name: value
+        for name, value in (
+            ("control", args.control),
+            ("nodes", args.nodes),
+            ("time_step", args.time_step),
+            ("alpha", args.alpha),
+        )
+        if value is not None
+    }
+    try:
+        settings = replace(actuated.simulation, **overrides)
+    except ValueError as exc:
+        raise ValueError(f"--{str(exc).replace('_', '-')}") from None
+    try:
+        actuated = replace(actuated, simulation=settings)
+    except ValueError as exc:
+        where = " (--time-step)" if args.time_step is not None else ""
+        raise ValueError(f"{args.case.name}: {exc}{where}") from None
+    steps = time_steps(actuated.case.trajectory.duration, settings.time_step)
+    inputs = None
+    if args.inputs is not None:
+        from tailload.actuated.actuation import actuators
+
+        names = actuators(actuated.case.tail, actuated.actuation).names
+        inputs = read_inputs(args.inputs, names, settings.control)
+    with _progress(steps, actuated.case.name) as progress:
+        result = close_loop(actuated, inputs=inputs, progress=progress)
+    if suffix == ".nc":
+        ds = closed_loop_dataset(result)
+        with atomic_path(args.out) as tmp:
+            ds.to_netcdf(tmp, engine=netcdf_engine())
+    else:
+        table = np.column_stack(
+            [
+                forward_table(result),
+                result.prescribed_base_force,
+                result.prescribed_base_moment,
+                result.forward.tip_position,
+            ]
+        )
+        write_table_csv(args.out, SIMULATE_CSV_COLUMNS, table + 0.0)
+    if args.figure is not None:
+        fig = plot_closed_loop(result)
+        with atomic_path(args.figure) as tmp:
+            fig.savefig(tmp, format=args.figure.suffix.lstrip(".") or "png", dpi=150)
+    s = result.summary()
+    print(
+        f"{actuated.case.name}: {steps} steps ({settings.control} control) -> {args.out}; "
+        f"forward - prescribed: tip {1e3 * s['tip_rms']:.2f} mm RMS, "
+        f"force {s['force_rms']:.3g} N RMS, moment {s['moment_rms']:.3g} N m RMS",
+        file=sys.stderr,
+    )
+    return 0
+
+
+class _progress:
+    """A rich progress bar on stderr (silent when stderr is not a terminal)."""
+
+    def __init__(self, total: int, name: str) -> None:
+        self.total, self.name = total, name
+        self._bar: Any = None
+
+    def __enter__(self) -> Any:
+        if not sys.stderr.isatty():
+            return None
+        from rich.progress import Progress
+
+        self._bar = Progress(transient=True)
+        self._bar.start()
+        task = self._bar.add_task(f"simulate {self.name}", total=self.total)
+
+        def update(step: int, steps: int) -> None:
+            self._bar.update(task, completed=step)
+
+        return update
+
+    def __exit__(self, *exc: object) -> None:
+        if self._bar is not None:
+            self._bar.stop()

@@ -1,0 +1,229 @@
+"""``tailload sweep``: run a design-space sweep file, write NetCDF (and a tidy table).
+
+See ``docs/sweeps.md``. The sweep file and every generated case are validated
+before any work starts; finished chunks are kept in ``OUT.parts`` so that an
+interrupted sweep continues with ``--resume``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+__all__ = ["COMMAND", "HELP", "add_arguments", "main", "write_table"]
+
+COMMAND = "sweep"
+HELP = "run a design-space sweep (grid, zip, Latin hypercube, random); write NetCDF metrics"
+
+TABLE_SUFFIXES = (".csv", ".parquet")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``tailload sweep``."""
+    parser.add_argument("sweep", type=Path, help="sweep file (TOML), see docs/sweeps.md")
+    parser.add_argument("--out", type=Path, required=True, help="results file (.nc, xarray/NetCDF)")
+    parser.add_argument("--series", action="store_true", help="also store every case's base series")
+    parser.add_argument(
+        "--table", type=Path, help="also write a tidy metrics table (.csv or .parquet)"
+    )
+    parser.add_argument(
+        "--scheduler", help="Dask distributed scheduler address (e.g. tcp://host:8786)"
+    )
+    parser.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    parser.add_argument("--chunk", type=int, help="cases per task (default: from the sweep size)")
+    parser.add_argument(
+        "--resume", action="store_true", help="continue an interrupted sweep from OUT.parts"
+    )
+
+
+def _check_output(path: Path, option: str, suffixes: tuple[str, ...]) -> None:
+    if path.suffix.lower() not in suffixes:
+        raise ValueError(
+            f"{option}: suffix must be one of {', '.join(suffixes)}, got '{path.suffix}'"
+        )
+    directory = path.parent if str(path.parent) else Path(".")
+    if not directory.is_dir():
+        raise ValueError(f"{option}: directory {directory} does not exist")
+
+
+def write_table(ds: Any, path: Path) -> None:
+    """Write the tidy metrics table of a results dataset (CSV or Parquet), atomically."""
+    from tailload.results.files import atomic_path
+    from tailload.sweeps.execution import metrics_frame
+
+    frame = metrics_frame(ds)
+    with atomic_path(path) as tmp:
+        if path.suffix.lower() == ".parquet":
+            try:
+                import pyarrow  # noqa: F401
+            except ImportError:  # pragma: no cover - depends on the environment
+                raise ValueError(
+                    "--table: .parquet needs pyarrow (pip install 'tailload[parquet]')"
+                ) from None
+            frame.to_parquet(tmp, engine="pyarrow", index=False)
+        else:
+            frame.to_csv(tmp, index=False, float_format="%.17g")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run ``tailload sweep``."""
+    from tailload.results.files import atomic_path, netcdf_engine
+    from tailload.sweeps.design import SweepError, generate_design, load_sweep, validate_design
+    from tailload.sweeps.execution import (
+        check_result_size,
+        default_workers,
+        parts_directory,
+        run_design,
+    )
+
+    _check_output(args.out, "--out", (".nc",))
+    if args.table is not None:
+        _check_output(args.table, "--table", TABLE_SUFFIXES)
+    for name in ("workers", "chunk"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            raise ValueError(f"--{name}: must be >= 1, got {value}")
+    sweep = load_sweep(args.sweep)
+    try:
+        design = generate_design(sweep)
+        if args.series and "trajectory.samples" in design.names:
+            raise SweepError(
+                "parameters.trajectory.samples: --series needs the same number of samples in "
+                "every case"
+            )
+        check_result_size(design, args.series)  # before validating millions of cases
+        validate_design(design)
+    except SweepError as exc:
+        raise SweepError(f"{args.sweep.name}: {exc}") from None
+    exe = sweep.execution
+    scheduler = args.scheduler or exe.scheduler
+    workers = args.workers or exe.workers or default_workers()
+    chunk = args.chunk or exe.chunk
+    where = f"Dask scheduler {scheduler}" if scheduler else f"{workers} local worker(s)"
+    print(f"{sweep.name}: {design.n_cases} cases ({sweep.method}) on {where}", file=sys.stderr)
+    start = time.perf_counter()
+    stats: dict[str, Any] = {}
+    with _progress_bar(design.n_cases) as progress:
+        ds = run_design(
+            design,
+            parts_dir=parts_directory(args.out),
+            series=args.series,
+            workers=workers,
+            chunk=chunk,
+            scheduler=scheduler,
+            resume=args.resume,
+            progress=progress,
+            keep_parts=True,
+            stats=stats,
+        )
+    with atomic_path(args.out) as tmp:
+        ds.to_netcdf(tmp, engine=netcdf_engine())
+    if args.table is not None:
+        write_table(ds, args.table)
+    import shutil
+
+    shutil.rmtree(parts_directory(args.out), ignore_errors=True)
+    elapsed = time.perf_counter() - start
+    targets = f"{args.out} and {args.table}" if args.table else f"{args.out}"
+    summary = _summary(
+        sweep.name,
+        design.n_cases,
+        stats["cases_computed"],
+        elapsed,
+        targets,
+        parts_directory(args.out).name,
+    )
+    print(summary, file=sys.stderr)
+    return 0
+
+
+def _summary(name: str, total: int, computed: int, elapsed: float, targets: str, parts: str) -> str:
+    """The closing line; the rate counts only the cases computed in this run (not resumed ones).
+
+    Parameters
+    ----------
+    name : str
+        Sweep name.
+    total : int
+        Cases in the results.
+    computed : int
+        Cases computed in this run (``total`` minus those resumed from ``parts``).
+    elapsed : float
+        Wall time of this run [s].
+    targets : str
+        Files written.
+    parts : str
+        Name of the parts directory the other cases came from.
+    """
+    rate = f"{computed / elapsed:.1f} cases/s" if computed and elapsed > 0 else "-- cases/s"
+    if computed == total:
+        return f"{name}: {total} cases in {elapsed:.1f} s ({rate}) -> {targets}"
+    return (
+        f"{name}: {total} cases ({computed} computed in this run, {total - computed} resumed "
+        f"from {parts}) in {elapsed:.1f} s ({rate}) -> {targets}"
+    )
+
+
+class _progress_bar:
+    """A rich progress bar on stderr: cases, rate and ETA; silent when stderr is not a terminal.
+
+    The rate is the cases computed in this run over the time since it started (cases
+    resumed from disk do not count), so it is steady even when chunks finish in bursts.
+    """
+
+    def __init__(self, total: int, clock: Any = time.perf_counter) -> None:
+        self.total = total
+        self.clock = clock
+        self.progress: Any = None
+        self.task: Any = None
+        self.first_done: int | None = None
+        self.start = clock()
+
+    def __enter__(self) -> Any:
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+        )
+
+        console = Console(stderr=True)
+        self.progress = Progress(
+            TextColumn("sweep"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[rate]}"),
+            TimeElapsedColumn(),
+            TextColumn("ETA {task.fields[eta]}"),
+            console=console,
+            disable=not console.is_terminal,
+        )
+        self.progress.__enter__()
+        self.task = self.progress.add_task(
+            "sweep", total=self.total, rate="-- cases/s", eta="--:--"
+        )
+        self.start = self.clock()
+        return self.update
+
+    def update(self, done: int, total: int) -> None:
+        if self.first_done is None:  # the first call reports the cases resumed from disk
+            self.first_done = done
+            self.start = self.clock()
+        elapsed = self.clock() - self.start
+        computed = done - self.first_done
+        rate = computed / elapsed if computed and elapsed > 0 else None
+        if rate is None:
+            text, eta = "-- cases/s", "--:--"
+        else:
+            seconds = int(round((total - done) / rate))
+            text = f"{rate:.1f} cases/s"
+            eta = f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
+        self.progress.update(self.task, completed=done, total=total, rate=text, eta=eta)
+
+    def __exit__(self, *exc: Any) -> None:
+        self.progress.__exit__(*exc)

@@ -1,0 +1,7 @@
+"""Figures shared by every command: the one style, the closed-loop figure, animations.
+
+:mod:`~tailload.plotting.style` (rc style, colours, atomic figure files),
+:mod:`~tailload.plotting.closed_loop` (prescribed vs forward motion and loading),
+:mod:`~tailload.plotting.animation` (the tail's shape beside its base loading).
+Matplotlib is imported only when a figure is drawn.
+"""

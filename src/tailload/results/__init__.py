@@ -1,0 +1,25 @@
+"""From a case to results: solving, closing the loop, and the output files.
+
+:mod:`~tailload.results.solution` (a case's base and internal loading as a
+:class:`Solution`, its xarray dataset), :mod:`~tailload.results.closed_loop` (an
+actuated case's required actuation fed to the forward model),
+:mod:`~tailload.results.files` (atomic CSV and NetCDF writing).
+"""
+
+from tailload.results.solution import (
+    CSV_COLUMNS,
+    Solution,
+    csv_series_variables,
+    default_arc_lengths,
+    solve,
+    wrench_variables,
+)
+
+__all__ = [
+    "CSV_COLUMNS",
+    "Solution",
+    "csv_series_variables",
+    "default_arc_lengths",
+    "solve",
+    "wrench_variables",
+]

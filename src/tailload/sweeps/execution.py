@@ -1,0 +1,639 @@
+"""Running a sweep: chunks of cases on local processes or a Dask cluster, resumable.
+
+The cases of a :class:`~tailload.sweeps.design.Design` are cut into chunks of contiguous
+case indices. Each chunk is one task (:func:`run_chunk`): it builds its cases from
+the base table and computes their metrics (and, if asked, series) with
+:func:`tailload.sweeps.metrics.case_metrics`. Tasks run
+
+- in this process when there is one worker,
+- on local processes (``concurrent.futures.ProcessPoolExecutor``, all cores by
+  default), or
+- on a Dask distributed cluster given by its scheduler address (``dask`` and
+  ``distributed`` are imported only then; workers need tailload installed).
+
+Every finished chunk is written atomically to ``PARTS/cases-START-STOP.nc`` beside
+the output, with a ``manifest.json`` that fingerprints the design. An interrupted
+sweep keeps its finished chunks; ``resume=True`` computes only the missing cases
+(with any chunk size). Results are placed by case index, so they do not depend on
+the chunk size, the number of workers or the order in which tasks finish.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shutil
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+import tailload
+from tailload.cases.tail_case import parse_case
+from tailload.model.loading import QuadratureOptions
+from tailload.results.files import atomic_path, netcdf_engine
+from tailload.sweeps.design import Design, SweepError, apply_values, parameter_unit
+from tailload.sweeps.metrics import SERIES, case_metrics, metric_attributes, metric_names
+
+if TYPE_CHECKING:
+    import xarray
+
+__all__ = [
+    "ChunkTask",
+    "run_chunk",
+    "run_design",
+    "plan_chunks",
+    "default_chunk",
+    "default_workers",
+    "parts_directory",
+    "build_dataset",
+    "result_bytes",
+    "check_result_size",
+    "MAX_RESULT_BYTES",
+]
+
+_PART_RE = re.compile(r"cases-(\d{8})-(\d{8})\.nc")
+MANIFEST = "manifest.json"
+
+#: Most memory [bytes] the assembled results of a sweep may need (4 GiB): the metrics,
+#: parameters and, with ``series``, the time and 18 base series of every case are held
+#: in memory as float64 while the dataset is assembled and written.
+MAX_RESULT_BYTES = 4 * 2**30
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ChunkTask:
+    """One task: cases ``start .. stop - 1`` of a design.
+
+    Parameters
+    ----------
+    base : dict
+        The base case table.
+    names : tuple of str
+        Parameter paths.
+    values : ndarray, shape (stop - start, len(names))
+        The chunk's parameter values (SI).
+    start : int
+        Index of the chunk's first case.
+    series : bool
+        Also return the base series.
+    options : QuadratureOptions or None
+        Numerical settings.
+    """
+
+    base: dict[str, Any]
+    names: tuple[str, ...]
+    values: NDArray[np.float64]
+    start: int
+    series: bool = False
+    options: QuadratureOptions | None = None
+
+    @property
+    def stop(self) -> int:
+        """One past the chunk's last case index."""
+        return self.start + int(self.values.shape[0])
+
+
+def run_chunk(task: ChunkTask) -> dict[str, Any]:
+    """Compute one chunk (runs on a worker).
+
+    Returns
+    -------
+    dict
+        ``start``, ``stop``; ``metrics`` ``(n, n_metrics)``; ``cpu_seconds`` (process
+        CPU time spent); with ``task.series`` also ``time`` ``(n, n_t)`` [s] and
+        ``series`` ``(n, n_t, 18)`` [N], [N m].
+    """
+    cpu0 = time.process_time()
+    rows: list[Any] = []
+    times: list[Any] = []
+    series: list[Any] = []
+    for i, row in enumerate(task.values):
+        table = apply_values(task.base, task.names, row)
+        table["name"] = f"design-{task.start + i}"
+        try:
+            result = case_metrics(parse_case(table), series=task.series, options=task.options)
+        except (ValueError, ArithmeticError) as exc:  # name the design that failed
+            pairs = ", ".join(f"{n}={v:.6g}" for n, v in zip(task.names, row))
+            raise SweepError(f"design {task.start + i} ({pairs}): {exc}") from exc
+        rows.append(result.values)
+        if task.series:
+            times.append(result.time)
+            series.append(result.series)
+    out: dict[str, Any] = {
+        "start": task.start,
+        "stop": task.stop,
+        "metrics": np.stack(rows),
+        "cpu_seconds": time.process_time() - cpu0,
+    }
+    if task.series:
+        out["time"] = np.stack(times)
+        out["series"] = np.stack(series)
+    return out
+
+
+# -- planning ----------------------------------------------------------------------------
+def default_workers() -> int:
+    """Cores available to this process."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def default_chunk(n_cases: int, workers: int) -> int:
+    """Cases per task: about 8 tasks per worker, at most 200 cases (about 2 s) each."""
+    return int(min(200, max(1, math.ceil(n_cases / (8 * max(1, workers))))))
+
+
+def plan_chunks(
+    n_cases: int, chunk: int, done: Iterable[tuple[int, int]] = ()
+) -> list[tuple[int, int]]:
+    """``(start, stop)`` ranges of at most ``chunk`` cases covering what is not ``done``."""
+    if chunk < 1:
+        raise ValueError(f"chunk: must be >= 1, got {chunk}")
+    todo = np.ones(n_cases, dtype=bool)
+    for a, b in done:
+        todo[a:b] = False
+    out: list[tuple[int, int]] = []
+    i = 0
+    while i < n_cases:
+        if not todo[i]:
+            i += 1
+            continue
+        j = i
+        while j < n_cases and todo[j] and j - i < chunk:
+            j += 1
+        out.append((i, j))
+        i = j
+    return out
+
+
+def parts_directory(out: str | Path) -> Path:
+    """Where the finished chunks of a sweep writing ``out`` are kept: ``OUT.parts``."""
+    out = Path(out)
+    return out.with_name(out.name + ".parts")
+
+
+def _existing_parts(parts: Path) -> list[tuple[int, int, Path]]:
+    found = []
+    for p in sorted(parts.glob("cases-*.nc")):
+        m = _PART_RE.fullmatch(p.name)
+        if m:
+            found.append((int(m.group(1)), int(m.group(2)), p))
+    return found
+
+
+def _manifest(design: Design, series: bool, names: tuple[str, ...]) -> dict[str, Any]:
+    return {
+        "fingerprint": design.fingerprint(),
+        "n_cases": design.n_cases,
+        "series": bool(series),
+        "metrics": list(names),
+        "tailload": tailload.__version__,
+    }
+
+
+# -- memory ---------------------------------------------------------------------------------
+def result_bytes(design: Design, series: bool = False) -> dict[str, int]:
+    """Memory the assembled results of a design need, by part, without computing anything.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    series : bool
+        Whether the base series are kept.
+
+    Returns
+    -------
+    dict
+        ``metrics`` (``n_cases x n_metrics x 8``), ``parameters``
+        (``n_cases x n_names x 8``), ``series`` (``n_cases x samples x 19 x 8``: time and
+        the 18 series; 0 without ``series``), ``samples`` (time samples per case) and
+        ``total`` [bytes].
+    """
+    n = design.n_cases
+    n_metrics = len(metric_names(len(design.sweep.base["tail"]["segments"])))
+    samples = int(design.sweep.base["trajectory"]["samples"])
+    if "trajectory.samples" in design.names:
+        samples = int(np.max(design.values[:, design.names.index("trajectory.samples")]))
+    out = {
+        "metrics": n * n_metrics * 8,
+        "parameters": n * len(design.names) * 8,
+        "series": n * samples * (1 + len(SERIES)) * 8 if series else 0,
+        "samples": samples,
+    }
+    out["total"] = out["metrics"] + out["parameters"] + out["series"]
+    return out
+
+
+def check_result_size(design: Design, series: bool = False) -> None:
+    """Refuse a sweep whose results would need more than :data:`MAX_RESULT_BYTES`.
+
+    Raises
+    ------
+    SweepError
+        With the estimate: cases, samples, series and bytes (before any work starts).
+    """
+    need = result_bytes(design, series)
+    if need["total"] <= MAX_RESULT_BYTES:
+        return
+    n = design.n_cases
+    limit = f"{MAX_RESULT_BYTES / 2**30:.1f} GiB (tailload.sweeps.execution.MAX_RESULT_BYTES)"
+    total = f"{need['total'] / 2**30:.1f} GiB"
+    if series and need["series"] > 0:
+        raise SweepError(
+            f"--series: {n:,} cases x {need['samples']:,} samples (trajectory.samples) x "
+            f"{1 + len(SERIES)} series (time and the 18 base series) x 8 bytes = "
+            f"{need['series'] / 2**30:.1f} GiB of series ({total} with the metrics), more than "
+            f"the limit of {limit}; run without --series, or with fewer cases or samples"
+        )
+    raise SweepError(
+        f"design: {n:,} cases x {need['metrics'] // (8 * n):,} metrics x 8 bytes = {total} of "
+        f"results, more than the limit of {limit}; split the sweep into smaller ones"
+    )
+
+
+# -- running -------------------------------------------------------------------------------
+def run_design(
+    design: Design,
+    *,
+    parts_dir: str | Path,
+    series: bool = False,
+    workers: int | None = None,
+    chunk: int | None = None,
+    scheduler: Any = None,
+    resume: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    on_chunk: Callable[[int], None] | None = None,
+    options: QuadratureOptions | None = None,
+    keep_parts: bool = False,
+    stats: dict[str, Any] | None = None,
+) -> xarray.Dataset:
+    """Compute every case of a design and return the results as a dataset.
+
+    Parameters
+    ----------
+    design : Design
+        The validated design (see :func:`tailload.sweeps.design.validate_design`).
+    parts_dir : str or Path
+        Directory for finished chunks (created; removed at the end unless ``keep_parts``).
+    series : bool
+        Keep the full base series of every case.
+    workers : int, optional
+        Local worker processes; default all cores. Ignored with ``scheduler``.
+    chunk : int, optional
+        Cases per task; default :func:`default_chunk`.
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler address (or a connected client): run the tasks there.
+    resume : bool
+        Continue an interrupted sweep from the chunks in ``parts_dir``; without
+        it, existing chunks are an error (nothing is overwritten silently).
+    progress : callable(done, total), optional
+        Called with the number of finished cases after every chunk (and once at start).
+    on_chunk : callable(count), optional
+        Called after each chunk is stored, with the number stored in this run
+        (a test hook: raising there simulates an interruption).
+    options : QuadratureOptions, optional
+        Numerical settings of the engine.
+    keep_parts : bool
+        Keep ``parts_dir`` after success.
+    stats : dict, optional
+        Filled with ``cases_computed``, ``chunks``, ``chunk``, ``cpu_seconds`` (worker CPU
+        time of this run), ``compute_seconds`` and ``assemble_seconds`` (wall clock).
+
+    Returns
+    -------
+    xarray.Dataset
+        See :func:`build_dataset`.
+    """
+    names = metric_names(len(design.sweep.base["tail"]["segments"]))
+    if series and "trajectory.samples" in design.names:
+        raise SweepError(
+            "parameters.trajectory.samples: --series needs the same number of samples in every case"
+        )
+    check_result_size(design, series)
+    parts = Path(parts_dir)
+    manifest = _manifest(design, series, names)
+    existing = _existing_parts(parts) if parts.is_dir() else []
+    if existing:  # a directory with only a manifest holds nothing to lose: start afresh
+        if not resume:
+            raise SweepError(
+                f"--resume: {parts} holds chunks of an unfinished sweep; pass --resume to continue "
+                f"it, or delete the directory to start again"
+            )
+        try:
+            old = json.loads((parts / MANIFEST).read_text())
+        except (OSError, ValueError):
+            raise SweepError(f"--resume: {parts / MANIFEST} is missing or unreadable") from None
+        for key in ("fingerprint", "series", "metrics"):
+            if old.get(key) != manifest[key]:
+                what = {
+                    "fingerprint": "the design",
+                    "series": "--series",
+                    "metrics": "the metrics",
+                }[key]
+                raise SweepError(
+                    f"--resume: {what} changed since the interrupted sweep in {parts}; "
+                    f"delete the directory to start again"
+                )
+    else:
+        parts.mkdir(parents=True, exist_ok=True)
+        with atomic_path(parts / MANIFEST) as tmp:
+            tmp.write_text(json.dumps(manifest, indent=1))
+    n = design.n_cases
+    done_ranges = [(a, b) for a, b, _ in existing]
+    done = sum(b - a for a, b in done_ranges)
+    n_workers = workers or default_workers()
+    size = chunk or default_chunk(n, n_workers)
+    todo = plan_chunks(n, size, done_ranges)
+    if progress is not None:
+        progress(done, n)
+    base, keys = design.sweep.base, design.names
+
+    def tasks() -> Iterator[ChunkTask]:
+        for a, b in todo:
+            yield ChunkTask(
+                base=base,
+                names=keys,
+                values=design.values[a:b],
+                start=a,
+                series=series,
+                options=options,
+            )
+
+    stored, cpu, computed = 0, 0.0, 0
+    t0 = time.perf_counter()
+    try:
+        for result in _execute(tasks(), len(todo), n_workers, scheduler):
+            _write_part(parts, result, manifest["fingerprint"])
+            done += result["stop"] - result["start"]
+            computed += result["stop"] - result["start"]
+            cpu += result["cpu_seconds"]
+            stored += 1
+            if progress is not None:
+                progress(done, n)
+            if on_chunk is not None:
+                on_chunk(stored)
+    except BaseException:
+        if not existing and stored == 0:  # nothing finished: leave no directory behind
+            shutil.rmtree(parts, ignore_errors=True)
+        raise
+    t1 = time.perf_counter()
+    ds = build_dataset(design, *_assemble(parts, n, len(names), series), metric_list=names)
+    if not keep_parts:
+        shutil.rmtree(parts, ignore_errors=True)
+    if stats is not None:
+        stats.update(
+            cases_computed=computed,
+            chunks=stored,
+            chunk=size,
+            cpu_seconds=cpu,
+            compute_seconds=t1 - t0,
+            assemble_seconds=time.perf_counter() - t1,
+        )
+    return ds
+
+
+def _execute(
+    tasks: Iterator[ChunkTask], n_tasks: int, workers: int, scheduler: Any
+) -> Iterator[dict[str, Any]]:
+    """Run tasks and yield results as they finish (any order)."""
+    if n_tasks == 0:
+        return
+    if scheduler is not None:
+        yield from _execute_dask(tasks, scheduler)
+        return
+    if workers == 1 or n_tasks == 1:
+        for task in tasks:
+            yield run_chunk(task)
+        return
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    pool = ProcessPoolExecutor(max_workers=min(workers, n_tasks), mp_context=_mp_context())
+    try:
+        pending = set()
+        queue = iter(tasks)
+        for task in queue:  # keep at most 2 tasks per worker in flight
+            pending.add(pool.submit(run_chunk, task))
+            if len(pending) >= 2 * workers:
+                break
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                nxt = next(queue, None)
+                if nxt is not None:
+                    pending.add(pool.submit(run_chunk, nxt))
+                yield fut.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _mp_context() -> Any:
+    """``fork`` when this process runs no other thread (fast, no re-import of ``__main__``);
+    otherwise ``forkserver`` (never fork a process with running threads, e.g. a progress bar),
+    which, like ``spawn``, imports the main script again: guard it with ``if __name__ == "__main__"``.
+    """
+    import multiprocessing
+    import threading
+
+    methods = multiprocessing.get_all_start_methods()
+    if "fork" in methods and threading.active_count() == 1:
+        return multiprocessing.get_context("fork")
+    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+
+
+def _execute_dask(tasks: Iterator[ChunkTask], scheduler: Any) -> Iterator[dict[str, Any]]:
+    try:
+        from distributed import Client, as_completed
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise SweepError(
+            "--scheduler: needs dask and distributed (pip install 'tailload[cluster]')"
+        ) from None
+    own = not isinstance(scheduler, Client)
+    if own:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise SweepError(f"--scheduler: cannot connect to {scheduler}: {exc}") from None
+    else:
+        client = scheduler
+    futures = []
+    try:
+        for task in tasks:
+            futures.append(client.submit(run_chunk, task, pure=False))
+        for fut in as_completed(futures):
+            yield fut.result()
+            fut.release()
+    finally:
+        for fut in futures:
+            fut.cancel()
+        if own:
+            client.close()
+
+
+# -- chunk files ------------------------------------------------------------------------
+def _write_part(parts: Path, result: dict[str, Any], fingerprint: str) -> Path:
+    import xarray as xr
+
+    a, b = result["start"], result["stop"]
+    data: dict[str, Any] = {"metrics": (("case", "metric"), result["metrics"])}
+    if "series" in result:
+        data["time"] = (("case", "sample"), result["time"])
+        data["series"] = (("case", "sample", "series"), result["series"])
+    ds = xr.Dataset(
+        data,
+        coords={"case": np.arange(a, b)},
+        attrs={"start": a, "stop": b, "fingerprint": fingerprint},
+    )
+    target = parts / f"cases-{a:08d}-{b:08d}.nc"
+    with atomic_path(target) as tmp:
+        ds.to_netcdf(tmp, engine=netcdf_engine())
+    return target
+
+
+def _assemble(parts: Path, n: int, n_metrics: int, series: bool) -> tuple[Any, ...]:
+    import xarray as xr
+
+    metrics = np.full((n, n_metrics), np.nan)
+    times: Any = None
+    series_arr: Any = None
+    covered = np.zeros(n, dtype=bool)
+    for a, b, path in _existing_parts(parts):
+        with xr.open_dataset(path, engine=netcdf_engine()) as part:
+            metrics[a:b] = part["metrics"].values
+            if series:
+                if times is None:
+                    n_t = part.sizes["sample"]
+                    times = np.empty((n, n_t))
+                    series_arr = np.empty((n, n_t, len(SERIES)))
+                times[a:b] = part["time"].values
+                series_arr[a:b] = part["series"].values
+        covered[a:b] = True
+    if not covered.all():  # pragma: no cover - guarded by plan_chunks
+        missing = int(np.flatnonzero(~covered)[0])
+        raise RuntimeError(f"sweep: case {missing} has no result in {parts}")
+    return metrics, times, series_arr
+
+
+# -- the result dataset ---------------------------------------------------------------------
+def build_dataset(
+    design: Design,
+    metrics: NDArray[np.float64],
+    time: NDArray[np.float64] | None = None,
+    series: NDArray[np.float64] | None = None,
+    *,
+    metric_list: tuple[str, ...],
+) -> xarray.Dataset:
+    """The results as a labelled dataset.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    metrics : ndarray, shape (n_cases, n_metrics)
+        In the order of ``metric_list``.
+    time : ndarray, shape (n_cases, n_t), optional
+        Sample times [s] of every case.
+    series : ndarray, shape (n_cases, n_t, 18), optional
+        Base series in :data:`tailload.sweeps.metrics.SERIES` order.
+    metric_list : tuple of str
+        Metric names.
+
+    Returns
+    -------
+    xarray.Dataset
+        A grid has one dimension per swept parameter (its coordinate holds the
+        values); zipped and sampled designs have a ``case`` dimension with the
+        parameters as variables. Derived parameters and metrics are variables over
+        the same dimensions; series add a ``sample`` dimension. Every variable has
+        ``units`` and ``long_name``; ``role`` is ``parameter``, ``derived``,
+        ``metric`` or ``series``.
+    """
+    import xarray as xr
+
+    from tailload.cases.tail_case import dump_toml
+
+    dims, shape = design.dims, design.shape
+    coords: dict[str, Any] = {}
+    data: dict[str, Any] = {}
+    grid = dims != ("case",)
+    if grid:
+        for name in dims:
+            unit, long = parameter_unit(name)
+            coords[name] = (
+                name,
+                design.coordinate(name),
+                {"units": unit, "long_name": long, "role": "parameter"},
+            )
+    else:
+        coords["case"] = ("case", np.arange(design.n_cases), {"long_name": "design index"})
+    swept = set(design.swept)
+    for j, name in enumerate(design.names):
+        if grid and name in dims:
+            continue
+        unit, long = parameter_unit(name)
+        role = "parameter" if name in swept else "derived"
+        attrs = {"units": unit, "long_name": long, "role": role}
+        if role == "derived":
+            attrs["expression"] = next(d.expression for d in design.sweep.derived if d.path == name)
+        data[name] = (dims, design.values[:, j].reshape(shape), attrs)
+    for k, name in enumerate(metric_list):
+        attrs = dict(metric_attributes(name), role="metric")
+        data[name] = (dims, metrics[:, k].reshape(shape), attrs)
+    if series is not None and time is not None:
+        n_t = time.shape[1]
+        data["time"] = (
+            dims + ("sample",),
+            time.reshape(shape + (n_t,)),
+            {"units": "s", "long_name": "time", "role": "series"},
+        )
+        for k, name in enumerate(SERIES):
+            quantity = "force" if name[0] == "f" else "moment"
+            part = {"": "total", "_grv": "gravitational part", "_inr": "inertial part"}[name[2:]]
+            data[name] = (
+                dims + ("sample",),
+                series[:, :, k].reshape(shape + (n_t,)),
+                {
+                    "units": "N" if quantity == "force" else "N m",
+                    "role": "series",
+                    "long_name": f"base {quantity} {name[1]} on the robot ({part}), base frame",
+                },
+            )
+    ds = xr.Dataset(data, coords=coords)
+    sw = design.sweep
+    ds.attrs.update(
+        {
+            "title": f"tailload sweep {sw.name}",
+            "sweep": sw.name,
+            "design": sw.method,
+            "n_cases": design.n_cases,
+            "parameters": json.dumps(list(design.swept)),
+            "derived": json.dumps({d.path: d.expression for d in sw.derived}),
+            "base_case": dump_toml(sw.base),
+            "frame": "base frame B: x up (gravity along -x), straight tail along +z",
+            "source": f"tailload {tailload.__version__}",
+            "references": "Rone & Ben-Tzvi, ASME IDETC 2014, DETC2014-34678",
+        }
+    )
+    if sw.size is not None:
+        ds.attrs["size"] = sw.size
+    if sw.seed is not None:
+        ds.attrs["seed"] = sw.seed
+    return ds
+
+
+def metrics_frame(ds: xarray.Dataset) -> Any:
+    """A tidy ``pandas.DataFrame``: one row per case, parameter and metric columns."""
+    keep = [
+        v for v in ds.data_vars if ds[v].attrs.get("role") in ("parameter", "derived", "metric")
+    ]
+    frame = ds[keep].to_dataframe().reset_index()
+    return frame

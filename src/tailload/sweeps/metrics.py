@@ -1,0 +1,246 @@
+"""Scalar metrics of a case: what a designer compares across a sweep.
+
+For each of the 18 base-wrench series (force and moment components, total,
+gravitational and inertial; named as the columns of :data:`tailload.results.solution.CSV_COLUMNS`:
+``fx ... mz``, ``fx_grv ... mz_grv``, ``fx_inr ... mz_inr``) the statistics of
+:data:`STATISTICS`; for every segment joint (joint ``j`` is the start of segment
+``j``, joint 0 the base) the peak magnitude of the internal force and moment the
+structure carries there; and the path length of the tip.
+
+Time integrals (impulse, RMS, tip path) use composite Simpson's rule on the time
+samples (``scipy.integrate.simpson``); the samples need not be uniform.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import simpson
+
+from tailload.model.kinematics import compute_kinematics
+from tailload.model.loading import QuadratureOptions, internal_loading
+
+__all__ = [
+    "SERIES",
+    "STATISTICS",
+    "CaseMetrics",
+    "series_statistics",
+    "case_metrics",
+    "metric_names",
+    "metric_attributes",
+    "RANGE_PCT_ZERO",
+]
+
+if TYPE_CHECKING:
+    from tailload.cases.tail_case import Case
+
+Array = NDArray[np.float64]
+
+#: Base-wrench series, in the order of the CSV columns after ``t``.
+SERIES: tuple[str, ...] = tuple(
+    f"{q}{c}{part}" for part in ("", "_grv", "_inr") for q in ("f", "m") for c in "xyz"
+)
+
+#: Statistics of a series ``v(t)``, in output order.
+STATISTICS: tuple[str, ...] = (
+    "peak",  # max |v|
+    "peak_time",  # first time of max |v|
+    "min",
+    "max",
+    "range",  # max - min
+    "range_pct",  # 100 (max - min) / |v(0)|
+    "rms",  # sqrt(1/T int v^2 dt)
+    "impulse",  # int v dt
+)
+
+#: ``range_pct`` is NaN when ``|v(0)| <= RANGE_PCT_ZERO * max |v|`` (no meaningful initial value).
+RANGE_PCT_ZERO = 1e-9
+
+
+def series_statistics(time: ArrayLike, values: ArrayLike) -> dict[str, Array]:
+    """The :data:`STATISTICS` of series sampled at ``time``, along axis 0.
+
+    Parameters
+    ----------
+    time : array_like, shape (n_t,)
+        Sample times [s], increasing, n_t >= 2.
+    values : array_like, shape (n_t, ...)
+        The series (any unit U), time first.
+
+    Returns
+    -------
+    dict of str to ndarray, each of shape ``values.shape[1:]``
+        ``peak`` [U] = max |v|; ``peak_time`` [s] its first time; ``min``, ``max``,
+        ``range`` = max - min [U]; ``range_pct`` [%] = 100 range / |v(t0)|, NaN when
+        ``|v(t0)|`` is zero (below ``RANGE_PCT_ZERO`` of the peak); ``rms`` [U] =
+        sqrt(int v^2 dt / T); ``impulse`` [U s] = int v dt (Simpson's rule).
+    """
+    t = np.asarray(time, dtype=float)
+    v = np.asarray(values, dtype=float)
+    if t.ndim != 1 or t.shape[0] < 2:
+        raise ValueError(f"time: must be one-dimensional with >= 2 samples, got shape {t.shape}")
+    if v.shape[:1] != t.shape:
+        raise ValueError(
+            f"values: must have {t.shape[0]} samples along axis 0, got shape {v.shape}"
+        )
+    if not np.all(np.diff(t) > 0):
+        raise ValueError("time: must be strictly increasing")
+    absv = np.abs(v)
+    peak = absv.max(axis=0)
+    peak_time = t[absv.argmax(axis=0)]
+    vmin, vmax = v.min(axis=0), v.max(axis=0)
+    rng = vmax - vmin
+    v0 = absv[0]
+    meaningful = v0 > RANGE_PCT_ZERO * peak
+    pct = np.full(rng.shape, np.nan)
+    np.divide(100.0 * rng, v0, out=pct, where=meaningful)
+    duration = t[-1] - t[0]
+    impulse = simpson(v, x=t, axis=0)
+    mean_square = np.maximum(simpson(v * v, x=t, axis=0) / duration, 0.0)
+    return {
+        "peak": peak,
+        "peak_time": peak_time,
+        "min": vmin,
+        "max": vmax,
+        "range": rng,
+        "range_pct": pct,
+        "rms": np.sqrt(mean_square),
+        "impulse": np.asarray(impulse),
+    }
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CaseMetrics:
+    """Metrics of one case and, optionally, its base series.
+
+    Attributes
+    ----------
+    values : ndarray, shape (n_metrics,)
+        In the order of :func:`metric_names` for the case's number of segments.
+    time : ndarray, shape (n_t,)
+        Sample times [s].
+    series : ndarray, shape (n_t, 18) or None
+        The base series in :data:`SERIES` order [N], [N m], base frame.
+    """
+
+    values: Array
+    time: Array
+    series: Array | None = None
+
+
+def metric_names(n_segments: int) -> tuple[str, ...]:
+    """Names of the metrics of a tail with ``n_segments`` segments, in output order.
+
+    ``{series}_{statistic}`` for every series and statistic, then for every joint
+    ``j`` (0 = base): ``joint{j}_s``, ``joint{j}_force_peak``,
+    ``joint{j}_force_peak_time``, ``joint{j}_moment_peak``, ``joint{j}_moment_peak_time``;
+    then ``tip_path_length``.
+    """
+    names = [f"{s}_{stat}" for s in SERIES for stat in STATISTICS]
+    for j in range(n_segments):
+        names += [
+            f"joint{j}_s",
+            f"joint{j}_force_peak",
+            f"joint{j}_force_peak_time",
+            f"joint{j}_moment_peak",
+            f"joint{j}_moment_peak_time",
+        ]
+    names.append("tip_path_length")
+    return tuple(names)
+
+
+_PART = {"": "total", "_grv": "gravitational part", "_inr": "inertial part"}
+_STAT_LONG = {
+    "peak": "peak |value|",
+    "peak_time": "time of peak |value|",
+    "min": "minimum",
+    "max": "maximum",
+    "range": "range (max - min)",
+    "range_pct": "range as % of |initial value|",
+    "rms": "RMS over time",
+    "impulse": "time integral (impulse)",
+}
+
+
+def metric_attributes(name: str) -> dict[str, str]:
+    """``units`` and ``long_name`` of a metric named as in :func:`metric_names`."""
+    if name == "tip_path_length":
+        return {"units": "m", "long_name": "path length travelled by the tip"}
+    if name.startswith("joint"):
+        j, rest = name[5:].split("_", 1)
+        where = "base (s = 0)" if j == "0" else f"joint {j} (start of segment {j})"
+        if rest == "s":
+            return {"units": "m", "long_name": f"arc length of {where}"}
+        what, stat = rest.split("_", 1)
+        unit = "N" if what == "force" else "N m"
+        if stat == "peak_time":
+            return {"units": "s", "long_name": f"time of peak internal {what} magnitude at {where}"}
+        return {"units": unit, "long_name": f"peak internal {what} magnitude at {where}"}
+    series = next(s for s in sorted(SERIES, key=len, reverse=True) if name.startswith(s + "_"))
+    stat = name[len(series) + 1 :]
+    base_unit = "N" if series[0] == "f" else "N m"
+    unit = {"peak_time": "s", "range_pct": "%", "impulse": f"{base_unit} s"}.get(stat, base_unit)
+    quantity = "force" if series[0] == "f" else "moment"
+    part = _PART[series[2:]]
+    return {
+        "units": unit,
+        "long_name": f"{_STAT_LONG[stat]} of base {quantity} {series[1]} ({part}) on the robot",
+    }
+
+
+def case_metrics(
+    case: Case, *, series: bool = False, options: QuadratureOptions | None = None
+) -> CaseMetrics:
+    """All metrics of a case in one pass of the engine.
+
+    Parameters
+    ----------
+    case : Case
+        The case (its own time samples are used).
+    series : bool
+        Also return the base series ``(n_t, 18)``.
+    options : QuadratureOptions, optional
+        Numerical settings of the loading integrals.
+
+    Returns
+    -------
+    CaseMetrics
+        Values in the order of ``metric_names(len(case.tail.segments))``.
+
+    Notes
+    -----
+    One call of :func:`tailload.internal_loading` at the joints (``s = 0`` is the
+    base wrench, ``f = n(0)``, ``m = m(0)``) and one of
+    :func:`tailload.compute_kinematics` at ``s = L``; the tip path length is
+    ``int |v_tip| dt``.
+    """
+    tail, traj = case.tail, case.trajectory
+    t = case.times()
+    joints = np.asarray(tail.joints[:-1], dtype=float)
+    il = internal_loading(tail, traj, t, joints, options=options)
+    base = np.concatenate(
+        [
+            il.total.force[:, 0],
+            il.total.moment[:, 0],
+            il.gravity.force[:, 0],
+            il.gravity.moment[:, 0],
+            il.inertia.force[:, 0],
+            il.inertia.moment[:, 0],
+        ],
+        axis=1,
+    )  # (n_t, 18) in SERIES order
+    stats = series_statistics(t, base)
+    out = [np.stack([stats[k] for k in STATISTICS], axis=1).ravel()]  # series-major
+    f_mag = np.linalg.norm(il.total.force, axis=-1)  # (n_t, n_joints)
+    m_mag = np.linalg.norm(il.total.moment, axis=-1)
+    jf, jm = f_mag.argmax(axis=0), m_mag.argmax(axis=0)
+    idx = np.arange(joints.shape[0])
+    joint_block = np.stack([joints, f_mag[jf, idx], t[jf], m_mag[jm, idx], t[jm]], axis=1)
+    out.append(joint_block.ravel())
+    kin = compute_kinematics(tail, traj, t, [tail.length])
+    speed = np.linalg.norm(kin.velocity[:, 0], axis=-1)
+    out.append(np.array([simpson(speed, x=t)]))
+    return CaseMetrics(values=np.concatenate(out), time=t, series=base + 0.0 if series else None)
