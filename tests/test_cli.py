@@ -151,3 +151,23 @@ def test_other_runtime_errors_are_not_hidden(tmp_path, monkeypatch):
     monkeypatch.setattr(tailload.cli.run, "main", bug)
     with pytest.raises(RuntimeError, match="a bug"):
         main_cli(["run", str(EXAMPLE), "--out", str(tmp_path / "x.csv")])
+
+
+def test_no_command_prints_usage_and_commands(capsys):
+    from tailload.cli import COMMAND_MODULES, build_parser
+
+    assert main_cli([]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    err = captured.err
+    assert err.startswith("usage: tailload")
+    names = [m.rsplit(".", 1)[1] for m in COMMAND_MODULES]
+    for name in names:
+        assert f"\n    {name}" in err, name
+    assert err.endswith("tailload: error: give a command (tailload COMMAND --help for its options)\n")
+    assert build_parser().format_help() in err
+    # the console script too: usage on stderr, exit 2, no traceback
+    proc = subprocess.run([sys.executable, "-m", "tailload.cli"], capture_output=True, text=True)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr.startswith("usage: tailload") and "Traceback" not in proc.stderr
+    assert all(f"\n    {name}" in proc.stderr for name in names)

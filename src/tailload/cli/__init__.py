@@ -59,7 +59,15 @@ def build_parser() -> argparse.ArgumentParser:
 def main_cli(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``tailload`` console script."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    arguments = list(sys.argv[1:] if argv is None else argv)
+    if not arguments:  # no command: show what there is to run
+        sys.stderr.write(parser.format_help())
+        print(
+            "tailload: error: give a command (tailload COMMAND --help for its options)",
+            file=sys.stderr,
+        )
+        return 2
+    args = parser.parse_args(arguments)
     try:
         return int(args._module.main(args))
     except ValueError as exc:  # includes CaseError: bad input, named

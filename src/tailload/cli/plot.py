@@ -8,8 +8,10 @@ from pathlib import Path
 
 from tailload.sweeps.plots import (
     FIGURE_SUFFIXES,
+    SHOWN_ROLES,
     _check_var,
     _select,
+    design_array,
     heatmap_figure,
     line_figure,
     pareto_figure,
@@ -33,7 +35,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``tailload plot``."""
     parser.add_argument("results", type=Path, help="results of tailload sweep (.nc)")
     parser.add_argument(
-        "--metric", help="metric to show, e.g. my_grv_range_pct (see docs/sweeps.md)"
+        "--metric",
+        help="quantity to show or, with --pareto, to colour the points by: a metric "
+        "(e.g. my_grv_range_pct, see docs/sweeps.md), a parameter path or a derived value",
     )
     parser.add_argument("--x", help="parameter path on the x axis")
     parser.add_argument("--y", help="parameter path on the y axis (heat map)")
@@ -74,7 +78,7 @@ def main(args: argparse.Namespace) -> int:
         raise ValueError(f"{args.results}: not a tailload sweep result (no 'sweep' attribute)")
     params = ("parameter", "derived")
     if args.metric is not None:
-        _check_var(ds, args.metric, "--metric", ("metric",))
+        _check_var(ds, args.metric, "--metric", SHOWN_ROLES)
     for option in ("x", "y"):
         value = getattr(args, option)
         if value is not None:
@@ -88,7 +92,7 @@ def main(args: argparse.Namespace) -> int:
     else:
         if args.metric is None:
             raise ValueError("--metric: required (or give --pareto METRIC_A METRIC_B)")
-        grid_dims = [d for d in ds[args.metric].dims]
+        grid_dims = [str(d) for d in design_array(ds, args.metric).dims]
         x, y = args.x, args.y
         if x is None:
             if grid_dims == ["case"]:
