@@ -1,4 +1,4 @@
-"""Speed of the base loading against the paper's method and a Pinocchio chain (issue 2).
+"""Speed of the base loading against the paper's method and a Pinocchio chain.
 
 Run ``python benchmarks/bench_base_loading.py`` (``--quick`` for a smoke run). It
 prints a markdown table and writes ``benchmarks/results/base_loading.json``.

@@ -1,4 +1,4 @@
-"""Shared fixtures: the paper's Table 1 tails and mode trajectories (MODEL.md)."""
+"""Shared fixtures: the paper's Table 1 tails and mode trajectories (docs/conventions.md)."""
 
 import os
 

@@ -180,7 +180,7 @@ def test_actuated_tables_are_validated_and_accepted(tmp_path):
 
 
 def test_blend_rule_applies_where_the_density_jumps(tmp_path):
-    """MODEL.md: w below half the shorter neighbour; no blend (and no rule) where continuous."""
+    """docs/conventions.md: w below half the shorter neighbour; no blend (and no rule) where continuous."""
     wide = BASE.replace("blend = 0.01", "blend = 0.2")
     assert load_case(write(tmp_path, wide)).tail.blend == 0.2  # uniform: nothing to blend
     jump = wide.replace("mass = 1.125\n[[tail.bodies]]", "mass = 2.0\n[[tail.bodies]]")

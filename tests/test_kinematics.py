@@ -1,4 +1,4 @@
-"""Closed-form kinematics: exact shapes, derivatives, frames (MODEL.md "Frames and signs")."""
+"""Closed-form kinematics: exact shapes, derivatives, frames (docs/conventions.md, "Frames and signs")."""
 
 import numpy as np
 import pytest

@@ -30,7 +30,7 @@ def _peak_scale(load):
 
 
 def test_table1_straight_tail():
-    """MODEL.md check: f = (-M g, 0, 0), m = (0, -M g L/2, 0); Table 1: -22.0725 N, -5.518125 N m."""
+    """closed form: f = (-M g, 0, 0), m = (0, -M g L/2, 0); Table 1: -22.0725 N, -5.518125 N m."""
     tail = Tail.uniform(length=0.5, mass=2.25, segments=2)
     load = base_loading(tail, _static([[0, 0], [0, 0]], 2), [0.0, 0.5])
     np.testing.assert_allclose(load.total.force, [[-22.0725, 0, 0]] * 2, rtol=1e-15, atol=1e-14)
@@ -72,7 +72,7 @@ def test_static_arc_against_independent_quadrature(k, phi, density):
 def test_quarter_circle_moment_drop_is_18_94_percent(length):
     """Paper Fig. 12a: the gravity moment drops by 18.94 % for every L.
 
-    The closed form is 1 - 8/pi^2 = 0.189431 (MODEL.md writes 1 - 4/pi^2, a typo: the
+    The closed form is 1 - 8/pi^2 = 0.189431 (not 1 - 4/pi^2: the
     COM lever arm goes from L/2 to 4 L/pi^2)."""
     tail = Tail.uniform(length=length, mass=2.25)
     k = np.pi / (2 * length)
@@ -127,7 +127,7 @@ def _general_case():
 
 
 def test_rest_to_rest_spans_have_zero_mean_inertial_load():
-    """MODEL.md: over every rest-to-rest span the time mean of the inertial load vanishes."""
+    """docs/conventions.md: over every rest-to-rest span the time mean of the inertial load vanishes."""
     tail, traj = _general_case()
     x, w = np.polynomial.legendre.leggauss(60)
     edges = traj.boundaries

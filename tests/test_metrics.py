@@ -88,7 +88,7 @@ def static_case(n_seg: int = 2, L: float = 0.5, M: float = 2.25, T: float = 4.0)
 def test_static_straight_tail_by_hand():
     L, M, T = 0.5, 2.25, 4.0
     m = by_name(static_case(L=L, M=M, T=T))
-    fx, my = -M * G, -M * G * L / 2  # MODEL.md check: (-22.0725, 0, 0) N, (0, -5.518125, 0) N m
+    fx, my = -M * G, -M * G * L / 2  # closed form: (-22.0725, 0, 0) N, (0, -5.518125, 0) N m
     for name, value in (("fx", fx), ("my", my), ("fx_grv", fx), ("my_grv", my)):
         assert m[f"{name}_peak"] == pytest.approx(abs(value), rel=1e-13)
         assert m[f"{name}_min"] == pytest.approx(value, rel=1e-13)
@@ -142,7 +142,7 @@ def test_metrics_equal_direct_base_loading(two_segment_tail, m4):
     assert m["joint0_moment_peak"] == pytest.approx(
         np.linalg.norm(b.total.moment, axis=1).max(), rel=1e-12
     )
-    # the inertial load averages to zero over rest-to-rest spans (MODEL.md)
+    # the inertial load averages to zero over rest-to-rest spans (docs/conventions.md)
     assert abs(m["my_inr_impulse"]) < 1e-6 * m["my_inr_peak"] * 5.0
 
 

@@ -1,7 +1,7 @@
 """tailload against the paper's method: a per-sample tip-to-base IVP solve (tests/peers/ivp.py).
 
 The reference integrates the kinematic identities and the rod balance (paper Eq. 2)
-with scipy's DOP853 at rtol 1e-12, written from MODEL.md alone (its own density,
+with scipy's DOP853 at rtol 1e-12, written from docs/conventions.md alone (its own density,
 kinematics and loads). It is first checked against closed forms, then tailload's
 default settings must agree with it within 1e-9 of the peak force and moment
 magnitudes, on base and internal loads, both parts of the split.
@@ -29,7 +29,7 @@ from tailload import (  # noqa: E402
 )
 
 G = 9.81
-TOL = 1e-9  # issue 2: within 1e-9 of the exact answer, relative to the peak magnitudes
+TOL = 1e-9  # the target: within 1e-9 of the exact answer, relative to the peak magnitudes
 
 
 def _static(tail: Tail, beta, gamma=None) -> WaypointTrajectory:
@@ -40,11 +40,11 @@ def _static(tail: Tail, beta, gamma=None) -> WaypointTrajectory:
     )
 
 
-# -- the reference against closed forms (MODEL.md "Frames and signs", "Checks") ----------
+# -- the reference against closed forms (docs/conventions.md, "Closed forms") ---
 
 
 def test_reference_static_straighttable1():
-    """Static straight horizontal tail: f = (-M g, 0, 0), m = (0, -M g L/2, 0) (MODEL.md, Table 1)."""
+    """Static straight horizontal tail: f = (-M g, 0, 0), m = (0, -M g L/2, 0) (docs/conventions.md, Table 1)."""
     ref = base_loading_ivp(table1(), _static(table1(), [0.0, 0.0]), [0.0])
     np.testing.assert_allclose(ref.force[0, 0], [-22.0725, 0, 0], rtol=1e-13, atol=1e-13)
     np.testing.assert_allclose(ref.moment[0, 0], [0, -5.518125, 0], rtol=1e-13, atol=1e-13)
@@ -56,7 +56,7 @@ def test_reference_quarter_circle_drop(length):
     """Gravity only, k = pi/2L: m_y falls to 8/pi^2 of its straight value (18.94 % drop).
 
     m_y = -g rhoA int_0^L z ds with z = sin(k s)/k, so int z = (1 - cos(kL))/k^2 = 4 L^2/pi^2
-    against L^2/2 straight: ratio 8/pi^2 (MODEL.md writes 1 - 4/pi^2, a typo for 1 - 8/pi^2).
+    against L^2/2 straight: ratio 8/pi^2, a drop of 1 - 8/pi^2 (not 1 - 4/pi^2).
     """
     tail = Tail.uniform(length=length, mass=M, segments=1)
     k = PI / (2 * length)

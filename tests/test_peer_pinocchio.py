@@ -5,7 +5,7 @@ exact slice inertias, base wrench by RNEA) converges to the continuum tail as th
 links shorten. Asserted: the measured order of convergence of the base wrench
 towards tailload's answer (log-log slope over N, expected 2), and the
 Richardson-extrapolated chain value against tailload. The chain's conventions
-are checked first on closed forms (MODEL.md, "Frames and signs").
+are checked first on closed forms (docs/conventions.md, "Curvature").
 
 Memory: Pinocchio's ``Data`` holds ``nv^3`` tensors, so the 3-D chain stays at
 N <= 32 per segment (nv about 200); the planar chain (gamma = 0) runs to N = 64.
@@ -99,7 +99,7 @@ def _part_errors(chains, ref, scale, ns):
 
 
 def test_chain_static_straight_is_exact():
-    """Straight horizontal tail: f = (-M g, 0, 0), m = (0, -M g L/2, 0) for any N (MODEL.md)."""
+    """Straight horizontal tail: f = (-M g, 0, 0), m = (0, -M g L/2, 0) for any N (docs/conventions.md)."""
     tail = Tail.uniform(length=L, mass=M, segments=2)
     rest = WaypointTrajectory.from_beta(durations=[1.0], beta=[[0, 0], [0, 0]])
     for planar in (True, False):

@@ -169,7 +169,7 @@ def test_every_claim_holds_and_is_in_the_report(result):
     assert md.count("| holds |") == len(result.claims) + len(
         result.checks
     )  # claims and loop tables
-    # the erratum of MODEL.md is stated
+    # the report corrects the '1 - 4/pi^2' slip
     assert "1 - 8/pi^2" in md and "1 - 4/pi^2" in md
 
 
@@ -193,7 +193,7 @@ def test_html_is_self_contained(result):
     assert "<link" not in page and "<script" not in page
 
 
-# -- closing the loop (issue 5, item 4) --------------------------------------------------------
+# -- closing the loop -------------------------------------------------------------------------
 LOOP_COLUMNS = ["case", "kind", "t", "tip_x", "tip_y", "tip_z", "fx", "fy", "fz", "mx", "my", "mz"]
 
 
@@ -265,7 +265,7 @@ def test_closed_loop_in_the_netcdf(result):
 
 
 def test_closed_loop_section_numbers_match_a_direct_call(result, tmp_path):
-    """The report's numbers are those of tailload.results.closed_loop.paper_closed_loop_figure (issue 5)."""
+    """The report's numbers are those of tailload.results.closed_loop.paper_closed_loop_figure."""
     from tailload.paper.claims import LOOP_TOLERANCE
     from tailload.paper.closed_loop import paper_closed_loop_figure
 

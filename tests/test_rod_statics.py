@@ -29,7 +29,7 @@ def weightless(length=0.5, mass=2.25, segments=1):
 
 
 def test_straight_weighted_tail_loads_the_robot_with_its_weight():
-    # MODEL.md check: f = (-M g, 0, 0); a stiff core barely sags, so m_y -> -M g L / 2.
+    # closed form: f = (-M g, 0, 0); a stiff core barely sags, so m_y -> -M g L / 2.
     tail = Tail.uniform(length=0.5, mass=2.25, segments=2)
     rod = RodModel(tail=tail, material=Material(core_radius=0.02, **STEEL))
     st = rod.statics().state

@@ -1,4 +1,4 @@
-"""``tailload simulate``: convergence errors, time grid, run's layout, --inputs (issue 5)."""
+"""``tailload simulate``: convergence errors, time grid, run's layout, --inputs."""
 
 from pathlib import Path
 

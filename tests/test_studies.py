@@ -1,7 +1,7 @@
 """The paper's studies: case files against the paper's definitions, and its claims in numbers.
 
 Sources: Rone & Ben-Tzvi, IDETC 2014 (DETC2014-34678), Table 1 (baseline), Table 2 (modes),
-and the text of each study (pp. 4-7); conventions of MODEL.md. Expected values are
+and the text of each study (pp. 4-7); conventions of docs/conventions.md. Expected values are
 written here from the paper's formulas and from closed forms derived in the comments, never
 copied from the code under test.
 """
@@ -148,7 +148,7 @@ def arc_moment(theta, mass, length):
 
     Element at s: p = R (1 - cos(s/R)) x + R sin(s/R) z, R = L/theta; the tail exerts
     m = -int p x (rhoA g x) ds, so m_y = -rhoA g int p_z ds = -M g L (1 - cos theta)/theta^2
-    (the straight tail gives -M g L/2, MODEL.md).
+    (the straight tail gives -M g L/2, docs/conventions.md).
     """
     theta = np.asarray(theta, float)
     half = np.where(theta == 0.0, 1.0, 0.5 * theta)
@@ -159,7 +159,7 @@ def arc_moment(theta, mass, length):
 
 
 def test_straight_static_check_of_model_md(runs):
-    # MODEL.md: f = (-M g, 0, 0), m = (0, -M g L/2, 0) = (-22.0725, 0, 0) N, (0, -5.518125, 0) N m
+    # docs/conventions.md: f = (-M g, 0, 0), m = (0, -M g L/2, 0) = (-22.0725, 0, 0) N, (0, -5.518125, 0) N m
     s1 = runs["modes"].runs[0]
     np.testing.assert_allclose(s1.total.force[0], [-22.0725, 0, 0], atol=1e-12)
     np.testing.assert_allclose(s1.total.moment[0], [0, -5.518125, 0], atol=1e-12)

@@ -261,7 +261,7 @@ def test_examples_parse():
             '[parameters]\n"tail.segments.0.length" = []',
             r"tail.segments.0.length: empty value list",
         ),
-        (  # an empty table is an empty specification, not a nested level to skip (issue 4)
+        (  # an empty table is an empty specification, not a nested level to skip
             '[parameters]\n"tail.radius" = [0.01]\n"tail.segments.0.mass" = {}',
             r"^parameters.tail.segments.0.mass: empty parameter specification \(empty value list\)",
         ),
@@ -410,7 +410,7 @@ def test_evaluator_arithmetic_errors():
         evaluate_expression("log(0 * a.b)", {"a.b": 1.0})
 
 
-# -- design size is bounded before anything is generated (issue 4) -------------------------------
+# -- design size is bounded before anything is generated -------------------------------
 def test_huge_grid_is_refused_before_generation():
     text = """
 [parameters]

@@ -387,7 +387,7 @@ def test_pareto_front_by_hand():
     np.testing.assert_array_equal(pareto_front(a, b), [4, 0, 1, 2])
 
 
-# -- memory of the results is bounded before any work (issue 4) ----------------------------------
+# -- memory of the results is bounded before any work ----------------------------------
 def test_series_memory_estimate_is_refused_before_any_work(tmp_path, capsys):
     import tailload.sweeps.execution as sweep_exec
     from tailload.sweeps.execution import check_result_size, result_bytes
@@ -431,7 +431,7 @@ def test_series_memory_estimate_is_refused_before_any_work(tmp_path, capsys):
     assert not (tmp_path / "q").exists()
 
 
-# -- a resumed sweep's rate counts only the cases computed in this run (issue 4) -----------------
+# -- a resumed sweep's rate counts only the cases computed in this run -----------------
 def test_progress_rate_and_eta_ignore_resumed_cases():
     from tailload.cli.sweep import _progress_bar
 

@@ -1,5 +1,5 @@
 """The paper's one-factor studies (Rone & Ben-Tzvi, IDETC 2014, DETC2014-34678) run as sweeps
-give the numbers of direct ``tailload.base_loading`` calls and the closed forms of MODEL.md."""
+give the numbers of direct ``tailload.base_loading`` calls and the closed forms of docs/conventions.md."""
 
 import tomllib
 from pathlib import Path
@@ -31,7 +31,7 @@ def gravity_my(tail, beta_mid):
 
 def test_tail_length_study(tmp_path):
     # Fig. 12(a): bent to pi/(2L), the gravitational moment drops by 1 - 8/pi^2 = 18.94 % for
-    # every L (MODEL.md writes 1 - 4/pi^2, a typo; 18.94 % is the value), moments scale with L.
+    # every L (the centre of mass moves from L/2 to 4L/pi^2), moments scale with L.
     ds = run(load_sweep(SWEEPS / "tail-length.toml"), tmp_path)
     lengths = ds["tail.segments.0.length"].values
     np.testing.assert_allclose(lengths, [0.3, 0.4, 0.5, 0.6, 0.7], rtol=1e-15)

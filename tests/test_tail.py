@@ -1,4 +1,4 @@
-"""Tail description: density profiles, blends, validation (MODEL.md "Mass")."""
+"""Tail description: density profiles, blends, validation (docs/conventions.md, "Mass")."""
 
 import numpy as np
 import pytest

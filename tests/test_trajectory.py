@@ -1,4 +1,4 @@
-"""Waypoint trajectories: rest-to-rest quintics (MODEL.md "Trajectories")."""
+"""Waypoint trajectories: rest-to-rest quintics (docs/conventions.md, "Trajectories")."""
 
 import numpy as np
 import pytest

@@ -1,6 +1,6 @@
 """Independent reference methods for tailload (test and benchmark use only).
 
-Written from ``MODEL.md`` alone: they take tailload's input descriptions
+Written from ``docs/conventions.md`` alone: they take tailload's input descriptions
 (:class:`tailload.Tail`, its segments and bodies, and a trajectory's
 ``evaluate(t)``) but none of tailload's kinematics, density or loading code.
 
@@ -11,7 +11,7 @@ Written from ``MODEL.md`` alone: they take tailload's input descriptions
   (RNEA) converges to the continuum answer as the links get shorter.
 
 This module holds the one piece both need: the linear mass density ``rhoA(s)``
-of ``MODEL.md`` ("Mass"), rebuilt from the segment fields.
+of ``docs/conventions.md`` ("Mass"), rebuilt from the segment fields.
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ class Piece:
 
 
 def _segment_density(segment) -> tuple[float, float]:
-    """Absolute density at a segment's start and end [kg/m] (``MODEL.md``, "Mass")."""
+    """Absolute density at a segment's start and end [kg/m] (``docs/conventions.md``, "Mass")."""
     a, b = segment.density
     # linear between a c and b c, integrating to the mass: (a + b) c L / 2 = M
     c = 2.0 * segment.mass / ((a + b) * segment.length)

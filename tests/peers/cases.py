@@ -1,4 +1,4 @@
-"""Test cases shared by the peer cross-checks and the benchmark (MODEL.md conventions).
+"""Test cases shared by the peer cross-checks and the benchmark (conventions: docs/conventions.md).
 
 Each builder returns ``(tail, trajectory)``; the paper's values (Table 1 tail,
 modes M4 and S1, the 70/30 mass split) are cited where they are used.

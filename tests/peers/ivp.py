@@ -3,7 +3,7 @@
 For every time sample the kinematics are integrated along the arc from the base
 (``R_s = R hat(u)``, ``p_s = R e3``, ``w_s = R u_t``, ``v_s = w x p_s``,
 ``(w_t)_s = w x (R u_t) + R u_tt``, ``a_s = w_t x p_s + w x (w x p_s)``, with
-``R = I`` and ``p = v = w = w_t = a = 0`` at the base; ``MODEL.md``, "Loading"),
+``R = I`` and ``p = v = w = w_t = a = 0`` at the base; ``docs/conventions.md``, "Loading"),
 then the balance
 
     n_s = rhoA (p_tt + g x)
@@ -126,7 +126,7 @@ class _Sample:
         self.tail = tail
         self.pieces = pieces
         self.options = options
-        # u = (-gamma, beta, 0) in the body frame (MODEL.md, "Frames and signs")
+        # u = (-gamma, beta, 0) in the body frame (docs/conventions.md, "Curvature")
         self.hat_u = [_hat(np.array([-c[1], c[0], 0.0])) for c in curv]
         self.u_t = [np.array([-c[1], c[0], 0.0]) for c in rate]
         self.u_tt = [np.array([-c[1], c[0], 0.0]) for c in accel]

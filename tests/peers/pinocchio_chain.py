@@ -1,6 +1,6 @@
 """A rigid-link chain in Pinocchio whose base wrench converges to the continuum tail's.
 
-Discretisation (``MODEL.md`` conventions; nothing from tailload's numerics):
+Discretisation (conventions of ``docs/conventions.md``; nothing from tailload's numerics):
 
 - Every segment is cut into ``N`` links of equal length ``h`` (plus a cut at each
   discrete body). Link ``k`` spans ``[s_k, s_k + h_k]`` of the arc; it is a

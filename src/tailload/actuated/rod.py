@@ -9,7 +9,7 @@ Equations (all vectors in the base frame unless marked body frame ``^b``):
 
     p_s = R v                                      (v^b: shear/extension strain)
     R_s = R hat(u)                                 (u^b: curvature/twist)
-    n_s = rhoA (p_tt + g x)                        (MODEL.md, "Loading")
+    n_s = rhoA (p_tt + g x)                        (docs/conventions.md, "Loading")
     m_s = R (rhoJ w_t + w x rhoJ w) - p_s x n      (w^b: angular velocity)
     w_s = u_t - u x w                              (compatibility, Till et al. 2019)
 

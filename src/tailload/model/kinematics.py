@@ -1,7 +1,7 @@
 """Closed-form kinematics of a piecewise-constant-curvature tail.
 
 Every cross-section's position, orientation, velocity, angular velocity,
-acceleration and angular acceleration, in the base frame B (``MODEL.md``,
+acceleration and angular acceleration, in the base frame B (``docs/conventions.md``,
 "Frames and signs"), vectorised over time and arc length.
 
 Method
@@ -13,7 +13,7 @@ curvature ``u = (-gamma, beta, 0)`` is constant in ``s``, so with
 - ``R = R_i E``, ``E = exp(H) = I + F_1 H + F_2 H^2`` (Rodrigues),
 - ``p = p_i + R_i d``, ``d = int_0^sigma E e3 = sigma (F_2 b, -F_2 a, F_1)``,
 - ``hat(w_loc) = E_t E^T``, ``w_loc = J_l(theta) theta_t`` with the left Jacobian
-  ``J_l = I + F_2 H + F_3 H^2`` (equivalently ``w_s = R u_t``, ``MODEL.md``),
+  ``J_l = I + F_2 H + F_3 H^2`` (equivalently ``w_s = R u_t``, ``docs/conventions.md``),
 
 where ``F_m`` are the entire functions of :mod:`tailload.model.special_functions` (stable at
 zero curvature and for any bending angle). Time derivatives are exact: they follow
@@ -144,7 +144,7 @@ def _local(sigma: Array, state: CurvatureState, seg: int, want_rotation: bool) -
     beta_tt = state.acceleration[:, seg, 0][:, None]
     gamma_tt = state.acceleration[:, seg, 1][:, None]
     sg = sigma[None, :]
-    # theta = u sigma = (a, b, 0), u = (-gamma, beta, 0)  (MODEL.md)
+    # theta = u sigma = (a, b, 0), u = (-gamma, beta, 0)  (docs/conventions.md, "Curvature")
     a, b = -gamma * sg, beta * sg
     a_t, b_t = -gamma_t * sg, beta_t * sg
     a_tt, b_tt = -gamma_tt * sg, beta_tt * sg

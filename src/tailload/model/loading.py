@@ -7,7 +7,7 @@ integrates in closed form to
     n(s) = -int_s^L q ds'                         q = rhoA (p_tt + g x)
     m(s) = -int_s^L (p x q + h) ds' - p(s) x n(s)  h = R rhoJ R^T w_t + w x R rhoJ R^T w
 
-(``MODEL.md``, "Loading"), so no differential equation is solved: the integrals
+(``docs/conventions.md``, "Loading"), so no differential equation is solved: the integrals
 are evaluated by Gauss-Legendre quadrature on pieces of arc length where the
 integrand is analytic (between joints, blend edges and requested arc lengths),
 each piece subdivided so that it bends by at most ``max_piece_angle``; the error
@@ -53,7 +53,7 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-_E1 = np.array([1.0, 0.0, 0.0])  # x: gravity acts along -x (MODEL.md)
+_E1 = np.array([1.0, 0.0, 0.0])  # x: gravity acts along -x (base frame, x up)
 
 #: Largest bending angle of one segment [rad] (|curvature| x length, ~159 turns); beyond it
 #: the quadrature would need an unbounded number of pieces.
@@ -354,7 +354,7 @@ def base_loading(
     -----
     ``f = n(0) = -int_0^L rhoA (p_tt + g x) ds`` and
     ``m = m(0) = -int_0^L [p x rhoA (p_tt + g x) + R rhoJ R^T w_t + w x R rhoJ R^T w] ds``
-    (``MODEL.md``, "Loading"; paper Eqs. 2-5), bodies added as point terms.
+    (``docs/conventions.md``, "Loading"; paper Eqs. 2-5), bodies added as point terms.
 
     Examples
     --------

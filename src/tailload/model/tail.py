@@ -1,6 +1,6 @@
 """Tail description: segments, mass distribution, rigid bodies, gravity.
 
-Conventions are those of ``MODEL.md`` (section "Mass"): the linear mass density
+Conventions are those of ``docs/conventions.md`` ("Mass"): the linear mass density
 ``rhoA(s)`` [kg/m] is piecewise linear; a segment of mass ``M_i`` with relative
 density ``[a, b]`` at its start and end has a density linear in arc length that
 integrates to ``M_i``; where the density jumps at an interior joint it is replaced
@@ -164,7 +164,7 @@ class Tail:
                     f"bodies[{i}].s: must lie on the tail, 0 <= s <= L = {total:g} m, "
                     f"got {body.s:g} m"
                 )
-        for j in self.jump_joints():  # MODEL.md: w < half the shorter neighbour, where it applies
+        for j in self.jump_joints():  # w < half the shorter neighbour, where the density jumps
             left = self.segments[j].length
             right = self.segments[j + 1].length
             if not self.blend < 0.5 * min(left, right):

@@ -2,7 +2,7 @@
 
 A trajectory gives, for every tail segment, the body-frame curvature components
 ``(beta, gamma)`` [1/m] and their first and second time derivatives
-[1/(m s)], [1/(m s^2)] (``MODEL.md``, "Frames and signs" and "Trajectories").
+[1/(m s)], [1/(m s^2)] (``docs/conventions.md``, "Curvature" and "Trajectories").
 Arrays are time-first and component-last: shape ``(n_t, n_seg, 2)`` with the last
 axis ``(beta, gamma)``.
 """
@@ -80,7 +80,7 @@ def quintic_blend(tau: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
 
     Notes
     -----
-    ``MODEL.md``, "Trajectories" (the paper's "sixth-order polynomials": six
+    ``docs/conventions.md``, "Trajectories" (the paper's "sixth-order polynomials": six
     coefficients, degree five); ``h(0) = 0``, ``h(1) = 1``, zero first and second
     derivatives at both ends.
     """

@@ -57,7 +57,7 @@ ROUND_OFF = 1e-9
 
 #: Drop of the gravitational base moment of a uniform quarter circle relative to the
 #: straight tail: the centre of mass moves from L/2 to 4L/pi^2 along z, so the moment
-#: falls by 1 - 8/pi^2 = 0.18943 (the paper's 18.94 %; MODEL.md's "1 - 4/pi^2" is a slip).
+#: falls by 1 - 8/pi^2 = 0.18943 (the paper's 18.94 %; not "1 - 4/pi^2", which is 59.47 %).
 QUARTER_CIRCLE_DROP = 1.0 - 8.0 / math.pi**2
 
 
@@ -513,7 +513,7 @@ def check_claims(runs: Mapping[str, StudyRun], *, gauss_nodes: int = 48) -> list
             statement="One segment bent to pi/(2L): the moment range is 18.94 % of the fully extended "
             "moment for every L (p. 6).",
             measured=f"range of m_y as % of |m_y(0)|: {_list([r.label for r in length], pct, ' %', 6)}; "
-            f"closed form 100 (1 - 8/pi^2) = {100 * QUARTER_CIRCLE_DROP:.4f} % (MODEL.md's "
+            f"closed form 100 (1 - 8/pi^2) = {100 * QUARTER_CIRCLE_DROP:.4f} % (the formula "
             f"'1 - 4/pi^2' = {100 * (1 - 4 / math.pi**2):.2f} % is a slip; the paper's 18.94 % is right)",
             criterion="every L within 1e-6 percentage points of 100 (1 - 8/pi^2)",
             holds=dev_pct < 1e-6,
@@ -626,7 +626,7 @@ def check_claims(runs: Mapping[str, StudyRun], *, gauss_nodes: int = 48) -> list
     return claims
 
 
-# -- closing the loop (issue 5) ------------------------------------------------------------
+# -- closing the loop ----------------------------------------------------------------------
 def swing(series: Array) -> float:
     """Largest distance between two values of a vector series.
 
@@ -706,7 +706,7 @@ def check_closed_loop(
                 statement=f"Forward model driven by the required actuation follows the prescribed motion: "
                 f"mode {mode} ({span:g} s spans), the servo displacements the prescribed shape needs fed "
                 f"open loop ({loop.control} control) to the forward Cosserat rod (tailload's check, "
-                "issue 5; the paper makes no claim on it).",
+                "the paper makes no claim on it).",
                 measured=f"forward - prescribed, RMS over {loop.time.size} samples {settings.time_step * 1e3:g} ms apart: "
                 f"tip {1e3 * s['tip_rms']:.2f} mm ({pct['tip']:.2f} % of the {tip_sw:.3f} m tip swing; "
                 f"largest {1e3 * s['tip_max']:.2f} mm), base force {s['force_rms']:.4f} N ({pct['force']:.2f} % "

@@ -6,7 +6,7 @@ and SVG. Matplotlib is imported lazily, with the non-interactive Agg backend, so
 that importing :mod:`tailload` never needs it. One style (:func:`style`) for every
 figure: SI units on every axis, the paper's symbols, a legend naming the cases.
 
-Conventions (``MODEL.md``): base frame B with x up (gravity along -x) and the
+Conventions (``docs/conventions.md``): base frame B with x up (gravity along -x) and the
 straight tail along +z; shapes in the x-z plane are drawn with z to the right and
 x up, the way the paper draws them.
 """

@@ -1,6 +1,6 @@
 """The paper's claims, checked in numbers, and the reproduction report (Markdown, HTML).
 
-:func:`check_claims` measures every claim the paper (and ``MODEL.md``) makes about
+:func:`check_claims` measures every claim the paper (and its closed forms) makes about
 its studies on computed study runs (:mod:`tailload.paper.studies`), with a few extra
 engine runs where a claim needs them (an independent gravity/inertia split, exact
 span averages, mirrored bending planes). Each :class:`Claim` carries the measured
@@ -8,7 +8,7 @@ value, the criterion and whether it holds. :func:`render_markdown` and
 :func:`render_html` lay the claims out beside the figures; the HTML page is
 self-contained (PNGs embedded as base64).
 
-:func:`check_closed_loop` measures tailload's own check of issue 5 (not a claim of
+:func:`check_closed_loop` measures tailload's own closed-loop check (not a claim of
 the paper): the forward Cosserat model driven open loop by the required actuation of
 a paper mode follows the prescribed motion and its base loading. Those checks are
 kept apart from the paper's claims (their own table and count in the report).
@@ -79,9 +79,9 @@ _NOTES = (
     "Segment-length study (Figs. 11b, 12b): the paper fixes the total mass (2.25 kg) but not how "
     "it is split; we keep the density UNIFORM, so each segment's mass is proportional to its "
     "length (m1 = 2.25 kg L1 / 0.5 m). The case files say so.",
-    "MODEL.md states the quarter-circle moment drop as '1 - 4/pi^2'; the closed form is "
+    "The quarter-circle moment drop is not '1 - 4/pi^2' (59.47 %); the closed form is "
     "1 - 8/pi^2 = 0.18943 (centre of mass from L/2 to 4L/pi^2 along z), which is the paper's "
-    "18.94 %. The paper's number is right; MODEL.md's formula is a slip.",
+    "18.94 %.",
     "The paper's text refers to 'Figure 14(b)' for the two-segment mass study; it means Fig. 13(b).",
     "Mass split study (Fig. 13b): density blended linearly over +-0.01 m around the joint (paper).",
 )

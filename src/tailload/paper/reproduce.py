@@ -5,7 +5,7 @@ Runs the studies of :mod:`tailload.paper.studies`, checks the paper's claims in 
 
 - ``figNN_*.png`` and ``.svg``: the paper's Figs. 5-13 and a 3D view of bending
   out of the vertical plane;
-- ``fig_closed_loop.*``: closing the paper's loop (issue 5): the required actuation of
+- ``fig_closed_loop.*``: closing the paper's loop: the required actuation of
   modes M1 and M4 fed open loop to the forward Cosserat model, its motion and base
   loading against the prescribed ones (skipped with ``--no-forward``);
 - ``figNN_*.csv``: the data of each figure, tidy (one row per sample, case and part);

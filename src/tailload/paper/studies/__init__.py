@@ -6,7 +6,7 @@ this package, so that a user can run, copy or change it (``case_path("modes-M4")
 ``tailload run tailload-results/cases/modes-M4.toml --out m4.csv``).
 This module holds only what the files cannot: which files form a study, the
 legend label of each case, the parameter it varies and which part of the loading
-the paper's figure shows (``MODEL.md``, "The paper's studies").
+the paper's figure shows (``docs/reproduce.md``, "The studies and their case files").
 
 :func:`run_study` computes a study (base wrench series of every case and the
 tail's shape at its largest deformation); it never plots. Plotting lives in
