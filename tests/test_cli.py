@@ -164,7 +164,9 @@ def test_no_command_prints_usage_and_commands(capsys):
     names = [m.rsplit(".", 1)[1] for m in COMMAND_MODULES]
     for name in names:
         assert f"\n    {name}" in err, name
-    assert err.endswith("tailload: error: give a command (tailload COMMAND --help for its options)\n")
+    assert err.endswith(
+        "tailload: error: give a command (tailload COMMAND --help for its options)\n"
+    )
     assert build_parser().format_help() in err
     # the console script too: usage on stderr, exit 2, no traceback
     proc = subprocess.run([sys.executable, "-m", "tailload.cli"], capture_output=True, text=True)

@@ -32,8 +32,8 @@ DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 SLOW = {
     "README.md": ("design-lhs", "lhs.nc", "tailload simulate"),
     "docs/actuation.md": ("tailload simulate", "rod.simulate", "m1.nc"),
-    "docs/reproduce.md": ("tailload reproduce", "tailload-results", "run_closed_loops"),
-    "docs/sweeps.md": ("lhs.nc",),
+    "docs/reproduce.md": ("tailload reproduce", "tailload-results", "run_closed_loops", "m4.gif"),
+    "docs/sweeps.md": ("lhs.nc", "bp.nc", "run_design"),
 }
 
 #: Steps shown as illustrations of output that no run of the examples reproduces.
@@ -227,7 +227,7 @@ def test_every_page_has_been_parsed():
     for page, keys in SLOW.items():
         for key in keys:
             assert any(key in s.text for s in found[page]), (page, key)
-    for (page, key) in ILLUSTRATIONS:
+    for page, key in ILLUSTRATIONS:
         assert any(key in s.text for s in found[page]), (page, key)
 
 
@@ -258,7 +258,9 @@ def test_case_format_lists_every_example():
 
 
 def test_documented_shapes_are_asserted():
-    code = checked("a.b.shape   # (501, 3)  N m\nx.shape, y.shape  # (4, 3), (4, 3)\nz = 1  # (2)\n")
+    code = checked(
+        "a.b.shape   # (501, 3)  N m\nx.shape, y.shape  # (4, 3), (4, 3)\nz = 1  # (2)\n"
+    )
     lines = code.splitlines()
     assert lines[0].startswith("assert (a.b.shape) == ((501, 3))")
     assert lines[1].startswith("assert (x.shape, y.shape) == ((4, 3), (4, 3))")
