@@ -267,3 +267,25 @@ def test_documented_shapes_are_asserted():
     assert lines[2] == "z = 1  # (2)"
     readme = [s for s in steps(ROOT / "README.md") if s.kind == "python"]
     assert checked(readme[0].text).count("assert (") >= 2
+
+
+def test_named_modules_and_objects_exist():
+    """Every `tailload.x.y` the pages name imports (a module) or is an attribute of one."""
+    import importlib
+
+    names = set()
+    for page in DOCS:
+        for code in re.findall(r"`([^`\n]+)`", page.read_text()):
+            names.update(re.findall(r"(?<![\w/.])tailload(?:\.\w+)+", code))
+    assert "tailload.sweeps.metrics.case_metrics" in names
+    for name in sorted(names):
+        parts = name.split(".")
+        for cut in range(len(parts), 0, -1):
+            try:
+                obj = importlib.import_module(".".join(parts[:cut]))
+            except ModuleNotFoundError:
+                continue
+            for attr in parts[cut:]:
+                assert hasattr(obj, attr), f"{name}: no {attr!r} in {obj!r}"
+                obj = getattr(obj, attr)
+            break
