@@ -289,3 +289,29 @@ def test_named_modules_and_objects_exist():
                 assert hasattr(obj, attr), f"{name}: no {attr!r} in {obj!r}"
                 obj = getattr(obj, attr)
             break
+
+
+def test_nothing_points_outside_the_repository():
+    """No file names a specification, a directory or a tracker outside the repository."""
+    outside = re.compile(
+        "|".join(
+            (
+                re.escape("MODEL" + ".md"),
+                re.escape("../" + "shared"),
+                r"\b" + "issue" + r"s? #?\d",
+                "the " + "tracker",
+            )
+        ),
+        re.IGNORECASE,
+    )
+    where = [ROOT / "README.md"]
+    for folder in ("src", "docs", "tests", "benchmarks", "examples"):
+        where += [p for p in (ROOT / folder).rglob("*") if p.suffix in (".py", ".md", ".toml")]
+    assert len(where) > 50
+    found = [
+        f"{path.relative_to(ROOT)}:{n}: {line.strip()}"
+        for path in where
+        for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+        if outside.search(line)
+    ]
+    assert not found, "\n".join(found)
