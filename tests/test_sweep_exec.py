@@ -300,7 +300,7 @@ def test_cli_errors_before_any_work(tmp_path, capsys):
     ), err
     assert not out.exists() and not parts_directory(out).exists()
     assert main_cli(["sweep", str(sweep), "--out", str(tmp_path / "r.csv")]) == 2
-    assert "--out: suffix must be one of .nc" in capsys.readouterr().err
+    assert "--out: suffix must be .nc" in capsys.readouterr().err
     assert (
         main_cli(["sweep", str(sweep), "--out", str(out), "--table", str(tmp_path / "t.xlsx")]) == 2
     )

@@ -13,6 +13,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from tailload.cli.options import interruptible
+
 COMMAND = "actuation"
 HELP = "required actuator forces, displacements and servo torques for a case's motion (CSV)"
 
@@ -29,16 +31,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+@interruptible
 def main(args: argparse.Namespace) -> int:
     """Run ``tailload actuation``."""
     from tailload.actuated.actuation import required_actuation
     from tailload.cases.actuated_case import load_actuated_case
-    from tailload.results.files import write_table_csv
+    from tailload.cli.options import check_count_option
+    from tailload.results.files import check_output, write_table_csv
 
-    if args.out.suffix.lower() != ".csv":
-        raise ValueError(f"--out: suffix must be .csv, got '{args.out.suffix}'")
-    if args.points < 1:
-        raise ValueError(f"--points: must be >= 1, got {args.points}")
+    check_output(args.out, "--out", (".csv",))
+    check_count_option(args.points, "--points")
     actuated = load_actuated_case(args.case)
     case = actuated.case
     result = required_actuation(

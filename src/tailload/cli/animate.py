@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from tailload.cli.options import interruptible
 from tailload.plotting.animation import _check_out, animate_case
 
 __all__ = [
@@ -42,6 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+@interruptible
 def main(args: argparse.Namespace) -> int:
     """Run ``tailload animate``."""
     from tailload.cases.tail_case import load_case

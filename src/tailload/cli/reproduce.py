@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from tailload.cli.options import interruptible
 from tailload.paper.reproduce import DEFAULT_OUT, FORWARD_MODES, reproduce
 
 __all__ = [
@@ -42,6 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+@interruptible
 def main(args: argparse.Namespace) -> int:
     """Run ``tailload reproduce``."""
     result = reproduce(

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from tailload.cli.options import interruptible
 from tailload.cli.progress import progress_bar
 
 __all__ = [
@@ -21,7 +22,8 @@ __all__ = [
 PROGRESS_THRESHOLD = 100_000
 
 
-#: Largest internal-load array set `tailload run --out X.nc` builds in memory [bytes].
+#: Largest internal-load array set `tailload run --out X.nc` builds in memory [bytes]; the
+#: NetCDF file is made in memory too before it is written, so the peak is about twice this.
 NETCDF_LIMIT = 4_000_000_000
 
 
@@ -48,19 +50,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+@interruptible
 def main(args: argparse.Namespace) -> int:
     """Run ``tailload run``."""
     from tailload.cases.tail_case import load_case
-    from tailload.results.files import OUTPUT_SUFFIXES, write_solution
+    from tailload.cli.options import check_count_option
+    from tailload.results.files import OUTPUT_SUFFIXES, check_output, write_solution
     from tailload.results.solution import default_arc_lengths, solve
 
+    check_output(args.out, "--out", OUTPUT_SUFFIXES)
     suffix = args.out.suffix.lower()
-    if suffix not in OUTPUT_SUFFIXES:
-        raise ValueError(
-            f"--out: suffix must be one of {', '.join(OUTPUT_SUFFIXES)}, got '{suffix}'"
-        )
-    if args.s_points < 2:
-        raise ValueError(f"--s-points: must be >= 2, got {args.s_points}")
+    check_count_option(args.s_points, "--s-points")
     case = load_case(args.case)
     arc = default_arc_lengths(case, args.s_points) if suffix == ".nc" else None
     if arc is not None:

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from tailload.cli.options import interruptible
 from tailload.plotting.closed_loop import plot_closed_loop
 from tailload.results.closed_loop import (
     SIMULATE_CSV_COLUMNS,
@@ -53,17 +54,36 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _figure_formats() -> dict[str, str]:
+    """Figure formats matplotlib can save, by suffix (``.png``...)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return {f".{k}": v for k, v in FigureCanvasBase.get_supported_filetypes().items()}
+
+
+@interruptible
 def main(args: argparse.Namespace) -> int:
     """Run ``tailload simulate``."""
     from dataclasses import replace
 
     from tailload.actuated.rod import time_steps
     from tailload.cases.actuated_case import load_actuated_case
-    from tailload.results.files import atomic_path, netcdf_engine, write_table_csv
+    from tailload.cli.options import check_count_option
+    from tailload.results.files import (
+        atomic_paths,
+        check_output,
+        dataset_bytes,
+        deferred_signals,
+        write_bytes,
+    )
 
+    out = check_output(args.out, "--out", (".nc", ".csv"))
     suffix = args.out.suffix.lower()
-    if suffix not in (".nc", ".csv"):
-        raise ValueError(f"--out: suffix must be .nc or .csv, got '{suffix}'")
+    if args.figure is not None:
+        figure = check_output(args.figure, "--figure", tuple(_figure_formats()))
+        if figure.resolve() == out.resolve():
+            raise ValueError(f"--figure: must not be the --out file ({args.out})")
+    check_count_option(args.nodes, "--nodes")
     actuated = load_actuated_case(args.case)
     overrides = {
         name: value
@@ -93,24 +113,32 @@ def main(args: argparse.Namespace) -> int:
         inputs = read_inputs(args.inputs, names, settings.control)
     with _progress(steps, actuated.case.name) as progress:
         result = close_loop(actuated, inputs=inputs, progress=progress)
-    if suffix == ".nc":
-        ds = closed_loop_dataset(result)
-        with atomic_path(args.out) as tmp:
-            ds.to_netcdf(tmp, engine=netcdf_engine())
-    else:
-        table = np.column_stack(
-            [
-                forward_table(result),
-                result.prescribed_base_force,
-                result.prescribed_base_moment,
-                result.forward.tip_position,
-            ]
-        )
-        write_table_csv(args.out, SIMULATE_CSV_COLUMNS, table + 0.0)
-    if args.figure is not None:
-        fig = plot_closed_loop(result)
-        with atomic_path(args.figure) as tmp:
-            fig.savefig(tmp, format=args.figure.suffix.lstrip(".") or "png", dpi=150)
+    targets = [args.out] if args.figure is None else [args.out, args.figure]
+    with atomic_paths(targets) as tmps:  # both files, or neither
+        if suffix == ".nc":
+            data = dataset_bytes(closed_loop_dataset(result))
+            with deferred_signals():
+                write_bytes(tmps[0], data)
+            del data
+        else:
+            table = np.column_stack(
+                [
+                    forward_table(result),
+                    result.prescribed_base_force,
+                    result.prescribed_base_moment,
+                    result.forward.tip_position,
+                ]
+            )
+            header = ",".join(SIMULATE_CSV_COLUMNS)
+            np.savetxt(tmps[0], table + 0.0, delimiter=",", header=header, comments="", fmt="%.17g")
+        if args.figure is not None:
+            import matplotlib.pyplot as plt
+
+            fig = plot_closed_loop(result)
+            try:
+                fig.savefig(tmps[1], format=args.figure.suffix.lower().lstrip("."), dpi=150)
+            finally:
+                plt.close(fig)
     s = result.summary()
     print(
         f"{actuated.case.name}: {steps} steps ({settings.control} control) -> {args.out}; "

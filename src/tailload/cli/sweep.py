@@ -13,6 +13,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from tailload.cli.options import interruptible
+
 __all__ = ["COMMAND", "HELP", "add_arguments", "main", "write_table"]
 
 COMMAND = "sweep"
@@ -39,53 +41,61 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _check_output(path: Path, option: str, suffixes: tuple[str, ...]) -> None:
-    if path.suffix.lower() not in suffixes:
-        raise ValueError(
-            f"{option}: suffix must be one of {', '.join(suffixes)}, got '{path.suffix}'"
-        )
-    directory = path.parent if str(path.parent) else Path(".")
-    if not directory.is_dir():
-        raise ValueError(f"{option}: directory {directory} does not exist")
-
-
 def write_table(ds: Any, path: Path) -> None:
     """Write the tidy metrics table of a results dataset (CSV or Parquet), atomically."""
     from tailload.results.files import atomic_path
+
+    with atomic_path(path) as tmp:
+        _write_table_to(ds, path.suffix.lower(), tmp)
+
+
+def _write_table_to(ds: Any, suffix: str, tmp: Path) -> None:
     from tailload.sweeps.execution import metrics_frame
 
     frame = metrics_frame(ds)
-    with atomic_path(path) as tmp:
-        if path.suffix.lower() == ".parquet":
+    if suffix == ".parquet":
+        frame.to_parquet(tmp, engine="pyarrow", index=False)
+    else:
+        frame.to_csv(tmp, index=False, float_format="%.17g")
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Every output path, the parts directory and the counts, before any work."""
+    from tailload.cli.options import check_count_option
+    from tailload.results.files import check_output
+    from tailload.sweeps.execution import PartsDirectory, parts_directory
+
+    out = check_output(args.out, "--out", (".nc",))
+    if args.table is not None:
+        table = check_output(args.table, "--table", TABLE_SUFFIXES)
+        if table.resolve() == out.resolve():
+            raise ValueError(f"--table: must not be the --out file ({args.out})")
+        if args.table.suffix.lower() == ".parquet":
             try:
                 import pyarrow  # noqa: F401
             except ImportError:  # pragma: no cover - depends on the environment
                 raise ValueError(
                     "--table: .parquet needs pyarrow (pip install 'tailload[parquet]')"
                 ) from None
-            frame.to_parquet(tmp, engine="pyarrow", index=False)
-        else:
-            frame.to_csv(tmp, index=False, float_format="%.17g")
+    for name in ("workers", "chunk"):
+        check_count_option(getattr(args, name), f"--{name}")
+    PartsDirectory(parts_directory(args.out)).check()
 
 
+@interruptible
 def main(args: argparse.Namespace) -> int:
     """Run ``tailload sweep``."""
-    from tailload.results.files import atomic_path, netcdf_engine
+    from tailload.results.files import atomic_paths, dataset_bytes, deferred_signals, write_bytes
     from tailload.sweeps.design import SweepError, generate_design, load_sweep, validate_design
     from tailload.sweeps.execution import (
+        PartsDirectory,
         check_result_size,
         default_workers,
         parts_directory,
         run_design,
     )
 
-    _check_output(args.out, "--out", (".nc",))
-    if args.table is not None:
-        _check_output(args.table, "--table", TABLE_SUFFIXES)
-    for name in ("workers", "chunk"):
-        value = getattr(args, name)
-        if value is not None and value < 1:
-            raise ValueError(f"--{name}: must be >= 1, got {value}")
+    _check_outputs(args)
     sweep = load_sweep(args.sweep)
     try:
         design = generate_design(sweep)
@@ -106,38 +116,71 @@ def main(args: argparse.Namespace) -> int:
     print(f"{sweep.name}: {design.n_cases} cases ({sweep.method}) on {where}", file=sys.stderr)
     start = time.perf_counter()
     stats: dict[str, Any] = {}
-    with _progress_bar(design.n_cases) as progress:
-        ds = run_design(
-            design,
-            parts_dir=parts_directory(args.out),
-            series=args.series,
-            workers=workers,
-            chunk=chunk,
-            scheduler=scheduler,
-            resume=args.resume,
-            progress=progress,
-            keep_parts=True,
-            stats=stats,
-        )
-    with atomic_path(args.out) as tmp:
-        ds.to_netcdf(tmp, engine=netcdf_engine())
-    if args.table is not None:
-        write_table(ds, args.table)
-    import shutil
+    done = [0]
+    parts = PartsDirectory(parts_directory(args.out))
+    with parts:  # one sweep at a time writes this output, until its files are in place
+        try:
+            with _progress_bar(design.n_cases) as progress:
 
-    shutil.rmtree(parts_directory(args.out), ignore_errors=True)
+                def report(finished: int, total: int) -> None:
+                    done[0] = finished
+                    progress(finished, total)
+
+                ds = run_design(
+                    design,
+                    parts_dir=parts,
+                    series=args.series,
+                    workers=workers,
+                    chunk=chunk,
+                    scheduler=scheduler,
+                    resume=args.resume,
+                    progress=report,
+                    keep_parts=True,
+                    stats=stats,
+                )
+            targets = [args.out] if args.table is None else [args.out, args.table]
+            with atomic_paths(targets) as tmps:
+                data = dataset_bytes(ds)
+                with deferred_signals():
+                    write_bytes(tmps[0], data)
+                del data
+                if args.table is not None:
+                    _write_table_to(ds, args.table.suffix.lower(), tmps[1])
+        except KeyboardInterrupt as exc:
+            raise type(exc)(_interrupted(exc, args, parts.path, done[0], design.n_cases)) from None
+        parts.remove()
     elapsed = time.perf_counter() - start
-    targets = f"{args.out} and {args.table}" if args.table else f"{args.out}"
+    targets_text = f"{args.out} and {args.table}" if args.table else f"{args.out}"
     summary = _summary(
         sweep.name,
         design.n_cases,
         stats["cases_computed"],
         elapsed,
-        targets,
+        targets_text,
         parts_directory(args.out).name,
     )
     print(summary, file=sys.stderr)
     return 0
+
+
+def _interrupted(
+    exc: KeyboardInterrupt, args: argparse.Namespace, parts: Path, done: int, total: int
+) -> str:
+    """The one line of an interrupted sweep: what is kept and how to continue."""
+    import shlex
+
+    what = str(exc) or "interrupted"
+    if not parts.is_dir() or done == 0:
+        return f"{what}; no case had finished, nothing is kept"
+    command = ["tailload", "sweep", str(args.sweep), "--out", str(args.out), "--resume"]
+    if args.series:
+        command.append("--series")
+    if args.table is not None:
+        command += ["--table", str(args.table)]
+    return (
+        f"{what}; {done:,} of {total:,} cases are kept in {parts}: continue with "
+        f"`{shlex.join(command)}`"
+    )
 
 
 def _summary(name: str, total: int, computed: int, elapsed: float, targets: str, parts: str) -> str:

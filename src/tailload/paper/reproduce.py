@@ -44,7 +44,7 @@ from tailload.paper.studies import (
     tail_shape,
 )
 from tailload.plotting.style import readable
-from tailload.results.files import atomic_path, netcdf_engine
+from tailload.results.files import atomic_path, write_dataset
 
 if TYPE_CHECKING:
     import pandas
@@ -553,9 +553,7 @@ def build_dataset(
 
 
 def _write_netcdf(ds: xarray.Dataset, path: Path) -> Path:
-    with atomic_path(path) as tmp:
-        ds.to_netcdf(tmp, engine=netcdf_engine())
-        readable(tmp)
+    write_dataset(ds, path)  # made in memory: a full disk is an error, never a crash
     return path
 
 

@@ -12,8 +12,6 @@ separate; the output is written atomically (a failed run leaves no file).
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,6 +22,7 @@ from numpy.typing import NDArray
 from tailload.cases.tail_case import Case
 from tailload.model.kinematics import compute_kinematics
 from tailload.model.loading import Wrench, base_loading
+from tailload.results.files import atomic_path, check_output
 
 __all__ = [
     "AnimationData",
@@ -112,18 +111,8 @@ def animation_data(case: Case, *, frames: int = 100, points: int = 81) -> Animat
 
 
 def _check_out(out: Path) -> str:
+    check_output(out, "--out", SUFFIXES)
     suffix = out.suffix.lower()
-    if suffix not in SUFFIXES:
-        raise ValueError(
-            f"--out: suffix must be one of {', '.join(SUFFIXES)}, got '{out.suffix or out.name}'"
-        )
-    if out.is_dir():
-        raise ValueError(f"--out: must be a file name, got the directory {out}")
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise ValueError(f"--out: directory {parent} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ValueError(f"--out: directory {parent} is not writable")
     if suffix == ".mp4":
         from matplotlib import animation
 
@@ -286,10 +275,9 @@ def render_animation(
         canvas: Any = fig.canvas  # Agg
         background = canvas.copy_from_bbox(fig.bbox)
         writer = _writer(suffix, fps)
-        parent = out.parent if str(out.parent) else Path(".")
         try:
-            with tempfile.TemporaryDirectory(prefix=".tailload-animate.", dir=parent) as tmpdir:
-                tmp = Path(tmpdir) / f"animation{suffix}"
+            # beside the target (through a symbolic link), keeping the suffix the writers go by
+            with atomic_path(out) as tmp:
                 writer.setup(fig, str(tmp), dpi)
                 try:
                     for k in range(len(data.frame_time)):
@@ -305,7 +293,6 @@ def render_animation(
                     raise
                 writer.finish()
                 readable(tmp)
-                os.replace(tmp, out)
         finally:
             plt.close(fig)
     return out

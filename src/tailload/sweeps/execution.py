@@ -16,17 +16,29 @@ the output, with a ``manifest.json`` that fingerprints the design. An interrupte
 sweep keeps its finished chunks; ``resume=True`` computes only the missing cases
 (with any chunk size). Results are placed by case index, so they do not depend on
 the chunk size, the number of workers or the order in which tasks finish.
+
+The parts directory is tailload's own (:class:`PartsDirectory`): it carries a marker file,
+and a directory without it (or a symbolic link) is never used or deleted; one sweep at a
+time holds it (an exclusive lock on a file inside, for the whole run), so two sweeps
+writing the same output cannot mix their cases; every part carries the design's
+fingerprint and a part of another design is an error, never assembled. Local workers
+die with the process that started them (Linux: ``PR_SET_PDEATHSIG``; elsewhere a
+watchdog on the parent process) and leave Ctrl-C to it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import re
-import shutil
+import signal
+import sys
+import tempfile
+import threading
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Generator, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -37,7 +49,7 @@ from numpy.typing import NDArray
 import tailload
 from tailload.cases.tail_case import parse_case
 from tailload.model.loading import QuadratureOptions
-from tailload.results.files import atomic_path, netcdf_engine
+from tailload.results.files import atomic_path, netcdf_engine, write_dataset
 from tailload.sweeps.design import Design, SweepError, apply_values, parameter_unit
 from tailload.sweeps.metrics import SERIES, case_metrics, metric_attributes, metric_names
 
@@ -52,6 +64,8 @@ __all__ = [
     "default_chunk",
     "default_workers",
     "parts_directory",
+    "PartsDirectory",
+    "PARTS_MARKER",
     "build_dataset",
     "result_bytes",
     "check_result_size",
@@ -60,6 +74,14 @@ __all__ = [
 
 _PART_RE = re.compile(r"cases-(\d{8})-(\d{8})\.nc")
 MANIFEST = "manifest.json"
+
+#: The file that marks a parts directory as tailload's own (made with it, removed last).
+PARTS_MARKER = ".tailload-sweep-parts"
+_LOCK = ".lock"
+_MARKER_TEXT = (
+    "tailload keeps the finished cases of an unfinished sweep here and removes this directory\n"
+    "when the sweep completes; continue the sweep with `tailload sweep ... --resume`.\n"
+)
 
 #: Most memory [bytes] the assembled results of a sweep may need (4 GiB): the metrics,
 #: parameters and, with ``series``, the time and 18 base series of every case are held
@@ -181,6 +203,183 @@ def parts_directory(out: str | Path) -> Path:
     return out.with_name(out.name + ".parts")
 
 
+class PartsDirectory:
+    """The directory of a sweep's finished chunks, locked by this process while it runs.
+
+    Parameters
+    ----------
+    path : str or Path
+        ``OUT.parts`` (see :func:`parts_directory`).
+
+    Notes
+    -----
+    :meth:`acquire` creates the directory with its marker file (:data:`PARTS_MARKER`,
+    made in a hidden directory that is renamed into place, so no other process sees it
+    without its marker) or takes an existing one that has the marker, and holds an
+    exclusive lock (``fcntl.flock``) on a file in it until :meth:`release`. A path that is
+    a symbolic link, not a directory, or a directory without the marker is refused, as is
+    a directory another sweep holds. :meth:`remove` deletes only the files tailload
+    makes there, and the directory if nothing else is left.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.created = False
+        self._fd: int | None = None
+
+    # -- checks -----------------------------------------------------------------------
+    def check(self) -> None:
+        """Refuse a path tailload must not use (before any work; no lock taken).
+
+        Raises
+        ------
+        SweepError
+            The path is a symbolic link, not a directory, or a directory without the marker.
+        """
+        p = self.path
+        away = "move it away or choose another --out"
+        if os.path.islink(p):
+            raise SweepError(
+                f"--out: {p} is a symbolic link; a sweep keeps its finished cases in a directory "
+                f"of that name and never follows a link there: {away}"
+            )
+        if not os.path.lexists(p):
+            return
+        if not p.is_dir():
+            raise SweepError(
+                f"--out: {p} exists and is not a directory; a sweep keeps its finished cases in "
+                f"a directory of that name: {away}"
+            )
+        marker = p / PARTS_MARKER
+        if os.path.islink(marker) or not marker.is_file():
+            raise SweepError(
+                f"--out: {p} is a directory that tailload did not make (it has no "
+                f"{PARTS_MARKER} file); a sweep keeps its finished cases there and deletes the "
+                f"directory when done: {away}"
+            )
+
+    def _busy(self) -> SweepError:
+        out = self.path.with_name(self.path.name.removesuffix(".parts"))
+        return SweepError(
+            f"--out: another tailload sweep is writing {out} (it holds {self.path}); wait for it "
+            f"to finish or choose another --out"
+        )
+
+    # -- locking ----------------------------------------------------------------------
+    def acquire(self) -> PartsDirectory:
+        """Create or take the directory and lock it (see the class notes); returns ``self``."""
+        if self._fd is not None:
+            return self
+        for _ in range(20):  # only a sweep removing the directory meanwhile makes us retry
+            self.check()
+            if not os.path.lexists(self.path):
+                if self._create():
+                    return self
+                continue
+            try:
+                fd = os.open(self.path / _LOCK, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o666)
+            except FileNotFoundError:  # removed meanwhile
+                continue
+            if not _lock(fd):
+                os.close(fd)
+                raise self._busy()
+            try:  # the sweep that held it may have removed the directory meanwhile
+                same = (
+                    os.stat(self.path / _LOCK, follow_symlinks=False).st_ino == os.fstat(fd).st_ino
+                )
+            except FileNotFoundError:
+                same = False
+            if same and (self.path / PARTS_MARKER).is_file():
+                self._fd = fd
+                return self
+            os.close(fd)
+        raise self._busy()
+
+    def _create(self) -> bool:
+        parent = self.path.parent if str(self.path.parent) else Path(".")
+        tmp = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", dir=parent))
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o777 & ~umask)
+        (tmp / PARTS_MARKER).write_text(_MARKER_TEXT)
+        fd = os.open(tmp / _LOCK, os.O_RDWR | os.O_CREAT, 0o666)
+        _lock(fd)
+        try:
+            if os.path.lexists(self.path):
+                raise FileExistsError(self.path)
+            os.rename(tmp, self.path)
+        except OSError:
+            os.close(fd)
+            _remove_ours(tmp)
+            return False
+        self._fd = fd
+        self.created = True
+        return True
+
+    def release(self) -> None:
+        """Let other sweeps use the directory (if it is still there)."""
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    def remove(self) -> None:
+        """Delete the directory: only the files tailload makes there, then the directory if empty.
+
+        The directory is first renamed to a hidden name beside it, so no other sweep can
+        take it while its files go. The lock is released.
+        """
+        if self._fd is None:
+            self.check()
+        if os.path.islink(self.path) or not self.path.is_dir():
+            self.release()
+            return
+        parent = self.path.parent if str(self.path.parent) else Path(".")
+        doomed = parent / f".{self.path.name}.removing.{os.getpid()}.{os.urandom(4).hex()}"
+        try:
+            os.rename(self.path, doomed)
+        except OSError:
+            doomed = self.path
+        _remove_ours(doomed)
+        self.release()
+
+    def __enter__(self) -> PartsDirectory:
+        return self.acquire()
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+def _lock(fd: int) -> bool:
+    """An exclusive lock on an open file, without waiting; False if another process holds it."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX: no locking
+        return True
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return False
+    return True
+
+
+_OURS = re.compile(
+    r"(cases-\d{8}-\d{8}\.nc|manifest\.json|\.lock|\.(cases-\d{8}-\d{8}|manifest)\..+\.tmp(\.nc|\.json)?)"
+)
+
+
+def _remove_ours(directory: Path) -> None:
+    """Unlink the files tailload makes in a parts directory (never following a link), the
+    marker last, then the directory if nothing else is in it."""
+    for entry in os.scandir(directory):
+        if entry.name != PARTS_MARKER and _OURS.fullmatch(entry.name):
+            if entry.is_symlink() or entry.is_file(follow_symlinks=False):
+                os.unlink(entry.path)
+    with contextlib.suppress(FileNotFoundError):
+        os.unlink(directory / PARTS_MARKER)
+    with contextlib.suppress(OSError):  # not empty: someone else's files stay, and so does it
+        os.rmdir(directory)
+
+
 def _existing_parts(parts: Path) -> list[tuple[int, int, Path]]:
     found = []
     for p in sorted(parts.glob("cases-*.nc")):
@@ -265,7 +464,7 @@ def check_result_size(design: Design, series: bool = False) -> None:
 def run_design(
     design: Design,
     *,
-    parts_dir: str | Path,
+    parts_dir: str | Path | PartsDirectory,
     series: bool = False,
     workers: int | None = None,
     chunk: int | None = None,
@@ -283,8 +482,10 @@ def run_design(
     ----------
     design : Design
         The validated design (see :func:`tailload.sweeps.design.validate_design`).
-    parts_dir : str or Path
-        Directory for finished chunks (created; removed at the end unless ``keep_parts``).
+    parts_dir : str, Path or PartsDirectory
+        Directory for finished chunks (created with its marker; removed at the end unless
+        ``keep_parts``). A path is locked for the call; a :class:`PartsDirectory` the
+        caller holds stays locked after it (to write the outputs before removing it).
     series : bool
         Keep the full base series of every case.
     workers : int, optional
@@ -313,6 +514,12 @@ def run_design(
     -------
     xarray.Dataset
         See :func:`build_dataset`.
+
+    Raises
+    ------
+    SweepError
+        Another sweep holds ``parts_dir``; it is not tailload's (no marker, a symbolic
+        link); it holds chunks and ``resume`` is false; a part belongs to another design.
     """
     names = metric_names(len(design.sweep.base["tail"]["segments"]))
     if series and "trajectory.samples" in design.names:
@@ -320,9 +527,50 @@ def run_design(
             "parameters.trajectory.samples: --series needs the same number of samples in every case"
         )
     check_result_size(design, series)
-    parts = Path(parts_dir)
+    own = not isinstance(parts_dir, PartsDirectory)
+    holder = parts_dir if isinstance(parts_dir, PartsDirectory) else PartsDirectory(parts_dir)
+    holder.acquire()
+    try:
+        ds = _run_locked(
+            design,
+            holder,
+            names,
+            series=series,
+            workers=workers,
+            chunk=chunk,
+            scheduler=scheduler,
+            resume=resume,
+            progress=progress,
+            on_chunk=on_chunk,
+            options=options,
+            stats=stats,
+        )
+        if not keep_parts:
+            holder.remove()
+    finally:
+        if own:
+            holder.release()
+    return ds
+
+
+def _run_locked(
+    design: Design,
+    holder: PartsDirectory,
+    names: tuple[str, ...],
+    *,
+    series: bool,
+    workers: int | None,
+    chunk: int | None,
+    scheduler: Any,
+    resume: bool,
+    progress: Callable[[int, int], None] | None,
+    on_chunk: Callable[[int], None] | None,
+    options: QuadratureOptions | None,
+    stats: dict[str, Any] | None,
+) -> xarray.Dataset:
+    parts = holder.path
     manifest = _manifest(design, series, names)
-    existing = _existing_parts(parts) if parts.is_dir() else []
+    existing = _existing_parts(parts)
     if existing:  # a directory with only a manifest holds nothing to lose: start afresh
         if not resume:
             raise SweepError(
@@ -345,7 +593,6 @@ def run_design(
                     f"delete the directory to start again"
                 )
     else:
-        parts.mkdir(parents=True, exist_ok=True)
         with atomic_path(parts / MANIFEST) as tmp:
             tmp.write_text(json.dumps(manifest, indent=1))
     n = design.n_cases
@@ -372,24 +619,24 @@ def run_design(
     stored, cpu, computed = 0, 0.0, 0
     t0 = time.perf_counter()
     try:
-        for result in _execute(tasks(), len(todo), n_workers, scheduler):
-            _write_part(parts, result, manifest["fingerprint"])
-            done += result["stop"] - result["start"]
-            computed += result["stop"] - result["start"]
-            cpu += result["cpu_seconds"]
-            stored += 1
-            if progress is not None:
-                progress(done, n)
-            if on_chunk is not None:
-                on_chunk(stored)
+        with contextlib.closing(_execute(tasks(), len(todo), n_workers, scheduler)) as results:
+            for result in results:
+                _write_part(parts, result, manifest["fingerprint"])
+                done += result["stop"] - result["start"]
+                computed += result["stop"] - result["start"]
+                cpu += result["cpu_seconds"]
+                stored += 1
+                if progress is not None:
+                    progress(done, n)
+                if on_chunk is not None:
+                    on_chunk(stored)
     except BaseException:
         if not existing and stored == 0:  # nothing finished: leave no directory behind
-            shutil.rmtree(parts, ignore_errors=True)
+            holder.remove()
         raise
     t1 = time.perf_counter()
-    ds = build_dataset(design, *_assemble(parts, n, len(names), series), metric_list=names)
-    if not keep_parts:
-        shutil.rmtree(parts, ignore_errors=True)
+    arrays = _assemble(parts, n, len(names), series, manifest["fingerprint"])
+    ds = build_dataset(design, *arrays, metric_list=names)
     if stats is not None:
         stats.update(
             cases_computed=computed,
@@ -404,7 +651,7 @@ def run_design(
 
 def _execute(
     tasks: Iterator[ChunkTask], n_tasks: int, workers: int, scheduler: Any
-) -> Iterator[dict[str, Any]]:
+) -> Generator[dict[str, Any], None, None]:
     """Run tasks and yield results as they finish (any order)."""
     if n_tasks == 0:
         return
@@ -417,7 +664,14 @@ def _execute(
         return
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-    pool = ProcessPoolExecutor(max_workers=min(workers, n_tasks), mp_context=_mp_context())
+    context = _mp_context()
+    pool = ProcessPoolExecutor(
+        max_workers=min(workers, n_tasks),
+        mp_context=context,
+        initializer=_worker_init,
+        initargs=(os.getpid(), context.get_start_method()),
+    )
+    finished_all = False
     try:
         pending = set()
         queue = iter(tasks)
@@ -432,8 +686,62 @@ def _execute(
                 if nxt is not None:
                     pending.add(pool.submit(run_chunk, nxt))
                 yield fut.result()
+        finished_all = True
     finally:
+        if not finished_all:  # interrupted or failed: stop the running tasks now
+            _stop_workers(pool)
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+#: ``prctl`` option: the signal a process gets when its parent dies (Linux).
+_PR_SET_PDEATHSIG = 1
+
+
+def _worker_init(parent: int, method: str) -> None:
+    """Set up a local worker process: it dies with the sweep process and ignores Ctrl-C.
+
+    Ctrl-C reaches the whole process group; the sweep process handles it and stops the
+    workers, which would otherwise print tracebacks of their own. On Linux the kernel
+    kills a worker whose parent dies (``PR_SET_PDEATHSIG``), even by SIGKILL; elsewhere, and
+    as a fallback, a watchdog thread ends the worker once its parent process has changed.
+
+    Parameters
+    ----------
+    parent : int
+        Process id of the sweep process.
+    method : str
+        Start method of the pool (with ``forkserver`` the parent is the fork server).
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    ppid = os.getppid()
+    if ppid != parent and method != "forkserver":  # the sweep died before the prctl
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(ppid,), daemon=True, name="parent-watch").start()
+
+
+def _watch_parent(ppid: int, interval: float = 0.5) -> None:
+    """End this worker as soon as its parent process is gone (re-parented)."""
+    while True:
+        time.sleep(interval)
+        if os.getppid() != ppid:
+            os._exit(1)
+
+
+def _stop_workers(pool: Any) -> None:
+    """Kill a process pool's workers (their tasks are abandoned) and reap them."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for proc in procs:
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            proc.kill()
+    for proc in procs:
+        with contextlib.suppress(OSError, ValueError, AttributeError, AssertionError):
+            proc.join(5.0)
 
 
 def _mp_context() -> Any:
@@ -494,12 +802,15 @@ def _write_part(parts: Path, result: dict[str, Any], fingerprint: str) -> Path:
         attrs={"start": a, "stop": b, "fingerprint": fingerprint},
     )
     target = parts / f"cases-{a:08d}-{b:08d}.nc"
-    with atomic_path(target) as tmp:
-        ds.to_netcdf(tmp, engine=netcdf_engine())
+    write_dataset(ds, target)
     return target
 
 
-def _assemble(parts: Path, n: int, n_metrics: int, series: bool) -> tuple[Any, ...]:
+def _assemble(
+    parts: Path, n: int, n_metrics: int, series: bool, fingerprint: str
+) -> tuple[Any, ...]:
+    """Read every part; one of another design, or not holding the cases its name says, is an
+    error (never assembled)."""
     import xarray as xr
 
     metrics = np.full((n, n_metrics), np.nan)
@@ -508,6 +819,24 @@ def _assemble(parts: Path, n: int, n_metrics: int, series: bool) -> tuple[Any, .
     covered = np.zeros(n, dtype=bool)
     for a, b, path in _existing_parts(parts):
         with xr.open_dataset(path, engine=netcdf_engine()) as part:
+            found = part.attrs.get("fingerprint")
+            if found != fingerprint:
+                raise SweepError(
+                    f"--resume: {path} holds cases of another sweep (design fingerprint "
+                    f"{str(found)[:12]}, this sweep's is {fingerprint[:12]}); it is not assembled: "
+                    f"delete {parts} and run the sweep again"
+                )
+            held = part["case"].values if "case" in part.coords else np.empty(0)
+            if (
+                int(part.attrs.get("start", -1)) != a
+                or int(part.attrs.get("stop", -1)) != b
+                or not np.array_equal(held, np.arange(a, b))
+                or part["metrics"].shape != (b - a, n_metrics)
+            ):
+                raise SweepError(
+                    f"--resume: {path} does not hold cases {a} to {b - 1} as its name says; "
+                    f"it is not assembled: delete {parts} and run the sweep again"
+                )
             metrics[a:b] = part["metrics"].values
             if series:
                 if times is None:
