@@ -84,5 +84,5 @@ def main_cli(argv: Sequence[str] | None = None) -> int:
         print(f"tailload: error:{name} {exc.strerror or exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt as exc:  # Ctrl-C (130), or SIGTERM raised as Terminated (143)
-        print(f"tailload: {exc or 'interrupted'}", file=sys.stderr)
+        print(f"tailload: {str(exc) or 'interrupted'}", file=sys.stderr)
         return int(getattr(exc, "exit_status", 130))

@@ -113,12 +113,12 @@ def main(args: argparse.Namespace) -> int:
     workers = args.workers or exe.workers or default_workers()
     chunk = args.chunk or exe.chunk
     where = f"Dask scheduler {scheduler}" if scheduler else f"{workers} local worker(s)"
-    print(f"{sweep.name}: {design.n_cases} cases ({sweep.method}) on {where}", file=sys.stderr)
-    start = time.perf_counter()
     stats: dict[str, Any] = {}
     done = [0]
     parts = PartsDirectory(parts_directory(args.out))
     with parts:  # one sweep at a time writes this output, until its files are in place
+        print(f"{sweep.name}: {design.n_cases} cases ({sweep.method}) on {where}", file=sys.stderr)
+        start = time.perf_counter()
         try:
             with _progress_bar(design.n_cases) as progress:
 

@@ -340,6 +340,9 @@ class PartsDirectory:
         except OSError:
             doomed = self.path
         _remove_ours(doomed)
+        if doomed != self.path and doomed.is_dir():  # someone else's files were left: put back
+            with contextlib.suppress(OSError):
+                os.rename(doomed, self.path)
         self.release()
 
     def __enter__(self) -> PartsDirectory:
