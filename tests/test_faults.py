@@ -328,13 +328,21 @@ def test_signal_during_the_netcdf_write_of_run(tmp_path, sig, old):
         assert not out.exists()
 
 
+def cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="needs Linux /proc")
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_during_the_computation_of_run(tmp_path, sig):
+    """A signal while the loads are computed (1.5 s of CPU: imported, several seconds of
+    work left): exit 130 / 143, one line, no file at all."""
     case = tmp_path / "long.toml"
-    case.write_text(EXAMPLE.read_text().replace("samples = 501", "samples = 20001"))
+    case.write_text(EXAMPLE.read_text().replace("samples = 501", "samples = 300001"))
     out = tmp_path / "long.csv"
     proc = cli("run", str(case), "--out", str(out))
-    time.sleep(1.5)  # imported and computing
+    wait_for(lambda: cpu_seconds(proc.pid) >= 1.5, proc)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 128 + sig, err

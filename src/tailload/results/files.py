@@ -221,8 +221,8 @@ def atomic_paths(targets: Sequence[str | Path]) -> Iterator[list[Path]]:
 
     A target that is a symbolic link is written through: the file it points to is
     replaced and the link kept. The renames run with signals deferred
-    (:func:`deferred_signals`); an interrupt received during them takes effect before
-    the first rename. On any exception every temporary file is removed and no target
+    (:func:`deferred_signals`): an interrupt received during them acts once all are done,
+    so the targets are either all old or all new. On any exception every temporary file is removed and no target
     is touched. An :class:`OSError` names the target, not the temporary file. Each
     temporary file keeps its target's suffix (``.OUT.XXXX.tmp.nc``) so writers that go by
     the suffix pick the right format.
