@@ -26,7 +26,11 @@ from tailload.cli import main_cli
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "m4.toml"
 ACTUATED = ROOT / "examples" / "actuated_m1.toml"
-ENV = {**os.environ, "PYTHONPATH": os.environ.get("TAILLOAD_SRC", str(ROOT / "src")), "MPLBACKEND": "Agg"}
+ENV = {
+    **os.environ,
+    "PYTHONPATH": os.environ.get("TAILLOAD_SRC", str(ROOT / "src")),
+    "MPLBACKEND": "Agg",
+}
 
 BASE = """
 [base.tail]
@@ -274,23 +278,53 @@ def alive(pid: int) -> bool:
     return state not in ("Z", "X")
 
 
+def descendants(pid: int) -> set[int]:
+    out: set[int] = set()
+    for child in children(pid):
+        out |= {child} | descendants(child)
+    return out
+
+
+#: A sweep run from a process that already runs a thread: its pool starts workers through a
+#: fork server (never fork a process with threads), which becomes their parent.
+WITH_A_THREAD = """
+import sys, threading, time
+threading.Thread(target=time.sleep, args=(1000,), daemon=True).start()
+from tailload.cli import main_cli
+sys.exit(main_cli(sys.argv[1:]))
+"""
+
+
 @pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
-def test_workers_die_with_a_killed_sweep(tmp_path):
+@pytest.mark.parametrize("start", ["fork", "forkserver"])
+def test_workers_die_with_a_killed_sweep(tmp_path, start):
+    """SIGKILL of the sweep process: every process it started (workers, and the fork server
+    with its resource tracker) is gone within a few seconds."""
     sweep = sweep_file(tmp_path / "s.toml", "s", [round(1.0 + 0.01 * i, 2) for i in range(400)])
     out = tmp_path / "r.nc"
-    proc = cli("sweep", str(sweep), "--out", str(out), "--workers", "2", "--chunk", "2")
+    args = ["sweep", str(sweep), "--out", str(out), "--workers", "2", "--chunk", "2"]
+    if start == "fork":
+        proc = cli(*args)
+    else:
+        proc = subprocess.Popen(
+            [sys.executable, "-c", WITH_A_THREAD, *args],
+            env=ENV,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
     workers: set[int] = set()
     try:
         parts = tmp_path / "r.nc.parts"
         wait_for(lambda: len(list(parts.glob("cases-*.nc"))) >= 2, proc)
-        workers = {c for c in children(proc.pid) if alive(c)}
+        workers = {c for c in descendants(proc.pid) if alive(c)}
         assert len(workers) >= 2, workers
         proc.kill()
         proc.wait()
         deadline = time.monotonic() + 5.0
         while any(alive(w) for w in workers) and time.monotonic() < deadline:
             time.sleep(0.05)
-        assert not [w for w in workers if alive(w)], "workers outlived the sweep"
+        assert not [w for w in workers if alive(w)], "processes outlived the sweep"
     finally:
         proc.kill()
         for w in workers:  # clean up after a failure

@@ -704,16 +704,18 @@ def _worker_init(parent: int, method: str) -> None:
     """Set up a local worker process: it dies with the sweep process and ignores Ctrl-C.
 
     Ctrl-C reaches the whole process group; the sweep process handles it and stops the
-    workers, which would otherwise print tracebacks of their own. On Linux the kernel
-    kills a worker whose parent dies (``PR_SET_PDEATHSIG``), even by SIGKILL; elsewhere, and
-    as a fallback, a watchdog thread ends the worker once its parent process has changed.
+    workers, which would otherwise print tracebacks of their own. With ``fork`` or
+    ``spawn`` the kernel kills a worker whose parent (the sweep) dies, even by SIGKILL
+    (Linux: ``PR_SET_PDEATHSIG``). With ``forkserver`` the parent is the fork server, which
+    lives on as long as any worker does; so, and as a fallback everywhere, a watchdog
+    thread ends the worker as soon as the sweep process has ended.
 
     Parameters
     ----------
     parent : int
         Process id of the sweep process.
     method : str
-        Start method of the pool (with ``forkserver`` the parent is the fork server).
+        Start method of the pool.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
@@ -723,16 +725,38 @@ def _worker_init(parent: int, method: str) -> None:
             libc = ctypes.CDLL(None, use_errno=True)
             libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
     ppid = os.getppid()
-    if ppid != parent and method != "forkserver":  # the sweep died before the prctl
+    if method != "forkserver" and ppid != parent:  # the sweep died before the prctl
         os._exit(1)
-    threading.Thread(target=_watch_parent, args=(ppid,), daemon=True, name="parent-watch").start()
+    threading.Thread(
+        target=_watch_parent, args=(parent, ppid, method), daemon=True, name="parent-watch"
+    ).start()
 
 
-def _watch_parent(ppid: int, interval: float = 0.5) -> None:
-    """End this worker as soon as its parent process is gone (re-parented)."""
+def _watch_parent(parent: int, ppid: int, method: str, interval: float = 0.5) -> None:
+    """End this worker as soon as the sweep process ``parent`` has ended.
+
+    Waits on a process file descriptor where there is one (Linux: immediate, also while the
+    ended process is not yet reaped); otherwise polls every ``interval`` seconds whether this
+    process was re-parented (``fork``, ``spawn``) or ``parent`` is gone (``forkserver``).
+    """
+    import select
+
+    try:
+        pidfd = os.pidfd_open(parent)  # type: ignore[attr-defined, unused-ignore]
+    except (AttributeError, OSError):
+        pidfd = None
+    if pidfd is not None:
+        select.select([pidfd], [], [])  # readable once the process has ended
+        os._exit(1)
     while True:
         time.sleep(interval)
-        if os.getppid() != ppid:
+        if method != "forkserver" and os.getppid() != ppid:
+            os._exit(1)
+        try:
+            os.kill(parent, 0)
+        except ProcessLookupError:
+            os._exit(1)
+        except PermissionError:  # pragma: no cover - a process of another user took the id
             os._exit(1)
 
 
