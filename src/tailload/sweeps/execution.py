@@ -297,6 +297,7 @@ class PartsDirectory:
 
     def _create(self) -> bool:
         parent = self.path.parent if str(self.path.parent) else Path(".")
+        parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", dir=parent))
         umask = os.umask(0)
         os.umask(umask)
