@@ -100,11 +100,12 @@ def terminate_as_interrupt() -> Iterator[None]:
 def deferred_signals() -> Iterator[None]:
     """Hold SIGINT and SIGTERM back during the block; act on them when it ends.
 
-    A signal received inside the block raises, once the block is done (also when it
-    fails), ``KeyboardInterrupt`` for SIGINT or :class:`Terminated` for SIGTERM (when
-    SIGTERM was not ignored), so no interrupt is raised inside a library's cleanup
-    code, where Python could only print and ignore it. Nested blocks defer to the outermost.
-    Outside the main thread this does nothing.
+    A signal received inside the block is handled once the block is done (also when it
+    fails), by the handler that was in place: ``KeyboardInterrupt`` for SIGINT,
+    :class:`Terminated` for SIGTERM under :func:`terminate_as_interrupt` (or by default),
+    nothing when the signal was ignored. So no interrupt is raised inside a library's
+    cleanup code, where Python could only print and ignore it. Nested blocks defer to the
+    outermost. Outside the main thread this does nothing.
     """
     if threading.current_thread() is not threading.main_thread() or _DEFERRING:
         yield
@@ -122,14 +123,13 @@ def deferred_signals() -> Iterator[None]:
         _DEFERRING.pop()
         for s, handler in old.items():
             signal.signal(s, handler)
-        if signal.SIGINT in received and old[signal.SIGINT] is not signal.SIG_IGN:
-            raise KeyboardInterrupt
-        if signal.SIGTERM in received:
-            handler = old[signal.SIGTERM]
-            if callable(handler):
-                handler(signal.SIGTERM, None)
-            elif handler == signal.SIG_DFL:
-                raise Terminated()
+        for s, default in ((signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, Terminated)):
+            if s in received:
+                handler = old[s]
+                if callable(handler):  # e.g. Python's own SIGINT handler: KeyboardInterrupt
+                    handler(s, None)
+                elif handler == signal.SIG_DFL:
+                    raise default()
 
 
 _DEFERRING: list[bool] = []
@@ -222,10 +222,10 @@ def atomic_paths(targets: Sequence[str | Path]) -> Iterator[list[Path]]:
     A target that is a symbolic link is written through: the file it points to is
     replaced and the link kept. The renames run with signals deferred
     (:func:`deferred_signals`): an interrupt received during them acts once all are done,
-    so the targets are either all old or all new. On any exception every temporary file is removed and no target
-    is touched. An :class:`OSError` names the target, not the temporary file. Each
-    temporary file keeps its target's suffix (``.OUT.XXXX.tmp.nc``) so writers that go by
-    the suffix pick the right format.
+    so the targets are either all old or all new. On any exception every temporary file
+    is removed and no target is touched. An :class:`OSError` names the target, not the
+    temporary file. Each temporary file keeps its target's suffix (``.OUT.XXXX.tmp.nc``)
+    so writers that go by the suffix pick the right format.
     """
     users = [Path(t) for t in targets]
     reals = [real_target(t) for t in users]
