@@ -124,8 +124,13 @@ BAD = [  # (text in BASE, its replacement, the message expected)
     ("samples = 501", "samples = 20000001", "trajectory.samples: must be <= 20,000,000"),
     (
         "beta = [0.0, 3.14159, 0.0]",
+        "beta = [0.0, 1e4, 0.0]",
+        r"trajectory.segments\[0\]: bends segment 0 by 2.5e\+03 rad",
+    ),
+    (
+        "beta = [0.0, 3.14159, 0.0]",
         "beta = [0.0, 1e308, 0.0]",
-        r"trajectory.segments\[0\]: bends segment 0 by 2.5e\+307 rad",
+        r"trajectory.segments\[0\].beta\[1\]: must be between -1e\+100 and 1e\+100",
     ),
     (
         "inertia = [1e-5, 1e-5, 2e-5]",

@@ -54,8 +54,9 @@ from tailload.cases.actuated_tables import (
     _parse_simulation,
     split_tables,
 )
-from tailload.cases.fields import CaseError, table
-from tailload.cases.tail_case import Case, parse_case, read_case_table
+from tailload.cases.fields import CaseError, shown_key, table
+from tailload.cases.limits import check_actuated_estimate
+from tailload.cases.tail_case import Case, parse_case_estimated, read_case_table
 
 __all__ = [
     "ActuatedCase",
@@ -129,7 +130,17 @@ def parse_actuated_case(raw: Mapping[str, Any], *, default_name: str = "case") -
     actuation = _parse_actuation(table(mine["actuation"], "actuation"))
     servo = _parse_servo(table(mine.get("servo", {}), "servo"))
     simulation = _parse_simulation(table(mine.get("simulation", {}), "simulation"))
-    case = parse_case(rest, default_name=default_name)
+    case, kinematics = parse_case_estimated(rest, default_name=default_name)
+    check_actuated_estimate(
+        kinematics,
+        youngs_modulus=material.youngs_modulus,
+        shear_modulus=material.shear,
+        damping=material.damping,
+        core_radius=material.core_radius,
+        routing_radii=[layout.radius for layout in actuation.segments],
+        pulley_radius=servo.pulley_radius,
+        nodes=simulation.nodes,
+    )
     try:
         return ActuatedCase(
             case=case, material=material, actuation=actuation, servo=servo, simulation=simulation
@@ -145,4 +156,4 @@ def load_actuated_case(path: str | Path) -> ActuatedCase:
     try:
         return parse_actuated_case(raw, default_name=p.stem)
     except CaseError as exc:
-        raise CaseError(f"{p.name}: {exc}") from None
+        raise CaseError(f"{shown_key(p.name)}: {exc}") from None

@@ -12,9 +12,19 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from tailload.actuated.actuation import Actuation, SegmentActuation, Servo
+from tailload.actuated.actuation import ACTUATOR_KINDS, Actuation, SegmentActuation, Servo
 from tailload.actuated.material import Material
-from tailload.cases.fields import CaseError, build, check_keys, integer, number, string, table
+from tailload.cases.fields import (
+    COUNT_LIMITS,
+    CaseError,
+    build,
+    check_keys,
+    integer,
+    number,
+    shown,
+    string,
+    table,
+)
 
 __all__ = [
     "ACTUATED_TABLES",
@@ -27,6 +37,9 @@ __all__ = [
 #: Top-level tables this module owns.
 ACTUATED_TABLES = ("material", "actuation", "servo", "simulation")
 
+
+#: Most actuation layouts (as many as tail segments, :data:`tailload.cases.tail_case.MAX_SEGMENTS`).
+MAX_SEGMENTS = 100
 
 #: Control modes of the forward simulation.
 CONTROL_MODES = ("position", "force")
@@ -86,13 +99,20 @@ def _parse_actuation(raw: dict[str, Any]) -> Actuation:
     tables = raw["segments"]
     if not isinstance(tables, list) or not all(isinstance(v, dict) for v in tables):
         raise CaseError("actuation.segments: must be an array of tables ([[actuation.segments]])")
+    if len(tables) > MAX_SEGMENTS:
+        raise CaseError(
+            f"actuation.segments: at most {MAX_SEGMENTS} layouts (one per tail segment), "
+            f"got {len(tables):,}"
+        )
     layouts = []
     for i, seg in enumerate(tables):
         key = f"actuation.segments[{i}]"
         check_keys(seg, key, {"type", "count", "radius"}, {"offset"})
         kwargs: dict[str, Any] = {
-            "kind": string(seg["type"], f"{key}.type"),
-            "count": integer(seg["count"], f"{key}.count"),
+            "kind": _kind(seg["type"], f"{key}.type"),
+            "count": integer(
+                seg["count"], f"{key}.count", *COUNT_LIMITS["actuation.segments.count"]
+            ),
             "radius": number(seg["radius"], f"{key}.radius"),
         }
         if "offset" in seg:
@@ -104,6 +124,13 @@ def _parse_actuation(raw: dict[str, Any]) -> Actuation:
     if not layouts:
         raise CaseError("actuation.segments: need one layout per tail segment")
     return Actuation(segments=tuple(layouts))
+
+
+def _kind(value: object, key: str) -> str:
+    kind = string(value, key)
+    if kind not in ACTUATOR_KINDS:
+        raise CaseError(f"{key}: must be one of {', '.join(ACTUATOR_KINDS)}, got {shown(kind)}")
+    return kind
 
 
 def _parse_servo(raw: dict[str, Any]) -> Servo:
@@ -118,12 +145,17 @@ def _parse_simulation(raw: dict[str, Any]) -> SimulationSettings:
     check_keys(raw, key, set(), {"nodes", "time_step", "alpha", "control"})
     kwargs: dict[str, Any] = {}
     if "nodes" in raw:
-        kwargs["nodes"] = integer(raw["nodes"], f"{key}.nodes")
+        kwargs["nodes"] = integer(raw["nodes"], f"{key}.nodes", *COUNT_LIMITS["simulation.nodes"])
     for name in ("time_step", "alpha"):
         if name in raw:
             kwargs[name] = number(raw[name], f"{key}.{name}")
     if "control" in raw:
         kwargs["control"] = string(raw["control"], f"{key}.control")
+        if kwargs["control"] not in CONTROL_MODES:
+            raise CaseError(
+                f"{key}.control: must be one of {', '.join(CONTROL_MODES)}, "
+                f"got {shown(kwargs['control'])}"
+            )
     return build(key, SimulationSettings, **kwargs)
 
 

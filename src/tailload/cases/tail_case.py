@@ -8,9 +8,8 @@ values and every rule of the data types are errors that name the key, raised as
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -21,12 +20,17 @@ from tailload.cases.fields import (
     CaseError,
     build,
     check_keys,
+    check_name,
     number,
     numbers,
+    read_toml,
+    shown,
+    shown_key,
     table,
     tables,
     type_name,
 )
+from tailload.cases.limits import Kinematics, check_case_estimate
 from tailload.model.loading import check_bend_angles
 from tailload.model.tail import Body, Segment, Tail
 from tailload.model.trajectory import WaypointTrajectory
@@ -41,6 +45,12 @@ __all__ = [
 DEFAULT_SAMPLES = 501
 #: Most time samples a case may ask for (about 150 MB of results per million samples).
 MAX_SAMPLES = 20_000_000
+#: Most tail segments, rigid bodies and trajectory spans a case may have.
+MAX_SEGMENTS = 100
+MAX_BODIES = 1_000
+MAX_SPANS = 10_000
+
+_TAIL_DEFAULTS = {f.name: f.default for f in fields(Tail) if isinstance(f.default, float)}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -84,10 +94,11 @@ class Case:
 
 
 # -- the schema ------------------------------------------------------------------------
-def _parse_tail(raw: dict[str, Any]) -> Tail:
+def _parse_tail(raw: dict[str, Any]) -> tuple[list[Segment], list[Body], dict[str, Any]]:
+    """The segments, bodies and scalar settings of ``[tail]`` (the Tail not yet built)."""
     check_keys(raw, "tail", {"segments"}, {"gravity", "radius", "blend", "bodies"})
     segments = []
-    seg_tables = tables(raw["segments"], "tail.segments")
+    seg_tables = tables(raw["segments"], "tail.segments", MAX_SEGMENTS)
     if not seg_tables:
         raise CaseError("tail.segments: a tail needs at least one segment")
     for i, seg in enumerate(seg_tables):
@@ -101,22 +112,29 @@ def _parse_tail(raw: dict[str, Any]) -> Tail:
             kwargs["density"] = tuple(numbers(seg["density"], f"{key}.density", 2))
         segments.append(build(key, Segment, **kwargs))
     bodies = []
-    for i, body in enumerate(tables(raw.get("bodies", []), "tail.bodies")):
+    for i, body in enumerate(tables(raw.get("bodies", []), "tail.bodies", MAX_BODIES)):
         key = f"tail.bodies[{i}]"
         check_keys(body, key, {"s", "mass"}, {"inertia"})
         kwargs = {"s": number(body["s"], f"{key}.s"), "mass": number(body["mass"], f"{key}.mass")}
         if "inertia" in body:
             kwargs["inertia"] = tuple(numbers(body["inertia"], f"{key}.inertia", 3))
         bodies.append(build(key, Body, **kwargs))
-    kwargs = {"segments": tuple(segments), "bodies": tuple(bodies)}
+    settings = {}
     for name in ("gravity", "radius", "blend"):
         if name in raw:
-            kwargs[name] = number(raw[name], f"tail.{name}")
-    return build("tail", Tail, **kwargs)
+            settings[name] = number(raw[name], f"tail.{name}")
+    return segments, bodies, settings
 
 
-def _parse_trajectory(raw: dict[str, Any], n_segments: int) -> tuple[WaypointTrajectory, int]:
+def _parse_trajectory(
+    raw: dict[str, Any], n_segments: int
+) -> tuple[tuple[float, ...], NDArray[np.float64], list[str], int]:
+    """Durations, waypoints (and each segment's waypoint key) and samples of ``[trajectory]``."""
     check_keys(raw, "trajectory", {"durations", "segments"}, {"samples"})
+    if isinstance(raw["durations"], list) and len(raw["durations"]) > MAX_SPANS:
+        raise CaseError(
+            f"trajectory.durations: at most {MAX_SPANS:,} spans, got {len(raw['durations']):,}"
+        )
     durations = numbers(raw["durations"], "trajectory.durations")
     if not durations:
         raise CaseError("trajectory.durations: need at least one span")
@@ -127,11 +145,11 @@ def _parse_trajectory(raw: dict[str, Any], n_segments: int) -> tuple[WaypointTra
     if isinstance(samples, bool) or not isinstance(samples, int):
         raise CaseError(f"trajectory.samples: must be an integer, got {type_name(samples)}")
     if samples < 2:
-        raise CaseError(f"trajectory.samples: must be >= 2, got {samples}")
+        raise CaseError(f"trajectory.samples: must be >= 2, got {shown(samples)}")
     if samples > MAX_SAMPLES:
         raise CaseError(
             f"trajectory.samples: must be <= {MAX_SAMPLES:,} (about 150 MB of results per "
-            f"million samples), got {samples:,}"
+            f"million samples), got {shown(samples)}"
         )
     seg_tables = tables(raw["segments"], "trajectory.segments")
     if len(seg_tables) != n_segments:
@@ -140,6 +158,7 @@ def _parse_trajectory(raw: dict[str, Any], n_segments: int) -> tuple[WaypointTra
         )
     n_points = len(durations) + 1
     waypoints = np.zeros((n_segments, n_points, 2))
+    waypoint_keys = []
     for i, seg in enumerate(seg_tables):
         key = f"trajectory.segments[{i}]"
         if "beta" in seg and "curvature" in seg:
@@ -160,15 +179,14 @@ def _parse_trajectory(raw: dict[str, Any], n_segments: int) -> tuple[WaypointTra
                 )
             waypoints[i, :, 0] = k * np.cos(phi)
             waypoints[i, :, 1] = k * np.sin(phi)
+            waypoint_keys.append(f"{key}.curvature")
         else:
             check_keys(seg, key, {"beta"}, {"gamma"})
             waypoints[i, :, 0] = _points(seg["beta"], f"{key}.beta", n_points)
             if "gamma" in seg:
                 waypoints[i, :, 1] = _points(seg["gamma"], f"{key}.gamma", n_points)
-    trajectory = build(
-        "trajectory", WaypointTrajectory, durations=tuple(durations), waypoints=waypoints
-    )
-    return trajectory, samples
+            waypoint_keys.append(f"{key}.beta")
+    return tuple(durations), waypoints, waypoint_keys, samples
 
 
 def _points(value: Any, key: str, n_points: int) -> list[float]:
@@ -196,25 +214,46 @@ def parse_case(raw: Mapping[str, Any], *, default_name: str = "case") -> Case:
     CaseError
         Naming the offending key and the rule it breaks.
     """
+    return parse_case_estimated(raw, default_name=default_name)[0]
+
+
+def parse_case_estimated(
+    raw: Mapping[str, Any], *, default_name: str = "case"
+) -> tuple[Case, Kinematics]:
+    """:func:`parse_case`, and the load estimate of the case (:mod:`tailload.cases.limits`)."""
     raw = dict(table(dict(raw), "case"))
     # the actuated-tail tables (docs/actuation.md) are checked here and used elsewhere
     from tailload.cases.actuated_tables import ACTUATED_TABLES, validate_tables
 
     validate_tables({name: raw.pop(name) for name in ACTUATED_TABLES if name in raw})
     check_keys(raw, "", {"trajectory"}, {"name", "tail"})
-    name = raw.get("name", default_name)
-    if not isinstance(name, str) or not name.strip():
-        raise CaseError(f"name: must be a non-empty string, got {type_name(name)}")
+    name = check_name(raw.get("name", default_name), "name")
     if "tail" not in raw:
         raise CaseError(
             "tail.segments: required key is missing (a tail needs at least one segment)"
         )
-    tail = _parse_tail(table(raw["tail"], "tail"))
-    trajectory, samples = _parse_trajectory(
-        table(raw["trajectory"], "trajectory"), len(tail.segments)
+    segments, bodies, settings = _parse_tail(table(raw["tail"], "tail"))
+    durations, waypoints, waypoint_keys, samples = _parse_trajectory(
+        table(raw["trajectory"], "trajectory"), len(segments)
     )
+    # the load estimate before any object computes with the values (docs/guarantees.md)
+    kinematics = check_case_estimate(
+        lengths=[seg.length for seg in segments],
+        masses=[seg.mass for seg in segments],
+        densities=[seg.density for seg in segments],
+        body_masses=[body.mass for body in bodies],
+        body_inertias=[body.inertia for body in bodies],
+        gravity=settings.get("gravity", _TAIL_DEFAULTS["gravity"]),
+        radius=settings.get("radius", _TAIL_DEFAULTS["radius"]),
+        durations=durations,
+        waypoints=waypoints,
+        waypoint_keys=waypoint_keys,
+    )
+    tail = build("tail", Tail, segments=tuple(segments), bodies=tuple(bodies), **settings)
+    trajectory = build("trajectory", WaypointTrajectory, durations=durations, waypoints=waypoints)
     check_bend_angles_named(tail, trajectory)
-    return build("", Case, tail=tail, trajectory=trajectory, samples=samples, name=name)
+    case = build("", Case, tail=tail, trajectory=trajectory, samples=samples, name=name)
+    return case, kinematics
 
 
 def check_bend_angles_named(tail: Tail, trajectory: WaypointTrajectory) -> None:
@@ -225,23 +264,13 @@ def check_bend_angles_named(tail: Tail, trajectory: WaypointTrajectory) -> None:
         raise CaseError(str(exc)) from None
 
 
-def read_case_table(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file into a table, with a :class:`CaseError` naming the problem."""
-    p = Path(path)
-    try:
-        text = p.read_bytes()
-    except FileNotFoundError:
-        raise CaseError(f"{p}: file not found") from None
-    except IsADirectoryError:
-        raise CaseError(f"{p}: is a directory, not a case file") from None
-    except OSError as exc:
-        raise CaseError(f"{p}: cannot read ({exc.strerror})") from None
-    try:
-        return tomllib.loads(text.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise CaseError(f"{p}: not a text file (must be UTF-8 TOML)") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise CaseError(f"{p}: invalid TOML: {exc}") from None
+def read_case_table(path: str | Path, what: str = "case file") -> dict[str, Any]:
+    """Read a TOML file into a table, with a :class:`CaseError` naming the problem.
+
+    The limits of :func:`tailload.cases.fields.read_toml` apply: a regular file of at most
+    10 MB, UTF-8 (with or without a byte-order mark), nested at most 32 levels.
+    """
+    return read_toml(path, what)
 
 
 def load_case(path: str | Path) -> Case:
@@ -267,7 +296,7 @@ def load_case(path: str | Path) -> Case:
     try:
         return parse_case(raw, default_name=p.stem)
     except CaseError as exc:
-        raise CaseError(f"{p.name}: {exc}") from None
+        raise CaseError(f"{shown_key(p.name)}: {exc}") from None
 
 
 def case_table(case: Case) -> dict[str, Any]:

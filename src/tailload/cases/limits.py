@@ -1,0 +1,374 @@
+"""The load estimate: the largest load and kinematic quantity a case can produce, bounded
+before any work starts.
+
+Every number of an input file is at most :data:`~tailload.cases.fields.MAX_MAGNITUDE`
+(1e100) in magnitude, but products of such numbers can still overflow float64 (1.8e308):
+``gravity = 1e308`` times a mass, a span of 1e-300 s, a core radius squared. Rather than
+letting the computation produce ``inf``, a case is refused when an upper estimate of any
+quantity it computes exceeds the same bound, 1e100 in SI units. With every estimated
+quantity below 1e100, every product of two of them (a square, a moment arm times a force)
+stays below 1e200, far inside float64, so the engine's intermediate values cannot
+overflow either.
+
+The estimate (all quantities are magnitudes; ``L_i``, ``M_i`` segment lengths and masses,
+``(a_i, b_i)`` relative densities, ``T_j`` span durations, ``dk_ij`` the change of segment
+``i``'s curvature vector over span ``j``, ``r`` the core radius, ``g`` gravity):
+
+- coefficients: ``L = sum L_i``, ``M = sum M_i + sum m_b``, the density scale
+  ``M_i / (L_i (a_i + b_i) / 2)`` and peak ``2 M_i / L_i``, the rotary inertias
+  ``M r^2 / 2`` and ``sum max(I_b)``, the total duration ``sum T_j``;
+- curvature ``max_j |k_ij|``, its rate ``15/8 dk_ij / T_j`` and acceleration
+  ``10/sqrt(3) dk_ij / T_j^2`` (the peaks of the quintic blend's derivatives);
+- angular velocity ``W = sum_i L_i max_j rate_ij`` (the left Jacobian of SO(3) has norm
+  at most 1), angular acceleration ``A + 3 W^2`` with ``A = sum_i L_i max_j acc_ij``,
+  velocity ``L W``, acceleration ``L (A + 3 W^2)``;
+- base force ``M (g + L (A + 3 W^2))`` and moment
+  ``L M (g + L (A + 3 W^2)) + (M r^2 / 2 + sum max(I_b)) (A + 3 W^2)``.
+
+An actuated case adds its core's stiffnesses, the actuator forces (the load moment plus the
+core's elastic and damping moments over the routing radius), the core strain, the actuator
+displacements and the servo angles and torques (:func:`check_actuated_estimate`).
+
+Estimates are computed in base-10 logarithms, so they never overflow themselves; the
+message of a refused case names the key whose value contributes most to the estimate
+that exceeds the bound.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tailload.cases.fields import MAX_MAGNITUDE, CaseError, shown
+
+__all__ = [
+    "LOAD_LIMIT",
+    "Estimate",
+    "check_case_estimate",
+    "check_actuated_estimate",
+]
+
+#: Largest estimate of any quantity a case may produce (SI units): the same bound as the
+#: magnitude of every input number.
+LOAD_LIMIT = MAX_MAGNITUDE
+
+_LOG_LIMIT = math.log10(LOAD_LIMIT)
+#: Peaks of the first and second derivatives of the quintic blend 10 t^3 - 15 t^4 + 6 t^5.
+_RATE_PEAK = 15.0 / 8.0
+_ACCEL_PEAK = 10.0 / math.sqrt(3.0)
+
+
+@dataclass(frozen=True, slots=True)
+class Estimate:
+    """An upper estimate kept as a base-10 logarithm, with where it comes from.
+
+    Parameters
+    ----------
+    log : float
+        ``log10`` of the estimate (``-inf`` for zero).
+    parts : tuple of (str, float, float)
+        ``(key, value, contribution)``: the keys of the dominant term, their values and
+        the ``log10`` each contributes.
+    """
+
+    log: float
+    parts: tuple[tuple[str, float, float], ...] = field(default=())
+
+    @staticmethod
+    def of(key: str, value: float) -> Estimate:
+        """The magnitude of one input value."""
+        v = abs(float(value))
+        log = math.log10(v) if v > 0.0 else -math.inf
+        return Estimate(log, ((key, float(value), log),))
+
+    @staticmethod
+    def const(value: float) -> Estimate:
+        """A constant factor (named by no key)."""
+        return Estimate(math.log10(value) if value > 0.0 else -math.inf)
+
+    def __mul__(self, other: Estimate) -> Estimate:
+        if self.log == -math.inf or other.log == -math.inf:
+            return ZERO
+        return Estimate(self.log + other.log, _merge(self.parts, other.parts, 1.0))
+
+    def __truediv__(self, other: Estimate) -> Estimate:
+        if self.log == -math.inf:
+            return ZERO
+        if other.log == -math.inf:
+            return Estimate(math.inf, _merge(self.parts, other.parts, -1.0))
+        return Estimate(self.log - other.log, _merge(self.parts, other.parts, -1.0))
+
+    def __add__(self, other: Estimate) -> Estimate:
+        big, small = (self, other) if self.log >= other.log else (other, self)
+        if small.log == -math.inf:
+            return big
+        return Estimate(big.log + math.log10(1.0 + 10.0 ** (small.log - big.log)), big.parts)
+
+    def square(self) -> Estimate:
+        """The estimate squared."""
+        return self * self
+
+    def culprit(self) -> tuple[str, float] | None:
+        """The key (and its value) that contributes most, or None."""
+        if not self.parts:
+            return None
+        key, value, _ = max(self.parts, key=lambda p: p[2])
+        return key, value
+
+
+ZERO = Estimate(-math.inf)
+
+
+def _merge(
+    a: tuple[tuple[str, float, float], ...], b: tuple[tuple[str, float, float], ...], sign: float
+) -> tuple[tuple[str, float, float], ...]:
+    out: dict[str, list[float]] = {k: [v, c] for k, v, c in a}
+    for k, v, c in b:
+        if k in out:
+            out[k][1] += sign * c
+        else:
+            out[k] = [v, sign * c]
+    return tuple((k, v, c) for k, (v, c) in out.items())
+
+
+def total(items: Sequence[Estimate]) -> Estimate:
+    """The sum of estimates."""
+    out = ZERO
+    for item in items:
+        out = out + item
+    return out
+
+
+def largest(items: Sequence[Estimate]) -> Estimate:
+    """The largest of estimates."""
+    return max(items, key=lambda e: e.log, default=ZERO)
+
+
+def check(estimate: Estimate, what: str, unit: str, key: str) -> None:
+    """Refuse an estimate above :data:`LOAD_LIMIT`, naming its largest contributor.
+
+    Parameters
+    ----------
+    estimate : Estimate
+        The estimate.
+    what : str
+        The quantity, for the message (``the base force``).
+    unit : str
+        Its SI unit.
+    key : str
+        The key named when no input value contributes (a fallback).
+    """
+    if not estimate.log > _LOG_LIMIT:
+        return
+    culprit = estimate.culprit()
+    name, value = culprit if culprit is not None else (key, math.nan)
+    size = "beyond float64" if estimate.log == math.inf else f"about 1e{estimate.log:.0f}"
+    raise CaseError(
+        f"{name}: a value of {shown(value)} makes {what} of this case reach {size} {unit}, "
+        f"beyond the {LOAD_LIMIT:g} {unit} a case may produce (docs/guarantees.md, "
+        "'Bad input'); check this value and the others it multiplies"
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class Kinematics:
+    """The estimates of a case that the actuated check reuses."""
+
+    length: Estimate
+    curvature: Estimate
+    rate: Estimate
+    force: Estimate
+    moment: Estimate
+
+
+def check_case_estimate(
+    *,
+    lengths: Sequence[float],
+    masses: Sequence[float],
+    densities: Sequence[tuple[float, float]],
+    body_masses: Sequence[float],
+    body_inertias: Sequence[Sequence[float]],
+    gravity: float,
+    radius: float,
+    durations: Sequence[float],
+    waypoints: NDArray[np.float64],
+    waypoint_keys: Sequence[str],
+) -> Kinematics:
+    """Refuse a case whose estimated loads or kinematics exceed :data:`LOAD_LIMIT`.
+
+    Parameters
+    ----------
+    lengths, masses : sequence of float
+        Per segment [m], [kg].
+    densities : sequence of (float, float)
+        Relative densities per segment [-].
+    body_masses : sequence of float
+        [kg].
+    body_inertias : sequence of 3 floats
+        [kg m^2].
+    gravity, radius : float
+        [m/s^2], [m].
+    durations : sequence of float
+        Span durations [s].
+    waypoints : ndarray, shape (n_seg, n_points, 2)
+        Curvature waypoints [1/m].
+    waypoint_keys : sequence of str
+        The key of each segment's waypoints (``trajectory.segments[0].beta``).
+
+    Returns
+    -------
+    Kinematics
+        The estimates the actuated check builds on.
+
+    Raises
+    ------
+    CaseError
+        Naming the key that contributes most to an estimate above the limit.
+    """
+    seg = "tail.segments"
+    lengths_e = [Estimate.of(f"{seg}[{i}].length", v) for i, v in enumerate(lengths)]
+    masses_e = [Estimate.of(f"{seg}[{i}].mass", v) for i, v in enumerate(masses)]
+    body_e = [Estimate.of(f"tail.bodies[{i}].mass", v) for i, v in enumerate(body_masses)]
+    length = total(lengths_e)
+    check(length, "the tail's length", "m", seg)
+    mass = total(masses_e + body_e)
+    check(mass, "the tail's mass", "kg", seg)
+    peak_density = ZERO
+    for i, (m, ell, (a, b)) in enumerate(zip(masses_e, lengths_e, densities)):
+        scale = m / (ell * Estimate.of(f"{seg}[{i}].density", 0.5 * (a + b)))
+        check(scale, "the linear density", "kg/m", f"{seg}[{i}]")
+        peak_density = largest([peak_density, Estimate.const(2.0) * m / ell])
+    check(peak_density, "the linear density", "kg/m", seg)
+    g = Estimate.of("tail.gravity", gravity)
+    r2 = Estimate.of("tail.radius", radius).square()
+    check(peak_density * r2, "the rotary inertia density", "kg m", "tail.radius")
+    rotary = Estimate.const(0.5) * mass * r2 + total(
+        [Estimate.of(f"tail.bodies[{i}].inertia", max(v)) for i, v in enumerate(body_inertias)]
+    )
+    check(rotary, "the rotary inertia", "kg m^2", "tail.radius")
+    spans = [Estimate.of(f"trajectory.durations[{j}]", v) for j, v in enumerate(durations)]
+    check(total(spans), "the duration", "s", "trajectory.durations")
+
+    curvatures, rates, w_terms, a_terms = [], [], [], []
+    for i in range(waypoints.shape[0]):
+        wp = waypoints[i]
+        size = np.hypot(wp[:, 0], wp[:, 1])
+        k_at = [Estimate.of(f"{waypoint_keys[i]}[{p}]", size[p]) for p in range(wp.shape[0])]
+        curvatures.append(largest(k_at))
+        seg_rates, seg_accels = [], []
+        for j, span in enumerate(spans):
+            with np.errstate(over="ignore", invalid="ignore"):
+                dk_value = float(np.hypot(*(wp[j + 1] - wp[j])))
+            p = j + 1 if size[j + 1] >= size[j] else j
+            dk = Estimate(
+                math.log10(dk_value) if dk_value > 0.0 else -math.inf,
+                k_at[p].parts if dk_value > 0.0 else (),
+            )
+            if dk_value == math.inf:  # a change of two values near the limit: 2x the larger
+                dk = Estimate.const(2.0) * k_at[p]
+            seg_rates.append(Estimate.const(_RATE_PEAK) * dk / span)
+            seg_accels.append(Estimate.const(_ACCEL_PEAK) * dk / span.square())
+        rate, accel = largest(seg_rates), largest(seg_accels)
+        check(curvatures[-1], "the curvature", "1/m", waypoint_keys[i])
+        check(rate, "the curvature rate", "1/(m s)", waypoint_keys[i])
+        check(accel, "the curvature acceleration", "1/(m s^2)", waypoint_keys[i])
+        rates.append(rate)
+        w_terms.append(lengths_e[i] * rate)
+        a_terms.append(lengths_e[i] * accel)
+    omega = total(w_terms)
+    check(omega, "the angular velocity", "rad/s", "trajectory.durations")
+    alpha = total(a_terms) + Estimate.const(3.0) * omega.square()
+    check(alpha, "the angular acceleration", "rad/s^2", "trajectory.durations")
+    check(length * omega, "the velocity", "m/s", "trajectory.durations")
+    accel = length * alpha
+    check(accel, "the acceleration", "m/s^2", "trajectory.durations")
+    force = mass * (g + accel)
+    check(force, "the base force", "N", "tail.gravity")
+    moment = length * force + rotary * alpha
+    check(moment, "the base moment", "N m", "tail.gravity")
+    return Kinematics(
+        length=length,
+        curvature=largest(curvatures),
+        rate=largest(rates),
+        force=force,
+        moment=moment,
+    )
+
+
+def check_actuated_estimate(
+    kin: Kinematics,
+    *,
+    youngs_modulus: float,
+    shear_modulus: float,
+    damping: float,
+    core_radius: float,
+    routing_radii: Sequence[float],
+    pulley_radius: float,
+    nodes: int,
+) -> None:
+    """Refuse an actuated case whose estimated core stiffness, actuator forces, strains,
+    displacements or servo angles and torques exceed :data:`LOAD_LIMIT`.
+
+    Parameters
+    ----------
+    kin : Kinematics
+        The estimates of the case (:func:`check_case_estimate`).
+    youngs_modulus, shear_modulus : float
+        [Pa].
+    damping : float
+        Kelvin-Voigt retardation time [s].
+    core_radius : float
+        [m].
+    routing_radii : sequence of float
+        Routing radius of each segment's actuators [m].
+    pulley_radius : float
+        [m].
+    nodes : int
+        Arc-length nodes of the forward model.
+
+    Raises
+    ------
+    CaseError
+        Naming the key that contributes most to an estimate above the limit.
+    """
+    e = Estimate.of("material.youngs_modulus", youngs_modulus)
+    g = Estimate.of("material.shear_modulus", shear_modulus)
+    rc = Estimate.of("material.core_radius", core_radius)
+    area = Estimate.const(math.pi) * rc.square()
+    second = Estimate.const(math.pi / 2.0) * rc.square().square()
+    d = Estimate.of("material.damping", damping)
+    stiff = largest([e * area, g * area])
+    bend = largest([e * second, g * second])
+    for what, value, unit in (
+        ("the axial and shear stiffness", stiff, "N"),
+        ("the bending and torsion stiffness", bend, "N m^2"),
+        ("the axial damping", d * stiff, "N s"),
+        ("the bending damping", d * bend, "N m^2 s"),
+        ("the stiffness per node", stiff * Estimate.const(nodes) / kin.length, "N/m"),
+        ("the bending stiffness per node", bend * Estimate.const(nodes) / kin.length, "N m"),
+    ):
+        check(value, what, unit, "material")
+    core_moment = bend * kin.curvature + d * bend * kin.rate
+    check(core_moment, "the core's elastic moment", "N m", "material")
+    route = largest(
+        [
+            Estimate.const(1.0) / Estimate.of(f"actuation.segments[{i}].radius", r)
+            for i, r in enumerate(routing_radii)
+        ]
+    )
+    force = Estimate.const(2.0) * (kin.moment + core_moment) * route
+    check(force, "the actuator forces", "N", "actuation.segments")
+    strain = (kin.force + force) / (e * area)
+    check(strain, "the core's axial strain", "1", "material")
+    largest_route = largest(
+        [Estimate.of(f"actuation.segments[{i}].radius", r) for i, r in enumerate(routing_radii)]
+    )
+    disp = kin.length * (kin.curvature * largest_route + strain)
+    check(disp, "the actuator displacements", "m", "actuation.segments")
+    pulley = Estimate.of("servo.pulley_radius", pulley_radius)
+    check(disp / pulley, "the servo angles", "rad", "servo.pulley_radius")
+    check(force * pulley, "the servo torques", "N m", "servo.pulley_radius")
