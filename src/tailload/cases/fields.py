@@ -171,9 +171,9 @@ def integer(value: Any, key: str, low: int | None = None, high: int | None = Non
     if isinstance(value, bool) or not isinstance(value, int):
         raise CaseError(f"{key}: must be an integer, got {type_name(value)}")
     if low is not None and value < low:
-        raise CaseError(f"{key}: must be >= {low:,}, got {shown(value)}")
+        raise CaseError(f"{key}: must be an integer >= {low:,}, got {shown(value)}")
     if high is not None and value > high:
-        raise CaseError(f"{key}: must be <= {high:,}, got {shown(value)}")
+        raise CaseError(f"{key}: must be an integer <= {high:,}, got {shown(value)}")
     return value
 
 

@@ -25,12 +25,22 @@ import math
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from decimal import ROUND_FLOOR, Context, Decimal
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from tailload.cases.fields import (
+    COUNT_LIMITS,
+    MAX_MAGNITUDE,
+    check_name,
+    integer,
+    magnitude_rule,
+    shown,
+    shown_key,
+)
 from tailload.cases.tail_case import CaseError, case_table, parse_case, read_case_table
 from tailload.sweeps.errors import SweepError
 from tailload.sweeps.expressions import _CONSTANTS, _FUNCTIONS, _compile, evaluate_expression
@@ -52,9 +62,13 @@ __all__ = [
     "DESIGN_METHODS",
     "MAX_CASES",
     "DISTRIBUTIONS",
+    "parse_assignment",
 ]
 
 DESIGN_METHODS = ("grid", "zip", "lhs", "random")
+
+#: Longest parameter path [characters] (the longest path of a case has about 40).
+MAX_PATH = 200
 
 #: Most cases a sweep may have. The design alone holds ``MAX_CASES x parameters`` floats
 #: (80 MB per parameter at the limit), and every case is validated before any work; larger
@@ -175,13 +189,16 @@ class Execution:
     def __post_init__(self) -> None:
         for name in ("workers", "chunk"):
             v = getattr(self, name)
-            if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
-                raise SweepError(f"execution.{name}: must be an integer >= 1, got {v!r}")
+            if v is not None:
+                try:
+                    integer(v, f"execution.{name}", *COUNT_LIMITS[f"--{name}"])
+                except CaseError as exc:
+                    raise SweepError(str(exc)) from None
         if self.scheduler is not None and (
             not isinstance(self.scheduler, str) or not self.scheduler.strip()
         ):
             raise SweepError(
-                f"execution.scheduler: must be a non-empty string, got {self.scheduler!r}"
+                f"execution.scheduler: must be a non-empty string, got {shown(self.scheduler)}"
             )
 
 
@@ -368,10 +385,13 @@ def parse_sweep(
     """Build a :class:`Sweep` from a parsed TOML table (see :func:`load_sweep`)."""
     for key in raw:
         if key not in _TOP_KEYS:
-            raise SweepError(f"{key}: unknown key; allowed: {', '.join(sorted(_TOP_KEYS))}")
-    name = raw.get("name", default_name)
-    if not isinstance(name, str) or not name.strip():
-        raise SweepError(f"name: must be a non-empty string, got {name!r}")
+            raise SweepError(
+                f"{shown_key(key)}: unknown key; allowed: {', '.join(sorted(_TOP_KEYS))}"
+            )
+    try:
+        name = check_name(raw.get("name", default_name), "name")
+    except CaseError as exc:
+        raise SweepError(str(exc)) from None
     base = _read_base(raw.get("base"), Path(base_dir))
 
     design = raw.get("design", {})
@@ -379,11 +399,11 @@ def parse_sweep(
         raise SweepError("design: must be a table")
     for key in design:
         if key not in {"method", "size", "seed"}:
-            raise SweepError(f"design.{key}: unknown key; allowed: method, seed, size")
+            raise SweepError(f"design.{shown_key(key)}: unknown key; allowed: method, seed, size")
     method = design.get("method", "grid")
     if method not in DESIGN_METHODS:
         raise SweepError(
-            f"design.method: must be one of {', '.join(DESIGN_METHODS)}, got {method!r}"
+            f"design.method: must be one of {', '.join(DESIGN_METHODS)}, got {shown(method)}"
         )
     size = design.get("size")
     seed = design.get("seed")
@@ -391,9 +411,9 @@ def parse_sweep(
         if size is None:
             raise SweepError(f"design.size: required for a '{method}' design")
         if isinstance(size, bool) or not isinstance(size, int) or size < 1:
-            raise SweepError(f"design.size: must be an integer >= 1, got {size!r}")
+            raise SweepError(f"design.size: must be an integer >= 1, got {shown(size)}")
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
-            raise SweepError(f"design.seed: must be an integer >= 0, got {seed!r}")
+            raise SweepError(f"design.seed: must be an integer >= 0, got {shown(seed)}")
     else:
         for key in ("size", "seed"):
             if key in design:
@@ -424,7 +444,9 @@ def parse_sweep(
         derived_raw, "", leaf=lambda v: not isinstance(v, dict), section="derived"
     ):
         if not isinstance(expr, str):
-            raise SweepError(f"derived.{path}: must be an expression in a string, got {expr!r}")
+            raise SweepError(
+                f"derived.{path}: must be an expression in a string, got {shown(expr)}"
+            )
         _check_target(base, path, f"derived.{path}")
         if path in {p.path for p in parameters}:
             raise SweepError(
@@ -441,7 +463,9 @@ def parse_sweep(
         raise SweepError("execution: must be a table")
     for key in exe_raw:
         if key not in {"scheduler", "workers", "chunk"}:
-            raise SweepError(f"execution.{key}: unknown key; allowed: chunk, scheduler, workers")
+            raise SweepError(
+                f"execution.{shown_key(key)}: unknown key; allowed: chunk, scheduler, workers"
+            )
     execution = Execution(**exe_raw)
     return Sweep(
         base=base,
@@ -517,6 +541,11 @@ def _flatten_specs(
     out: list[tuple[str, Any]] = []
     for key, value in table.items():
         path = f"{prefix}.{key}" if prefix else str(key)
+        if len(path) > MAX_PATH:
+            raise SweepError(
+                f"{section}.{shown_key(path)}: a parameter path has at most {MAX_PATH} "
+                f"characters, got {len(path):,}"
+            )
         if isinstance(value, dict) and not value:
             if section == "derived":
                 raise SweepError(
@@ -607,9 +636,11 @@ def _is_number(v: Any) -> bool:
 
 def _number(v: Any, key: str) -> float:
     if not _is_number(v):
-        raise SweepError(f"{key}: must be a number, got {v!r}")
-    if not math.isfinite(v):
+        raise SweepError(f"{key}: must be a number, got {shown(v)}")
+    if isinstance(v, float) and not math.isfinite(v):
         raise SweepError(f"{key}: must be finite, got {v}")
+    if abs(v) > MAX_MAGNITUDE:
+        raise SweepError(f"{key}: {magnitude_rule()}, got {shown(v)}")
     return float(v)
 
 
@@ -623,13 +654,13 @@ def _parse_values(path: str, spec: Any, method: str) -> Parameter:
         )
     if not isinstance(spec, dict):
         raise SweepError(
-            f"{key}: must be a list of values, a range table or a distribution table, got {spec!r}"
+            f"{key}: must be a list of values, a range table or a distribution table, got {shown(spec)}"
         )
     if "distribution" in spec:
         dist = spec["distribution"]
         if dist not in DISTRIBUTIONS:
             raise SweepError(
-                f"{key}.distribution: unknown distribution {dist!r}; known: {', '.join(DISTRIBUTIONS)}"
+                f"{key}.distribution: unknown distribution {shown(dist)}; known: {', '.join(DISTRIBUTIONS)}"
             )
         if method not in ("lhs", "random"):
             raise SweepError(
@@ -663,32 +694,71 @@ def _parse_values(path: str, spec: Any, method: str) -> Parameter:
     if "num" in spec:
         num = spec["num"]
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
-            raise SweepError(f"{key}.num: bad range: must be an integer >= 1, got {num!r}")
+            raise SweepError(f"{key}.num: bad range: must be an integer >= 1, got {shown(num)}")
         if num > MAX_CASES:
             raise SweepError(
                 f"{key}.num: bad range: {num:,} values, more than the limit of {MAX_CASES:,} "
                 "cases (tailload.sweeps.design.MAX_CASES)"
             )
-        values = np.linspace(start, stop, num) if num > 1 else np.array([start])
+        values = _decimal_range(spec["start"], spec["stop"], num=num)
     else:
         step = _number(spec["step"], f"{key}.step")
         if step == 0:
             raise SweepError(f"{key}.step: bad range: step must not be 0")
-        count = (stop - start) / step
-        if count < -1e-9:
+        count = _DECIMAL.divide(_decimal(stop) - _decimal(start), _decimal(step))
+        if count < Decimal("-1e-9"):
             raise SweepError(
                 f"{key}: bad range: step {step:g} moves away from stop {stop:g} (start {start:g})"
             )
-        n = int(math.floor(count + 1e-9)) + 1
+        n = int((count + Decimal("1e-9")).to_integral_value(rounding=ROUND_FLOOR)) + 1
         if n > MAX_CASES:
             raise SweepError(
                 f"{key}: bad range: {n:,} values, more than the limit of {MAX_CASES:,} cases "
                 "(tailload.sweeps.design.MAX_CASES)"
             )
-        values = start + step * np.arange(n)
-        if abs(values[-1] - stop) <= 1e-9 * max(abs(step), abs(stop)):
-            values[-1] = stop
+        values = _decimal_range(spec["start"], spec["stop"], step=spec["step"], n=n)
     return Parameter(path=path, values=tuple(float(v) for v in values))
+
+
+_DECIMAL = Context(prec=60, Emin=-999_999, Emax=999_999)
+
+
+def _decimal(value: float | int) -> Decimal:
+    """The decimal a user typed: ``repr`` of a float is its shortest round-trip form."""
+    return Decimal(repr(value) if isinstance(value, float) else int(value))
+
+
+def _decimal_range(
+    start: float | int,
+    stop: float | int,
+    *,
+    step: float | int | None = None,
+    n: int | None = None,
+    num: int | None = None,
+) -> list[float]:
+    """The values of a range computed in decimal arithmetic, then rounded once to float.
+
+    ``start + i step`` (``i < n``), or ``num`` values evenly from ``start`` to ``stop``:
+    with ``start = 0.3, stop = 0.7, step = 0.1`` the values are the floats nearest to 0.3,
+    0.4, 0.5, 0.6 and 0.7, exactly what a user would type (no ``0.6000000000000001``), so
+    that results can be selected by them. A last value within 1e-9 steps of ``stop`` is
+    ``stop``.
+    """
+    d0, d1 = _decimal(start), _decimal(stop)
+    if num is not None:
+        if num == 1:
+            return [float(d0)]
+        delta = _DECIMAL.divide(d1 - d0, Decimal(num - 1))
+        out = [float(_DECIMAL.add(d0, _DECIMAL.multiply(delta, Decimal(i)))) for i in range(num)]
+        out[-1] = float(d1)
+        return out
+    assert step is not None and n is not None
+    ds = _decimal(step)
+    out = [float(_DECIMAL.add(d0, _DECIMAL.multiply(ds, Decimal(i)))) for i in range(n)]
+    last = _DECIMAL.add(d0, _DECIMAL.multiply(ds, Decimal(n - 1)))
+    if abs(last - d1) <= Decimal("1e-9") * abs(ds):
+        out[-1] = float(d1)
+    return out
 
 
 def _check_distribution(key: str, dist: str, a: Mapping[str, float]) -> None:
@@ -905,6 +975,46 @@ def validate_design(design: Design, *, progress: Callable[[int], None] | None = 
             raise SweepError(f"{design.describe(i)}: {exc}") from None
         if progress is not None and (i + 1) % 1000 == 0:
             progress(i + 1)
+
+
+def parse_assignment(item: str, option: str = "--at") -> tuple[str, float]:
+    """``PATH=VALUE`` of a command-line option (``plot --at``): the path and a finite number.
+
+    Parameters
+    ----------
+    item : str
+        The option's text.
+    option : str
+        The option, for messages.
+
+    Returns
+    -------
+    (str, float)
+        The path (stripped) and the value.
+
+    Raises
+    ------
+    SweepError
+        ``--at: ...`` when the text is not ``PATH=VALUE``, the value is not a number, not
+        finite, or beyond :data:`~tailload.cases.fields.MAX_MAGNITUDE`.
+    """
+    if "=" not in item:
+        raise SweepError(f"{option}: must be PATH=VALUE, got {shown(item)}")
+    path, text = item.split("=", 1)
+    path = path.strip()
+    if not path:
+        raise SweepError(f"{option}: must be PATH=VALUE, got {shown(item)}")
+    try:
+        value = float(text)
+    except ValueError:
+        raise SweepError(
+            f"{option}: {shown_key(path)}: value must be a number, got {shown(text)}"
+        ) from None
+    if not math.isfinite(value):
+        raise SweepError(f"{option}: {shown_key(path)}: value must be finite, got {shown(text)}")
+    if abs(value) > MAX_MAGNITUDE:
+        raise SweepError(f"{option}: {shown_key(path)}: {magnitude_rule()}, got {shown(text)}")
+    return path, value
 
 
 def parameter_unit(path: str) -> tuple[str, str]:
