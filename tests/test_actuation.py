@@ -54,7 +54,7 @@ def test_actuators_end_at_their_segment_and_cross_the_proximal_ones():
     ("kwargs", "match"),
     [
         ({"kind": "belt", "count": 3, "radius": 0.01}, "type: must be one of"),
-        ({"kind": "rod", "count": 2, "radius": 0.01}, "count: must be an integer >= 3"),
+        ({"kind": "rod", "count": 2, "radius": 0.01}, "count: must be >= 3"),
         ({"kind": "rod", "count": 3.0, "radius": 0.01}, "count: must be an integer"),
         ({"kind": "rod", "count": 3, "radius": 0.0}, "radius: must be > 0"),
     ],
