@@ -339,8 +339,9 @@ def check_nesting(value: Any, name: str, most: int = MAX_NESTING) -> None:
     stack: list[tuple[Any, int]] = [(value, 0)]
     while stack:
         item, depth = stack.pop()
+        children: list[Any]
         if isinstance(item, dict):
-            children = item.values()
+            children = list(item.values())
         elif isinstance(item, list):
             children = item
         else:

@@ -47,6 +47,8 @@ from tailload.cases.fields import MAX_MAGNITUDE, CaseError, shown
 
 __all__ = [
     "LOAD_LIMIT",
+    "RESOLUTION",
+    "check_resolution",
     "Estimate",
     "check_case_estimate",
     "check_actuated_estimate",
@@ -57,6 +59,10 @@ __all__ = [
 LOAD_LIMIT = MAX_MAGNITUDE
 
 _LOG_LIMIT = math.log10(LOAD_LIMIT)
+
+#: Smallest segment length and non-zero density blend, relative to the tail's length:
+#: shorter stretches vanish in the arc lengths of the joints (float64 resolves about 2e-16).
+RESOLUTION = 1e-9
 #: Peaks of the first and second derivatives of the quintic blend 10 t^3 - 15 t^4 + 6 t^5.
 _RATE_PEAK = 15.0 / 8.0
 _ACCEL_PEAK = 10.0 / math.sqrt(3.0)
@@ -172,6 +178,35 @@ def check(estimate: Estimate, what: str, unit: str, key: str) -> None:
         f"beyond the {LOAD_LIMIT:g} {unit} a case may produce (docs/guarantees.md, "
         "'Bad input'); check this value and the others it multiplies"
     )
+
+
+def check_resolution(lengths: Sequence[float], blend: float) -> None:
+    """Refuse segments and density blends too short to be represented along the tail.
+
+    Parameters
+    ----------
+    lengths : sequence of float
+        Segment lengths [m] (each finite and > 0).
+    blend : float
+        Density blend half-width [m].
+
+    Raises
+    ------
+    CaseError
+        ``tail.segments[i].length`` or ``tail.blend`` below :data:`RESOLUTION` of the length.
+    """
+    total_length = math.fsum(lengths)
+    for i, length in enumerate(lengths):
+        if length < RESOLUTION * total_length:
+            raise CaseError(
+                f"tail.segments[{i}].length: must be at least {RESOLUTION:g} of the tail's "
+                f"length ({RESOLUTION * total_length:.3g} m), got {length:.3g} m"
+            )
+    if 0.0 < blend < RESOLUTION * total_length and len(lengths) > 1:
+        raise CaseError(
+            f"tail.blend: must be 0 or at least {RESOLUTION:g} of the tail's length "
+            f"({RESOLUTION * total_length:.3g} m), got {blend:.3g} m"
+        )
 
 
 @dataclass(frozen=True, slots=True)

@@ -30,7 +30,7 @@ from tailload.cases.fields import (
     tables,
     type_name,
 )
-from tailload.cases.limits import Kinematics, check_case_estimate
+from tailload.cases.limits import Kinematics, check_case_estimate, check_resolution
 from tailload.model.loading import check_bend_angles
 from tailload.model.tail import Body, Segment, Tail
 from tailload.model.trajectory import WaypointTrajectory
@@ -119,7 +119,7 @@ def _parse_tail(raw: dict[str, Any]) -> tuple[list[Segment], list[Body], dict[st
         if "inertia" in body:
             kwargs["inertia"] = tuple(numbers(body["inertia"], f"{key}.inertia", 3))
         bodies.append(build(key, Body, **kwargs))
-    settings = {}
+    settings: dict[str, Any] = {}
     for name in ("gravity", "radius", "blend"):
         if name in raw:
             settings[name] = number(raw[name], f"tail.{name}")
@@ -248,6 +248,9 @@ def parse_case_estimated(
         durations=durations,
         waypoints=waypoints,
         waypoint_keys=waypoint_keys,
+    )
+    check_resolution(
+        [seg.length for seg in segments], settings.get("blend", _TAIL_DEFAULTS["blend"])
     )
     tail = build("tail", Tail, segments=tuple(segments), bodies=tuple(bodies), **settings)
     trajectory = build("trajectory", WaypointTrajectory, durations=durations, waypoints=waypoints)

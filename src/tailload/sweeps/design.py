@@ -658,7 +658,7 @@ def _parse_values(path: str, spec: Any, method: str) -> Parameter:
         )
     if "distribution" in spec:
         dist = spec["distribution"]
-        if dist not in DISTRIBUTIONS:
+        if not isinstance(dist, str) or dist not in DISTRIBUTIONS:
             raise SweepError(
                 f"{key}.distribution: unknown distribution {shown(dist)}; known: {', '.join(DISTRIBUTIONS)}"
             )

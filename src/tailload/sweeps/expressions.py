@@ -168,7 +168,7 @@ def _compile(expression: str, where: str) -> tuple[ast.Expression, dict[str, str
             raise SweepError(
                 f"{where}: only numbers are allowed as constants, got {shown(node.value)}"
             )
-        if isinstance(node, ast.Constant) and not abs(node.value) <= MAX_MAGNITUDE:
+        if isinstance(node, ast.Constant) and not abs(node.value) <= MAX_MAGNITUDE:  # type: ignore[arg-type]  # a number (checked above)
             raise SweepError(
                 f"{where}: the number {shown(node.value)} is out of range; numbers must be "
                 f"between -{MAX_MAGNITUDE:g} and {MAX_MAGNITUDE:g}"
