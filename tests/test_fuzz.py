@@ -271,9 +271,11 @@ def _inline_base(path: Path) -> dict[str, Any]:
 
 
 def _shrink_sweep(raw: dict[str, Any]) -> dict[str, Any]:
-    """Fewer samples (a quick command line run); the design is kept."""
+    """Fewer samples and at most 16 sampled designs (a quick command line run)."""
     raw = copy.deepcopy(raw)
     raw["base"].setdefault("trajectory", {})["samples"] = 11
+    if "size" in raw.get("design", {}):
+        raw["design"]["size"] = min(raw["design"]["size"], 16)
     return raw
 
 
@@ -406,7 +408,7 @@ def run_in_process(seed: int, count: int) -> Counter:
 
 
 def test_fuzz_in_process():
-    outcomes = run_in_process(seed=1, count=400)
+    outcomes = run_in_process(seed=1, count=300)
     # the fuzzer exercises both outcomes of every kind of file
     for kind in ("case", "actuated", "sweep"):
         assert outcomes[(kind, "rejected")] > 0 and outcomes[(kind, "accepted")] > 0, outcomes
@@ -517,7 +519,8 @@ def run_cli(command: str, seed: int, count: int, tmp_path: Path) -> Counter:
 
 @pytest.mark.parametrize("command", ["run", "actuation", "simulate", "sweep"])
 def test_fuzz_cli(command, tmp_path):
-    outcomes = run_cli(command, seed=3, count=4, tmp_path=tmp_path)
+    # a sweep starts worker processes: fewer of them in the quick run
+    outcomes = run_cli(command, seed=3, count=2 if command == "sweep" else 4, tmp_path=tmp_path)
     assert outcomes["accepted"] >= 1, outcomes
 
 

@@ -370,7 +370,7 @@ def load_sweep(path: str | Path) -> Sweep:
     """
     p = Path(path)
     try:
-        raw = read_case_table(p)
+        raw = read_case_table(p, "sweep file")
     except CaseError as exc:
         raise SweepError(str(exc)) from None
     try:
