@@ -37,8 +37,8 @@ that exceeds the bound.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -68,7 +68,6 @@ _RATE_PEAK = 15.0 / 8.0
 _ACCEL_PEAK = 10.0 / math.sqrt(3.0)
 
 
-@dataclass(frozen=True, slots=True)
 class Estimate:
     """An upper estimate kept as a base-10 logarithm, with where it comes from.
 
@@ -78,18 +77,27 @@ class Estimate:
         ``log10`` of the estimate (``-inf`` for zero).
     parts : tuple of (str, float, float)
         ``(key, value, contribution)``: the keys of the dominant term, their values and
-        the ``log10`` each contributes.
+        the ``log10`` each contributes (empty when the keys are not tracked).
     """
 
-    log: float
-    parts: tuple[tuple[str, float, float], ...] = field(default=())
+    __slots__ = ("log", "parts")
+
+    def __init__(self, log: float, parts: tuple[tuple[str, float, float], ...] = ()) -> None:
+        self.log = log
+        self.parts = parts
 
     @staticmethod
     def of(key: str, value: float) -> Estimate:
-        """The magnitude of one input value."""
+        """The magnitude of one input value, tracked under ``key``."""
         v = abs(float(value))
         log = math.log10(v) if v > 0.0 else -math.inf
         return Estimate(log, ((key, float(value), log),))
+
+    @staticmethod
+    def untracked(key: str, value: float) -> Estimate:
+        """The magnitude of one input value (its key not kept: the quick first pass)."""
+        v = abs(float(value))
+        return Estimate(math.log10(v) if v > 0.0 else -math.inf)
 
     @staticmethod
     def const(value: float) -> Estimate:
@@ -132,6 +140,10 @@ ZERO = Estimate(-math.inf)
 def _merge(
     a: tuple[tuple[str, float, float], ...], b: tuple[tuple[str, float, float], ...], sign: float
 ) -> tuple[tuple[str, float, float], ...]:
+    if not b:
+        return a
+    if not a and sign > 0:
+        return b
     out: dict[str, list[float]] = {k: [v, c] for k, v, c in a}
     for k, v, c in b:
         if k in out:
@@ -154,7 +166,11 @@ def largest(items: Sequence[Estimate]) -> Estimate:
     return max(items, key=lambda e: e.log, default=ZERO)
 
 
-def check(estimate: Estimate, what: str, unit: str, key: str) -> None:
+class _Exceeded(Exception):
+    """An estimate above the limit in the quick pass (the tracked pass names the key)."""
+
+
+def check(estimate: Estimate, what: str, unit: str, key: str, track_keys: bool = True) -> None:
     """Refuse an estimate above :data:`LOAD_LIMIT`, naming its largest contributor.
 
     Parameters
@@ -167,9 +183,14 @@ def check(estimate: Estimate, what: str, unit: str, key: str) -> None:
         Its SI unit.
     key : str
         The key named when no input value contributes (a fallback).
+    track_keys : bool
+        False in the quick pass, whose estimates keep no keys: an estimate above the limit
+        then raises an internal signal to run the tracked pass, which names the key.
     """
     if not estimate.log > _LOG_LIMIT:
         return
+    if not estimate.parts and track_keys is False:
+        raise _Exceeded
     culprit = estimate.culprit()
     name, value = culprit if culprit is not None else (key, math.nan)
     size = "beyond float64" if estimate.log == math.inf else f"about 1e{estimate.log:.0f}"
@@ -211,13 +232,15 @@ def check_resolution(lengths: Sequence[float], blend: float) -> None:
 
 @dataclass(frozen=True, slots=True)
 class Kinematics:
-    """The estimates of a case that the actuated check reuses."""
+    """The estimates of a case that the actuated check reuses (``tracked`` computes them
+    again with their keys, for a message)."""
 
     length: Estimate
     curvature: Estimate
     rate: Estimate
     force: Estimate
     moment: Estimate
+    tracked: Callable[[], Kinematics] | None = None
 
 
 def check_case_estimate(
@@ -264,67 +287,124 @@ def check_case_estimate(
     CaseError
         Naming the key that contributes most to an estimate above the limit.
     """
+
+    def tracked() -> Kinematics:
+        return _check_case_estimate(
+            True,
+            lengths=lengths,
+            masses=masses,
+            densities=densities,
+            body_masses=body_masses,
+            body_inertias=body_inertias,
+            gravity=gravity,
+            radius=radius,
+            durations=durations,
+            waypoints=waypoints,
+            waypoint_keys=waypoint_keys,
+        )
+
+    try:
+        quick = _check_case_estimate(
+            False,
+            lengths=lengths,
+            masses=masses,
+            densities=densities,
+            body_masses=body_masses,
+            body_inertias=body_inertias,
+            gravity=gravity,
+            radius=radius,
+            durations=durations,
+            waypoints=waypoints,
+            waypoint_keys=waypoint_keys,
+        )
+    except _Exceeded:
+        return tracked()
+    return replace(quick, tracked=tracked)
+
+
+def _check_case_estimate(
+    track: bool,
+    *,
+    lengths: Sequence[float],
+    masses: Sequence[float],
+    densities: Sequence[tuple[float, float]],
+    body_masses: Sequence[float],
+    body_inertias: Sequence[Sequence[float]],
+    gravity: float,
+    radius: float,
+    durations: Sequence[float],
+    waypoints: NDArray[np.float64],
+    waypoint_keys: Sequence[str],
+) -> Kinematics:
+    """The body of :func:`check_case_estimate` (keys tracked or not)."""
+    of = Estimate.of if track else Estimate.untracked
+
+    def chk(estimate: Estimate, what: str, unit: str, key: str) -> None:
+        check(estimate, what, unit, key, track_keys=track)
+
     seg = "tail.segments"
-    lengths_e = [Estimate.of(f"{seg}[{i}].length", v) for i, v in enumerate(lengths)]
-    masses_e = [Estimate.of(f"{seg}[{i}].mass", v) for i, v in enumerate(masses)]
-    body_e = [Estimate.of(f"tail.bodies[{i}].mass", v) for i, v in enumerate(body_masses)]
+    lengths_e = [of(f"{seg}[{i}].length", v) for i, v in enumerate(lengths)]
+    masses_e = [of(f"{seg}[{i}].mass", v) for i, v in enumerate(masses)]
+    body_e = [of(f"tail.bodies[{i}].mass", v) for i, v in enumerate(body_masses)]
     length = total(lengths_e)
-    check(length, "the tail's length", "m", seg)
+    chk(length, "the tail's length", "m", seg)
     mass = total(masses_e + body_e)
-    check(mass, "the tail's mass", "kg", seg)
+    chk(mass, "the tail's mass", "kg", seg)
     peak_density = ZERO
     for i, (m, ell, (a, b)) in enumerate(zip(masses_e, lengths_e, densities)):
-        scale = m / (ell * Estimate.of(f"{seg}[{i}].density", 0.5 * (a + b)))
-        check(scale, "the linear density", "kg/m", f"{seg}[{i}]")
+        scale = m / (ell * of(f"{seg}[{i}].density", 0.5 * (a + b)))
+        chk(scale, "the linear density", "kg/m", f"{seg}[{i}]")
         peak_density = largest([peak_density, Estimate.const(2.0) * m / ell])
-    check(peak_density, "the linear density", "kg/m", seg)
-    g = Estimate.of("tail.gravity", gravity)
-    r2 = Estimate.of("tail.radius", radius).square()
-    check(peak_density * r2, "the rotary inertia density", "kg m", "tail.radius")
+    chk(peak_density, "the linear density", "kg/m", seg)
+    g = of("tail.gravity", gravity)
+    r2 = of("tail.radius", radius).square()
+    chk(peak_density * r2, "the rotary inertia density", "kg m", "tail.radius")
     rotary = Estimate.const(0.5) * mass * r2 + total(
-        [Estimate.of(f"tail.bodies[{i}].inertia", max(v)) for i, v in enumerate(body_inertias)]
+        [of(f"tail.bodies[{i}].inertia", max(v)) for i, v in enumerate(body_inertias)]
     )
-    check(rotary, "the rotary inertia", "kg m^2", "tail.radius")
-    spans = [Estimate.of(f"trajectory.durations[{j}]", v) for j, v in enumerate(durations)]
-    check(total(spans), "the duration", "s", "trajectory.durations")
+    chk(rotary, "the rotary inertia", "kg m^2", "tail.radius")
+    spans = [of(f"trajectory.durations[{j}]", v) for j, v in enumerate(durations)]
+    chk(total(spans), "the duration", "s", "trajectory.durations")
 
     curvatures, rates, w_terms, a_terms = [], [], [], []
+    # every component is within the magnitude bound, so these norms cannot overflow
+    sizes = np.hypot(waypoints[..., 0], waypoints[..., 1]).tolist()
+    steps = np.diff(waypoints, axis=1)
+    changes = np.hypot(steps[..., 0], steps[..., 1]).tolist()
+    rate_peak, accel_peak = Estimate.const(_RATE_PEAK), Estimate.const(_ACCEL_PEAK)
+    span_squares = [span.square() for span in spans]
     for i in range(waypoints.shape[0]):
-        wp = waypoints[i]
-        size = np.hypot(wp[:, 0], wp[:, 1])
-        k_at = [Estimate.of(f"{waypoint_keys[i]}[{p}]", size[p]) for p in range(wp.shape[0])]
+        size = sizes[i]
+        k_at = [of(f"{waypoint_keys[i]}[{p}]", size[p]) for p in range(len(size))]
         curvatures.append(largest(k_at))
         seg_rates, seg_accels = [], []
         for j, span in enumerate(spans):
-            with np.errstate(over="ignore", invalid="ignore"):
-                dk_value = float(np.hypot(*(wp[j + 1] - wp[j])))
-            p = j + 1 if size[j + 1] >= size[j] else j
-            dk = Estimate(
-                math.log10(dk_value) if dk_value > 0.0 else -math.inf,
-                k_at[p].parts if dk_value > 0.0 else (),
-            )
-            if dk_value == math.inf:  # a change of two values near the limit: 2x the larger
-                dk = Estimate.const(2.0) * k_at[p]
-            seg_rates.append(Estimate.const(_RATE_PEAK) * dk / span)
-            seg_accels.append(Estimate.const(_ACCEL_PEAK) * dk / span.square())
+            dk_value = changes[i][j]
+            if dk_value > 0.0:  # named after the larger of its two waypoints
+                p = j + 1 if size[j + 1] >= size[j] else j
+                dk = Estimate(math.log10(dk_value), k_at[p].parts)
+            else:
+                dk = ZERO
+            seg_rates.append(rate_peak * dk / span)
+            seg_accels.append(accel_peak * dk / span_squares[j])
         rate, accel = largest(seg_rates), largest(seg_accels)
-        check(curvatures[-1], "the curvature", "1/m", waypoint_keys[i])
-        check(rate, "the curvature rate", "1/(m s)", waypoint_keys[i])
-        check(accel, "the curvature acceleration", "1/(m s^2)", waypoint_keys[i])
+        chk(curvatures[-1], "the curvature", "1/m", waypoint_keys[i])
+        chk(rate, "the curvature rate", "1/(m s)", waypoint_keys[i])
+        chk(accel, "the curvature acceleration", "1/(m s^2)", waypoint_keys[i])
         rates.append(rate)
         w_terms.append(lengths_e[i] * rate)
         a_terms.append(lengths_e[i] * accel)
     omega = total(w_terms)
-    check(omega, "the angular velocity", "rad/s", "trajectory.durations")
+    chk(omega, "the angular velocity", "rad/s", "trajectory.durations")
     alpha = total(a_terms) + Estimate.const(3.0) * omega.square()
-    check(alpha, "the angular acceleration", "rad/s^2", "trajectory.durations")
-    check(length * omega, "the velocity", "m/s", "trajectory.durations")
+    chk(alpha, "the angular acceleration", "rad/s^2", "trajectory.durations")
+    chk(length * omega, "the velocity", "m/s", "trajectory.durations")
     accel = length * alpha
-    check(accel, "the acceleration", "m/s^2", "trajectory.durations")
+    chk(accel, "the acceleration", "m/s^2", "trajectory.durations")
     force = mass * (g + accel)
-    check(force, "the base force", "N", "tail.gravity")
+    chk(force, "the base force", "N", "tail.gravity")
     moment = length * force + rotary * alpha
-    check(moment, "the base moment", "N m", "tail.gravity")
+    chk(moment, "the base moment", "N m", "tail.gravity")
     return Kinematics(
         length=length,
         curvature=largest(curvatures),
@@ -370,12 +450,56 @@ def check_actuated_estimate(
     CaseError
         Naming the key that contributes most to an estimate above the limit.
     """
-    e = Estimate.of("material.youngs_modulus", youngs_modulus)
-    g = Estimate.of("material.shear_modulus", shear_modulus)
-    rc = Estimate.of("material.core_radius", core_radius)
+    try:
+        return _check_actuated_estimate(
+            False,
+            kin=kin,
+            youngs_modulus=youngs_modulus,
+            shear_modulus=shear_modulus,
+            damping=damping,
+            core_radius=core_radius,
+            routing_radii=routing_radii,
+            pulley_radius=pulley_radius,
+            nodes=nodes,
+        )
+    except _Exceeded:
+        return _check_actuated_estimate(
+            True,
+            kin=kin.tracked() if kin.tracked is not None else kin,
+            youngs_modulus=youngs_modulus,
+            shear_modulus=shear_modulus,
+            damping=damping,
+            core_radius=core_radius,
+            routing_radii=routing_radii,
+            pulley_radius=pulley_radius,
+            nodes=nodes,
+        )
+
+
+def _check_actuated_estimate(
+    track: bool,
+    kin: Kinematics,
+    *,
+    youngs_modulus: float,
+    shear_modulus: float,
+    damping: float,
+    core_radius: float,
+    routing_radii: Sequence[float],
+    pulley_radius: float,
+    nodes: int,
+) -> None:
+    """The body of :func:`check_actuated_estimate` (keys tracked or not)."""
+    of = Estimate.of if track else Estimate.untracked
+
+    def chk(estimate: Estimate, what: str, unit: str, key: str) -> None:
+        check(estimate, what, unit, key, track_keys=track)
+
+    e = of("material.youngs_modulus", youngs_modulus)
+    g = of("material.shear_modulus", shear_modulus)
+    rc = of("material.core_radius", core_radius)
     area = Estimate.const(math.pi) * rc.square()
     second = Estimate.const(math.pi / 2.0) * rc.square().square()
-    d = Estimate.of("material.damping", damping)
+    d = of("material.damping", damping)
     stiff = largest([e * area, g * area])
     bend = largest([e * second, g * second])
     for what, value, unit in (
@@ -386,24 +510,24 @@ def check_actuated_estimate(
         ("the stiffness per node", stiff * Estimate.const(nodes) / kin.length, "N/m"),
         ("the bending stiffness per node", bend * Estimate.const(nodes) / kin.length, "N m"),
     ):
-        check(value, what, unit, "material")
+        chk(value, what, unit, "material")
     core_moment = bend * kin.curvature + d * bend * kin.rate
-    check(core_moment, "the core's elastic moment", "N m", "material")
+    chk(core_moment, "the core's elastic moment", "N m", "material")
     route = largest(
         [
-            Estimate.const(1.0) / Estimate.of(f"actuation.segments[{i}].radius", r)
+            Estimate.const(1.0) / of(f"actuation.segments[{i}].radius", r)
             for i, r in enumerate(routing_radii)
         ]
     )
     force = Estimate.const(2.0) * (kin.moment + core_moment) * route
-    check(force, "the actuator forces", "N", "actuation.segments")
+    chk(force, "the actuator forces", "N", "actuation.segments")
     strain = (kin.force + force) / (e * area)
-    check(strain, "the core's axial strain", "1", "material")
+    chk(strain, "the core's axial strain", "1", "material")
     largest_route = largest(
-        [Estimate.of(f"actuation.segments[{i}].radius", r) for i, r in enumerate(routing_radii)]
+        [of(f"actuation.segments[{i}].radius", r) for i, r in enumerate(routing_radii)]
     )
     disp = kin.length * (kin.curvature * largest_route + strain)
-    check(disp, "the actuator displacements", "m", "actuation.segments")
-    pulley = Estimate.of("servo.pulley_radius", pulley_radius)
-    check(disp / pulley, "the servo angles", "rad", "servo.pulley_radius")
-    check(force * pulley, "the servo torques", "N m", "servo.pulley_radius")
+    chk(disp, "the actuator displacements", "m", "actuation.segments")
+    pulley = of("servo.pulley_radius", pulley_radius)
+    chk(disp / pulley, "the servo angles", "rad", "servo.pulley_radius")
+    chk(force * pulley, "the servo torques", "N m", "servo.pulley_radius")
