@@ -243,6 +243,26 @@ def mutate_table(table: dict[str, Any], rng: random.Random, n_ops: int) -> dict[
     return t
 
 
+def scale_numbers(table: dict[str, Any], rng: random.Random, n_ops: int) -> dict[str, Any]:
+    """A copy of ``table`` with ``n_ops`` numbers scaled by up to 1e+-120: mostly valid
+    files near the bounds, where overflow, underflow and numpy warnings would show."""
+    t = copy.deepcopy(table)
+    leaves = [
+        p
+        for p in _paths(t)
+        if isinstance(_get(t, p), (int, float)) and not isinstance(_get(t, p), bool)
+    ]
+    for path in rng.sample(leaves, min(n_ops, len(leaves))):
+        parent = _get(t, path[:-1])
+        old = parent[path[-1]]
+        if isinstance(old, int) and not isinstance(old, bool) and path[-1] != "gravity":
+            parent[path[-1]] = rng.choice([old, old * 2, old * 1000, 0, 1, 2**31])
+        else:
+            factor = 10.0 ** rng.uniform(-120.0, 120.0)
+            parent[path[-1]] = (old or 1.0) * factor * rng.choice([1, 1, 1, -1])
+    return t
+
+
 def mutate_bytes(text: str, rng: random.Random) -> bytes:
     """Damage the file itself."""
     data = text.encode()
@@ -381,8 +401,11 @@ def mutants(seed: int, count: int) -> list[tuple[str, str, bytes]]:
     out = []
     for i in range(count):
         kind, path, table = seeds[i % len(seeds)]
-        if rng.random() < 0.1:
+        luck = rng.random()
+        if luck < 0.1:
             data = mutate_bytes(dump(table), rng)
+        elif luck < 0.4:
+            data = dump(scale_numbers(table, rng, rng.choice([1, 1, 2, 3]))).encode()
         else:
             data = dump(mutate_table(table, rng, rng.choice([1, 1, 1, 2, 3]))).encode()
         out.append((kind, path.name, data))
@@ -496,10 +519,13 @@ def cli_mutants(command: str, seed: int, count: int) -> list[bytes]:
     out = []
     for i in range(count):
         table = tables[i % len(tables)]
+        luck = rng.random()
         if i == 0:
             out.append(dump(table).encode())  # the seed itself is accepted
-        elif rng.random() < 0.15:
+        elif luck < 0.15:
             out.append(mutate_bytes(dump(table), rng))
+        elif luck < 0.45:
+            out.append(dump(scale_numbers(table, rng, rng.choice([1, 2]))).encode())
         else:
             out.append(dump(mutate_table(table, rng, rng.choice([1, 1, 2]))).encode())
     return out
