@@ -1,6 +1,7 @@
 """Case files: TOML reading, strict validation, and the objects they describe.
 
-:mod:`~tailload.cases.fields` (the reader and the typed field rules),
+:mod:`~tailload.cases.fields` (the reader, the typed field rules and the input limits),
+:mod:`~tailload.cases.limits` (the load estimate that refuses cases whose loads would overflow),
 :mod:`~tailload.cases.actuated_tables` (``[material]``, ``[actuation]``, ``[servo]``,
 ``[simulation]``), :mod:`~tailload.cases.tail_case` (a tail and its motion:
 :class:`Case`), :mod:`~tailload.cases.actuated_case` (a case with its actuation).
