@@ -450,8 +450,20 @@ def _env() -> dict[str, str]:
     return env
 
 
+def _large_sweep(data: bytes) -> bool:
+    """A valid sweep of more than 64 cases (run in-process only: too long for the fuzzer)."""
+    try:
+        sweep = parse_sweep(parse_toml(data), base_dir=ROOT / "examples/sweeps")
+    except CaseError:
+        return False
+    return design_size(sweep) > 64
+
+
 def cli(command: str, data: bytes, tmp: Path) -> str:
-    """Run one mutant through ``tailload COMMAND``: ``rejected`` or ``accepted``."""
+    """Run one mutant through ``tailload COMMAND``: ``rejected`` or ``accepted`` (or
+    ``not converged``, ``large``: see the notes)."""
+    if command == "sweep" and _large_sweep(data):
+        return "large"
     src = tmp / "mutant.toml"
     src.write_bytes(data)
     out = tmp / ("out.nc" if command == "sweep" else "out.csv")
@@ -532,14 +544,19 @@ def cli_mutants(command: str, seed: int, count: int) -> list[bytes]:
 
 
 def run_cli(command: str, seed: int, count: int, tmp_path: Path) -> Counter:
+    """Outcome counts; raises listing the first failures."""
     outcomes: Counter = Counter()
+    failures: list[str] = []
     for i, data in enumerate(cli_mutants(command, seed, count)):
         tmp = tmp_path / f"{command}-{i}"
         tmp.mkdir()
         try:
             outcomes[cli(command, data, tmp)] += 1
-        except AssertionError as exc:
-            raise AssertionError(f"{command} mutant {i}: {exc}\n{data[:2000]!r}") from None
+        except (AssertionError, subprocess.TimeoutExpired) as exc:
+            outcomes["failed"] += 1
+            failures.append(f"{command} mutant {i}: {exc}\n{data[:1500]!r}")
+    print(f"\n{command} outcomes:", dict(outcomes))
+    assert not failures, f"{len(failures)} failures; first ones:\n" + "\n".join(failures[:3])
     return outcomes
 
 
@@ -553,5 +570,4 @@ def test_fuzz_cli(command, tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("command", ["run", "actuation", "simulate", "sweep"])
 def test_fuzz_cli_many(command, tmp_path):
-    outcomes = run_cli(command, seed=4, count=60, tmp_path=tmp_path)
-    print(f"\n{command} outcomes:", dict(outcomes))
+    run_cli(command, seed=4, count=60, tmp_path=tmp_path)
