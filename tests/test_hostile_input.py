@@ -235,7 +235,7 @@ def _actuated(**tables):
     "tables, key",
     [
         (
-            {"material": {"youngs_modulus": 1e100, "core_radius": 10.0}, "routing": 20.0},
+            {"material": {"youngs_modulus": 1e100, "core_radius": 0.1}, "routing": 0.12},
             "material.youngs_modulus",
         ),
         ({"material": {"core_radius": 1e-90}, "routing": 1e-80}, "material.core_radius"),
@@ -496,3 +496,14 @@ def test_dev_zero_in_a_subprocess_ends_quickly(tmp_path):
     )
     assert proc.returncode == 2 and "not a regular file" in proc.stderr, proc.stderr
     assert math.isfinite(proc.returncode)
+
+
+def test_routing_radius_beyond_the_bend_is_refused():
+    """A cable routed 1.9e78 m from the core made the forward rod model divide by zero."""
+    with pytest.raises(CaseError, match=r"^actuation.segments\[0\].radius: .* segment 0 bent"):
+        parse_actuated_case(_actuated(routing=1.0))
+    raw = _actuated()
+    raw["actuation"]["segments"][1]["radius"] = 1.8501111772126073e78
+    with pytest.raises(CaseError, match=r"^actuation.segments\[1\].radius: "):
+        parse_actuated_case(raw)
+    assert parse_actuated_case(_actuated(routing=0.1)).actuation.segments[0].radius == 0.1

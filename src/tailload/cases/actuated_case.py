@@ -55,7 +55,7 @@ from tailload.cases.actuated_tables import (
     split_tables,
 )
 from tailload.cases.fields import CaseError, shown_key, table
-from tailload.cases.limits import check_actuated_estimate
+from tailload.cases.limits import check_actuated_estimate, check_routing
 from tailload.cases.tail_case import Case, parse_case_estimated, read_case_table
 
 __all__ = [
@@ -131,6 +131,11 @@ def parse_actuated_case(raw: Mapping[str, Any], *, default_name: str = "case") -
     servo = _parse_servo(table(mine.get("servo", {}), "servo"))
     simulation = _parse_simulation(table(mine.get("simulation", {}), "simulation"))
     case, kinematics = parse_case_estimated(rest, default_name=default_name)
+    if len(actuation.segments) == len(case.tail.segments):  # else ActuatedCase names it
+        check_routing(
+            case.trajectory.max_curvature().tolist(),
+            [layout.radius for layout in actuation.segments],
+        )
     check_actuated_estimate(
         kinematics,
         youngs_modulus=material.youngs_modulus,

@@ -49,6 +49,7 @@ __all__ = [
     "LOAD_LIMIT",
     "RESOLUTION",
     "check_resolution",
+    "check_routing",
     "Estimate",
     "check_case_estimate",
     "check_actuated_estimate",
@@ -228,6 +229,35 @@ def check_resolution(lengths: Sequence[float], blend: float) -> None:
             f"tail.blend: must be 0 or at least {RESOLUTION:g} of the tail's length "
             f"({RESOLUTION * total_length:.3g} m), got {blend:.3g} m"
         )
+
+
+def check_routing(curvatures: Sequence[float], routing_radii: Sequence[float]) -> None:
+    """Refuse actuators routed farther from the core than the bends allow.
+
+    An actuator at routing radius ``r`` across a segment bent to curvature ``k`` runs on
+    the inside of the bend along ``(1 - k r) L``: with ``k r >= 1`` that length would be
+    zero or negative. The actuators of segment ``i`` cross segments ``0 .. i``.
+
+    Parameters
+    ----------
+    curvatures : sequence of float
+        Largest bending magnitude of each segment over the motion [1/m].
+    routing_radii : sequence of float
+        Routing radius of each segment's actuators [m].
+
+    Raises
+    ------
+    CaseError
+        ``actuation.segments[i].radius`` naming the segment it bends too far around.
+    """
+    for i, radius in enumerate(routing_radii):
+        for j, k in enumerate(curvatures[: i + 1]):
+            if not k * radius < 1.0:
+                raise CaseError(
+                    f"actuation.segments[{i}].radius: {radius:.3g} m around segment {j} bent "
+                    f"to {k:.3g} 1/m: an actuator on the inside of the bend would have zero or "
+                    "negative length (radius x curvature must be < 1)"
+                )
 
 
 @dataclass(frozen=True, slots=True)
