@@ -153,3 +153,16 @@ def test_cli_accepts_parameters_as_the_quantity(tmp_path, capsys):
     bad = ["--pareto", LENGTH, "my_peak", "--out", str(tmp_path / "h.png")]
     assert main_cli(["plot", str(path), *bad]) == 2
     assert "--pareto: unknown metric" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf", "1e400", "x", ""])
+def test_cli_at_value_must_be_a_finite_number(tmp_path, capsys, value):
+    """``plot --at PATH=nan`` (and other non-numbers) is one named error, exit 2, no file."""
+    path = tmp_path / "grid.nc"
+    grid_results().to_netcdf(path, engine=netcdf_engine())
+    out = tmp_path / "f.png"
+    argv = ["plot", str(path), "--metric", "my_peak", "--x", LENGTH, "--at", f"{SPAN}={value}"]
+    assert main_cli([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tailload: error: --at: ") and err.count("\n") == 1
+    assert not out.exists()

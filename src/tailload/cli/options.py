@@ -7,16 +7,14 @@ from collections.abc import Callable
 from functools import wraps
 from typing import Any
 
+from tailload.cases.fields import COUNT_LIMITS
+
 __all__ = ["OPTION_LIMITS", "check_count_option", "interruptible"]
 
 #: Bounds ``(low, high)``, inclusive, of the command-line options that set a count: far
 #: beyond any useful value, low enough that no option alone exhausts memory or time.
 OPTION_LIMITS: dict[str, tuple[int, int]] = {
-    "--points": (1, 1_000),
-    "--s-points": (2, 100_001),
-    "--nodes": (3, 10_001),
-    "--workers": (1, 1_024),
-    "--chunk": (1, 10_000_000),
+    option: bounds for option, bounds in COUNT_LIMITS.items() if option.startswith("--")
 }
 
 

@@ -25,6 +25,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from tailload.cases.fields import shown
+from tailload.sweeps.design import parse_assignment
+
 __all__ = [
     "FLAT_RTOL",
     "SHOWN_ROLES",
@@ -151,17 +154,12 @@ def _colorbar(fig: Any, mappable: Any, ax: Any, label: str, flat: float | None) 
 
 def _select(ds: Any, at: Sequence[str]) -> Any:
     for item in at:
-        if "=" not in item:
-            raise ValueError(f"--at: must be PATH=VALUE, got '{item}'")
-        path, text = item.split("=", 1)
+        path, value = parse_assignment(item, "--at")
         if path not in ds.dims:
             raise ValueError(
-                f"--at: '{path}' is not a grid dimension; dimensions: {', '.join(map(str, ds.dims))}"
+                f"--at: {shown(path)} is not a grid dimension; dimensions: "
+                f"{', '.join(map(str, ds.dims))}"
             )
-        try:
-            value = float(text)
-        except ValueError:
-            raise ValueError(f"--at: {path}: value must be a number, got '{text}'") from None
         ds = ds.sel({path: value}, method="nearest")
     return ds
 
