@@ -6,7 +6,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from tailload.paper.reproduce import DEFAULT_OUT, FORWARD_MODES, reproduce
+from tailload.paper.reproduce import (
+    DEFAULT_FORMATS,
+    DEFAULT_OUT,
+    FORWARD_MODES,
+    parse_formats,
+    reproduce,
+)
 
 __all__ = [
     "COMMAND",
@@ -18,7 +24,9 @@ __all__ = [
 COMMAND = "reproduce"
 
 
-HELP = "run every study of the paper: figures (PNG, SVG), data (CSV, NetCDF), report (MD, HTML)"
+HELP = (
+    "run every study of the paper: figures (PNG, PDF, SVG), data (CSV, NetCDF), report (MD, HTML)"
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,9 +38,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"output directory (created if missing); default ./{DEFAULT_OUT}",
     )
     parser.add_argument(
+        "--formats",
+        default=",".join(DEFAULT_FORMATS),
+        help="image formats of the figures, comma-separated among png, pdf, svg (png is always "
+        f"written: the report embeds it); default {','.join(DEFAULT_FORMATS)}",
+    )
+    parser.add_argument(
         "--no-svg",
         action="store_true",
-        help="write PNG figures only (default: PNG and SVG)",
+        help="leave SVG out of --formats",
     )
     parser.add_argument(
         "--no-forward",
@@ -44,10 +58,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run ``tailload reproduce``."""
+    formats = parse_formats(args.formats)
+    if args.no_svg:
+        formats = tuple(f for f in formats if f != "svg")
     result = reproduce(
         args.out,
         progress=True,
-        formats=("png",) if args.no_svg else ("png", "svg"),
+        formats=formats,
         forward=() if args.no_forward else FORWARD_MODES,
     )
     held = sum(c.holds for c in result.claims)

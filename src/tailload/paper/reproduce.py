@@ -1,21 +1,26 @@
 """``tailload reproduce``: every study of the paper as figures, data and a report.
 
 Runs the studies of :mod:`tailload.paper.studies`, checks the paper's claims in numbers
-(:mod:`tailload.paper.report`) and writes into ``--out`` (default ``./tailload-results``):
+(:mod:`tailload.paper.claims`), draws every registered figure
+(:data:`tailload.paper.figures.FIGURES`) and writes into ``--out`` (default
+``./tailload-results``):
 
-- ``figNN_*.png`` and ``.svg``: the paper's Figs. 5-13 and a 3D view of bending
-  out of the vertical plane;
-- ``fig_closed_loop.*``: closing the paper's loop (issue 5): the required actuation of
-  modes M1 and M4 fed open loop to the forward Cosserat model, its motion and base
-  loading against the prescribed ones (skipped with ``--no-forward``);
-- ``figNN_*.csv``: the data of each figure, tidy (one row per sample, case and part);
+- ``figNN_*.png`` (300 dpi), ``.pdf`` and ``.svg`` (editable text): the paper's
+  Figs. 5-13 and a 3D view of bending out of the vertical plane (``formats``);
+- ``fig_closed_loop.*``: closing the paper's loop: the required actuation of modes M1
+  and M4 fed open loop to the forward Cosserat model, its motion and base loading
+  against the prescribed ones (skipped with ``--no-forward``);
+- ``figNN_*.csv``: the data of each figure, tidy (one row per sample, case and part),
+  units in the column names;
 - ``tailload-results.nc``: everything in one NetCDF file (base wrench series of every
   case, curvatures, shapes at maximum deformation, the case files, the claims);
-- ``report.md`` and ``report.html`` (self-contained): each figure beside the claims
-  about it and the numbers measured now;
+- ``report.md`` and ``report.html`` (self-contained): every claim once with the numbers
+  measured now, the readings of the paper, each figure with links to its claims;
 - ``cases/*.toml``: the case files of every study, ready for ``tailload run``.
 
-Every file is written atomically. See ``docs/reproduce.md``.
+The closed loop and the figures run in worker processes (two by default) while the
+main process computes the studies, the claims and the NetCDF file. Every file is
+written atomically. See ``docs/reproduce.md``.
 """
 
 from __future__ import annotations
@@ -25,56 +30,61 @@ import platform
 import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from tailload.paper.claims import PAPER_INERTIA_REMARK, check_claims, check_closed_loop
-from tailload.paper.report import Claim, FigureEntry, render_html, render_markdown
-from tailload.paper.studies import (
-    STUDY_NAMES,
-    CaseRun,
-    Part,
-    StudyRun,
-    case_path,
-    load_study,
-    run_study,
-    tail_shape,
+from tailload.paper.claims import check_claims, check_closed_loop
+from tailload.paper.figures import (
+    FIGURES,
+    LOOP_SPAN,
+    LOOP_STEM,
+    FigureData,
+    closed_loop_frame,
+    loading_frame,
+    render_figure,
+    shape_frame,
 )
-from tailload.plotting.style import readable
+from tailload.paper.report import Claim, FigureEntry, render_html, render_markdown
+from tailload.paper.studies import STUDY_NAMES, Part, StudyRun, case_path, load_study, run_study
+from tailload.plotting.style import FORMATS, readable
 from tailload.results.files import atomic_path, netcdf_engine
 
 if TYPE_CHECKING:
-    import pandas
     import xarray
 
     from tailload.results.closed_loop import ClosedLoop
 
 __all__ = [
     "FORWARD_MODES",
+    "DEFAULT_FORMATS",
+    "LOOP_SPAN",
+    "LOOP_STEM",
     "reproduce",
     "Reproduction",
     "prepare_out_dir",
+    "parse_formats",
     "run_closed_loops",
     "closed_loop_frame",
+    "loading_frame",
+    "shape_frame",
+    "build_dataset",
 ]
 
 
 DEFAULT_OUT = Path("tailload-results")
 NETCDF_NAME = "tailload-results.nc"
-_LOADING_COLUMNS = ("fx", "fy", "fz", "mx", "my", "mz")
 _PARTS: tuple[Part, ...] = ("total", "gravity", "inertia")
+_LOOP_KINDS = ("prescribed", "forward")
 
 #: Paper modes whose required actuation is fed to the forward model (closing the loop).
 FORWARD_MODES: tuple[str, ...] = ("M1", "M4")
-#: Span [s] of each half of the closed-loop motion (out, back): the paper's 2.5 s.
-LOOP_SPAN = 2.5
-LOOP_STEM = "fig_closed_loop"
-_LOOP_KINDS = ("prescribed", "forward")
-#: Colours of the modes in Figs. 5 and 7 (categorical, in the order S1, M1 ... M4).
-_MODE_INDEX = {"S1": 0, "M1": 1, "M2": 2, "M3": 3, "M4": 4}
+#: Image formats written by default: PNG (300 dpi, embedded in the report) and PDF
+#: (vector, editable text) for a paper; SVG on request (``--formats png,pdf,svg``).
+DEFAULT_FORMATS: tuple[str, ...] = ("png", "pdf")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -147,61 +157,26 @@ def prepare_out_dir(out: str | Path, option: str = "--out") -> Path:
     return path
 
 
-# -- tidy tables -----------------------------------------------------------------------
-def loading_frame(runs: Sequence[CaseRun], study: str) -> pandas.DataFrame:
-    """Tidy base-wrench table: one row per sample, case and part.
+def parse_formats(text: str | Sequence[str], option: str = "--formats") -> tuple[str, ...]:
+    """Image formats from ``"png,pdf,svg"`` (or a sequence): PNG first (the report embeds it).
 
-    Columns ``study, case, part, t [s], t_normalised [-], fx, fy, fz [N], mx, my, mz [N m]``
-    (base frame, the wrench the tail exerts on the robot; ``part`` is total, gravity or
-    inertia).
+    Raises
+    ------
+    ValueError
+        Naming ``option``: an empty list or a format not in ``png, pdf, svg``.
     """
-    import pandas as pd
-
-    frames = []
-    for run in runs:
-        for part in _PARTS:
-            w = run.part(part)
-            data = np.column_stack([w.force, w.moment]) + 0.0
-            df = pd.DataFrame(data, columns=list(_LOADING_COLUMNS))
-            df.insert(0, "t_normalised", run.time / run.duration)
-            df.insert(0, "t", run.time)
-            df.insert(0, "part", part)
-            df.insert(0, "case", run.name)
-            df.insert(0, "study", study)
-            frames.append(df)
-    return pd.concat(frames, ignore_index=True)
-
-
-def shape_frame(rows: Sequence[tuple[str, str, float, np.ndarray, np.ndarray]]) -> pandas.DataFrame:
-    """Tidy shape table from ``(study, case, t, s (n_s,), positions (n_s, 3))`` rows.
-
-    Columns ``study, case, t [s], s [m], x, y, z [m]`` (base frame).
-    """
-    import pandas as pd
-
-    frames = []
-    for study, case, t, s, pos in rows:
-        df = pd.DataFrame(
-            {"s": s, "x": pos[:, 0] + 0.0, "y": pos[:, 1] + 0.0, "z": pos[:, 2] + 0.0}
+    items = text.split(",") if isinstance(text, str) else list(text)
+    names = [x.strip().lower() for x in items if x.strip()]
+    bad = [x for x in names if x not in FORMATS]
+    if bad or not names:
+        got = ", ".join(bad) if bad else "nothing"
+        raise ValueError(
+            f"{option}: must be a comma-separated list of {', '.join(FORMATS)}, got {got}"
         )
-        df.insert(0, "t", t)
-        df.insert(0, "case", case)
-        df.insert(0, "study", study)
-        frames.append(df)
-    return pd.concat(frames, ignore_index=True)
+    return tuple(dict.fromkeys(["png", *names]))
 
 
-def _peak_rows(run: StudyRun) -> list[tuple[str, str, float, np.ndarray, np.ndarray]]:
-    return [(run.name, r.name, r.peak_time, r.peak_s, r.peak_shape) for r in run.runs]
-
-
-def _write_csv(frame: pandas.DataFrame, path: Path) -> Path:
-    with atomic_path(path) as tmp:
-        frame.to_csv(tmp, index=False, float_format="%.10g")
-        readable(tmp)
-    return path
-
-
+# -- text files ---------------------------------------------------------------------------
 def _write_text(text: str, path: Path) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
@@ -261,46 +236,6 @@ def run_closed_loops(
         if progress is not None:
             progress(done, total)
     return loops
-
-
-def _prescribed_peak_shape(loop: ClosedLoop, points: int = 101) -> np.ndarray:
-    """Prescribed centre line [m], (points, 3), at the sample of the highest prescribed tip."""
-    peak = int(np.argmax(loop.prescribed_tip[:, 0]))
-    _, pos = tail_shape(loop.actuated.case, [float(loop.time[peak])], points)
-    return np.asarray(pos[0])
-
-
-def closed_loop_frame(loops: Mapping[str, ClosedLoop]) -> pandas.DataFrame:
-    """Tidy closed-loop table: one row per time step, mode and kind.
-
-    Columns ``case`` (mode), ``kind`` (``prescribed`` or ``forward``), ``t [s]``,
-    ``tip_x, tip_y, tip_z [m]`` (tip position), ``fx, fy, fz [N]``, ``mx, my, mz [N m]``
-    (the wrench the tail exerts on the robot), all in the base frame.
-    """
-    import pandas as pd
-
-    frames = []
-    for mode, loop in loops.items():
-        fw = loop.forward
-        series = {
-            "prescribed": (
-                loop.prescribed_tip,
-                loop.prescribed_base_force,
-                loop.prescribed_base_moment,
-            ),
-            "forward": (fw.tip_position, fw.base_force, fw.base_moment),
-        }
-        for kind in _LOOP_KINDS:
-            tip, force, moment = series[kind]
-            df = pd.DataFrame(
-                np.column_stack([tip, force, moment]) + 0.0,
-                columns=["tip_x", "tip_y", "tip_z", *_LOADING_COLUMNS],
-            )
-            df.insert(0, "t", loop.time)
-            df.insert(0, "kind", kind)
-            df.insert(0, "case", mode)
-            frames.append(df)
-    return pd.concat(frames, ignore_index=True)
 
 
 def _loop_variables(
@@ -522,6 +457,17 @@ def build_dataset(
                 np.array([int(c.holds) for c in claims], dtype=np.int8),
                 {"long_name": "1 if the claim holds, else 0"},
             ),
+            "claim_criterion": (("claim",), np.array([c.criterion for c in claims], dtype=object)),
+            "claim_by_construction": (
+                ("claim",),
+                np.array([int(c.by_construction) for c in claims], dtype=np.int8),
+                {"long_name": "1 if the claim holds by construction of the model or study, else 0"},
+            ),
+            "claim_construction": (
+                ("claim",),
+                np.array([c.construction for c in claims], dtype=object),
+                {"long_name": "why the claim holds by construction (empty for a finding)"},
+            ),
         },
         coords={
             "case": ("case", np.array(files, dtype=object)),
@@ -559,338 +505,43 @@ def _write_netcdf(ds: xarray.Dataset, path: Path) -> Path:
     return path
 
 
-# -- figures ---------------------------------------------------------------------------
-@dataclass(frozen=True, slots=True, kw_only=True)
-class _FigureJob:
-    entry: FigureEntry
-    draw: Callable[[], object]
-    tables: Callable[[], dict[str, pandas.DataFrame]]
+def _closed_loops_job(modes: Sequence[str], span: float) -> tuple[dict[str, ClosedLoop], float]:
+    """Worker job: :func:`run_closed_loops` and its wall time [s]."""
+    start = time.perf_counter()
+    loops = run_closed_loops(modes, span=span)
+    return loops, time.perf_counter() - start
 
 
-def _even_progress_times(span: float, count: int) -> np.ndarray:
-    """Times [s] in ``[0, span]`` at which a rest-to-rest quintic has covered equal steps of its path."""
-    from tailload.model.trajectory import quintic_blend
+def _warm_up() -> None:
+    """Worker job: import matplotlib's pyplot and pandas while the studies run."""
+    import matplotlib
 
-    tau = np.linspace(0.0, 1.0, 4001)
-    h = quintic_blend(tau)[0]
-    return span * np.interp(np.linspace(0.0, 1.0, count), h, tau)
-
-
-def _time_lapse_data(run: CaseRun, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    from tailload.model.kinematics import compute_kinematics
-
-    case = run.study.case
-    s, pos = tail_shape(case, times, 101)
-    joints = compute_kinematics(case.tail, case.trajectory, times, case.tail.joints).position
-    return s, pos, joints
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401
+    import pandas  # noqa: F401
 
 
-def _cable_handovers(loop: ClosedLoop) -> np.ndarray:
-    """Times [s] at which the most-tensioned cable of a cable-driven segment changes."""
-    req = loop.required
-    names = req.actuators.names
-    times: list[float] = []
-    for seg in sorted({n.split("_")[0] for n in names if "cable" in n}):
-        cols = [i for i, n in enumerate(names) if n.startswith(f"{seg}_") and "cable" in n]
-        tension = req.force[:, cols]
-        lead = np.argmax(tension, axis=1)
-        loaded = np.max(tension, axis=1) > 0.0
-        change = np.nonzero((lead[1:] != lead[:-1]) & loaded[1:] & loaded[:-1])[0] + 1
-        times += [float(t) for t in req.time[change]]
-    return np.array(sorted(times))
+class _Inline(Executor):
+    """An executor that runs each job at once in this process (``workers=1``)."""
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future[Any]:
+        future: Future[Any] = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # handed to the caller by future.result()
+            future.set_exception(exc)
+        return future
 
 
-def _loop_job(loops: Mapping[str, ClosedLoop]) -> _FigureJob:
-    from tailload.paper import figures as pl
-    from tailload.paper.claims import LOOP_TOLERANCE
+def _executor(workers: int) -> Executor:
+    """Worker processes (forked where the platform allows), or inline for one worker."""
+    if workers <= 1:
+        return _Inline()
+    import multiprocessing
 
-    modes = list(loops)
-    first = next(iter(loops.values()))
-    mat, sim = first.actuated.material, first.actuated.simulation
-    colors = pl.case_colors(len(_MODE_INDEX), ordered=False)
-    names = " and ".join(modes)
-    sag = float(np.linalg.norm(first.forward.tip_position[0] - first.prescribed_tip[0]))
-    switches = {m: _cable_handovers(loop) for m, loop in loops.items()}
-    handover = "; ".join(
-        f"{m} at t = {', '.join(f'{t:.2f}' for t in ts)} s" for m, ts in switches.items() if ts.size
-    )
-    if handover:
-        handover = (
-            f" Spikes where the cable that carries a segment's load changes ({handover}): one cable "
-            "goes slack and another takes up as that segment's required moment changes direction."
-        )
-    entry = FigureEntry(
-        stem=LOOP_STEM,
-        paper="Closing the loop",
-        title="required actuation fed to the forward Cosserat model",
-        caption=f"Modes {names} (Table 2, {LOOP_SPAN:g} s out and {LOOP_SPAN:g} s back): the servo "
-        "displacements that the prescribed shape needs (tailload actuation: rods on segment 1, cables on "
-        f"segment 2, a {mat.core_radius * 1e3:g} mm steel core of E = {mat.youngs_modulus / 1e9:g} GPa, "
-        "the paper gives none) are fed open loop to the forward Cosserat rod (Rucker & Webster tendons, "
-        f"implicit dynamics of Till et al.; {sim.nodes} nodes, {sim.time_step * 1e3:g} ms steps, from static "
-        "rest). Wide light lines: the prescribed motion and its base loading (paper Eqs. 2-5); thin lines "
-        "(dashed, solid for the forward tip paths): the forward model. (a) tip paths and both centre lines at the highest tip, (b-d) base f_x, f_z, m_y, "
-        "(e-h) forward minus prescribed. The forward tail bends slightly less (the actuators' moment cannot "
-        "fit the varying gravity moment along each segment; the straight tail's tip sags "
-        f"{1e3 * sag:.1f} mm at rest) and rings a little where the quintic's jerk jumps (the start and the "
-        f"turn at {LOOP_SPAN:g} s).{handover} Criterion (ours; the paper states none): each RMS difference "
-        f"below {100 * LOOP_TOLERANCE:g} % of the swing of the prescribed series.",
-        csv=(f"{LOOP_STEM}.csv",),
-        note=PAPER_INERTIA_REMARK,
-    )
-    shapes = [_prescribed_peak_shape(loop) for loop in loops.values()]
-    return _FigureJob(
-        entry=entry,
-        draw=lambda: pl.figure_closed_loop(
-            list(loops.values()),
-            modes,
-            shapes,
-            colors=[colors[_MODE_INDEX.get(m, 0)] for m in modes],
-            title=f"Closing the loop: required actuation of {names} fed to the forward Cosserat model",
-        ),
-        tables=lambda: {f"{LOOP_STEM}.csv": closed_loop_frame(loops)},
-    )
-
-
-def _figure_jobs(runs: Mapping[str, StudyRun]) -> list[_FigureJob]:
-    from tailload.paper import figures as pl
-
-    modes, speed = runs["modes"], runs["speed"]
-    angle, plane = runs["bending-angle"], runs["bending-plane"]
-    length, seglen = runs["length"], runs["segment-length"]
-    density, split = runs["density"], runs["mass-split"]
-    m4 = next(r for r in modes.runs if r.name == "M4")
-    lapse_t = _even_progress_times(m4.peak_time, 9)
-    lapse = _time_lapse_data(m4, lapse_t)
-    p3 = 2  # phi = pi/3
-    plane_case = plane.runs[p3]
-    plane_t = _even_progress_times(plane_case.peak_time, 7)
-    plane_s, plane_pos, _ = _time_lapse_data(plane_case, plane_t)
-
-    def lapse_rows(
-        run: CaseRun, ts: np.ndarray, s: np.ndarray, pos: np.ndarray, study: str
-    ) -> pandas.DataFrame:
-        return shape_frame([(study, run.name, float(t), s, pos[k]) for k, t in enumerate(ts)])
-
-    def curvature_table() -> pandas.DataFrame:
-        import pandas as pd
-
-        c = m4.curvature
-        return pd.DataFrame(
-            {
-                "study": "modes",
-                "case": m4.name,
-                "t": m4.time,
-                "beta_1": c[:, 0, 0],
-                "gamma_1": c[:, 0, 1] + 0.0,
-                "beta_2": c[:, 1, 0],
-                "gamma_2": c[:, 1, 1] + 0.0,
-            }
-        )
-
-    def pair(*frames: pandas.DataFrame) -> pandas.DataFrame:
-        import pandas as pd
-
-        return pd.concat(frames, ignore_index=True)
-
-    jobs = [
-        _FigureJob(
-            entry=FigureEntry(
-                stem="fig05_mode_shapes",
-                paper="Fig. 5",
-                title="Mode shapes at maximum deformation",
-                caption="Centre lines of S1 (one segment, beta = pi/2L) and M1-M4 (two segments, "
-                "Table 2) at t = 2.5 s, in the vertical x-z plane (x up, gravity along -x). "
-                "Circles mark the joint between the segments, squares the tip.",
-                csv=("fig05_mode_shapes.csv",),
-            ),
-            draw=lambda: pl.figure_mode_shapes(modes),
-            tables=lambda: {"fig05_mode_shapes.csv": shape_frame(_peak_rows(modes))},
-        ),
-        _FigureJob(
-            entry=FigureEntry(
-                stem="fig06_m4_time_lapse",
-                paper="Fig. 6",
-                title="Time-lapse of mode M4",
-                caption="M4 from straight (t = 0) to its largest deformation (t = 2.5 s) in nine "
-                "snapshots; the inset shows the segment curvatures beta_1, beta_2 over the whole "
-                "5 s motion (rest-to-rest quintics, out and back).",
-                csv=("fig06_m4_time_lapse.csv", "fig06_m4_curvature.csv"),
-            ),
-            draw=lambda: pl.figure_time_lapse(
-                lapse[0],
-                lapse[1],
-                lapse_t,
-                lapse[2],
-                m4.time,
-                m4.curvature,
-                title="Mode M4: $\\beta_1 = \\pi/2L_1$, $\\beta_2 = -\\pi/4L_2$, out in 2.5 s",
-            ),
-            tables=lambda: {
-                "fig06_m4_time_lapse.csv": lapse_rows(m4, lapse_t, lapse[0], lapse[1], "modes"),
-                "fig06_m4_curvature.csv": curvature_table(),
-            },
-        ),
-        _FigureJob(
-            entry=FigureEntry(
-                stem="fig07_mode_loading",
-                paper="Fig. 7",
-                title="Base loading of the five mode shapes",
-                caption="Total force x- and z-components and moment y-component the tail exerts on the "
-                "robot for S1 and M1-M4 (2.5 s out, 2.5 s back). The other three components are zero "
-                "for motion in the vertical plane.",
-                csv=("fig07_mode_loading.csv",),
-            ),
-            draw=lambda: pl.figure_loading(
-                modes,
-                ("fx", "fz", "my"),
-                title="Mode shapes S1, M1-M4: total base loading",
-                ordered=False,
-            ),
-            tables=lambda: {"fig07_mode_loading.csv": loading_frame(modes.runs, modes.name)},
-        ),
-        _FigureJob(
-            entry=FigureEntry(
-                stem="fig08_gravity_inertia",
-                paper="Fig. 8",
-                title="Gravitational and inertial loading for 3-7 s spans",
-                caption="S1 over total durations of 3, 4, 5, 6 and 7 s (two equal spans), against "
-                "normalised time: the gravitational part (a-c, Eq. 4) is the same for every "
-                "duration (the lines lie on top of each other), the inertial part (d-f, Eq. 5) "
-                "grows as 1/T^2.",
-                csv=("fig08_gravity_inertia.csv",),
-            ),
-            draw=lambda: pl.figure_gravity_inertia(speed),
-            tables=lambda: {"fig08_gravity_inertia.csv": loading_frame(speed.runs, speed.name)},
-        ),
-        _FigureJob(
-            entry=FigureEntry(
-                stem="fig09_bending_angle",
-                paper="Fig. 9",
-                title="Gravitational moment for bending angles pi/6 to pi",
-                caption="One segment (L = 0.5 m) bent to theta = beta L from pi/6 to pi and back; "
-                "gravitational moment y-component (all other gravitational components are constant).",
-                csv=("fig09_bending_angle.csv",),
-            ),
-            draw=lambda: pl.figure_loading(
-                angle,
-                ("my",),
-                part="gravity",
-                title="Bending angle $\\theta = \\beta L$ (one segment, 0.5 m): gravitational $m_y$",
-            ),
-            tables=lambda: {"fig09_bending_angle.csv": loading_frame(angle.runs, angle.name)},
-        ),
-        _FigureJob(
-            entry=FigureEntry(
-                stem="fig10_bending_plane",
-                paper="Fig. 10",
-                title="All six components for bending planes 0 to pi",
-                caption="One segment bent to k = pi/2L in the plane phi = 0 (up) ... pi/2 (sideways) ... "
-                "pi (down), total loading; dashed: phi > pi/2, the mirror images of the solid cases "
-                "about the y-z plane. f_z is the same for every phi; m_z is symmetric about phi = pi/2.",
-                csv=("fig10_bending_plane.csv",),
-            ),
-            draw=lambda: pl.figure_loading(
-                plane,
-                ("fx", "fy", "fz", "mx", "my", "mz"),
-                ncols=3,
-                styles=["-" if r.study.value <= np.pi / 2 + 1e-9 else "--" for r in plane.runs],
-                title="Bending plane $\\phi$ from 0 to $\\pi$, $k = \\pi/2L$: total base loading",
-            ),
-            tables=lambda: {"fig10_bending_plane.csv": loading_frame(plane.runs, plane.name)},
-        ),
-        _FigureJob(
-            entry=FigureEntry(
-                stem="fig11_length_shapes",
-                paper="Fig. 11",
-                title="Shapes at maximum curvature, length studies",
-                caption="(a) One segment of L = 0.3-0.7 m bent to pi/2L (quarter circles); (b) two segments "
-                "with L1 = 0.15-0.35 m, L2 = 0.5 m - L1, bent to pi/4L1 and pi/2L2.",
-                csv=("fig11_length_shapes.csv",),
-            ),
-            draw=lambda: pl.figure_pair_shapes(
-                length,
-                seglen,
-                titles=("one segment, $L$ varies", "two segments, $L_1$ varies"),
-                suptitle="Tail length studies at maximum curvature ($t$ = 2.5 s)",
-            ),
-            tables=lambda: {
-                "fig11_length_shapes.csv": shape_frame(_peak_rows(length) + _peak_rows(seglen))
-            },
-        ),
-        _FigureJob(
-            entry=FigureEntry(
-                stem="fig12_length_moment",
-                paper="Fig. 12",
-                title="Gravitational moment, length studies",
-                caption="Gravitational moment y-component: (a) one segment of 2.25 kg, L = 0.3-0.7 m; "
-                "(b) two segments, L1 = 0.15-0.35 m, total 2.25 kg at uniform density.",
-                csv=("fig12_length_moment.csv",),
-            ),
-            draw=lambda: pl.figure_pair_loading(
-                length,
-                seglen,
-                titles=("one segment, $L$ varies", "two segments, $L_1$ varies"),
-                suptitle="Tail length: gravitational moment $m_y$",
-            ),
-            tables=lambda: {
-                "fig12_length_moment.csv": pair(
-                    loading_frame(length.runs, length.name), loading_frame(seglen.runs, seglen.name)
-                )
-            },
-        ),
-        _FigureJob(
-            entry=FigureEntry(
-                stem="fig13_mass_moment",
-                paper="Fig. 13",
-                title="Gravitational moment, mass-distribution studies",
-                caption="Gravitational moment y-component: (a) one segment with linear density "
-                "Base%-to-Tip%; (b) two segments with 30-70 % of the mass in segment 1 (M1-type "
-                "motion, density blended over +-0.01 m at the joint).",
-                csv=("fig13_mass_moment.csv",),
-            ),
-            draw=lambda: pl.figure_pair_loading(
-                density,
-                split,
-                titles=(
-                    "one segment, Base%-to-Tip% density",
-                    "two segments, mass share seg. 1-seg. 2",
-                ),
-                suptitle="Mass distribution: gravitational moment $m_y$",
-            ),
-            tables=lambda: {
-                "fig13_mass_moment.csv": pair(
-                    loading_frame(density.runs, density.name), loading_frame(split.runs, split.name)
-                )
-            },
-        ),
-        _FigureJob(
-            entry=FigureEntry(
-                stem="fig_3d_bending_plane",
-                paper="Extra (Fig. 10 cases)",
-                title="3D view of bending out of the vertical plane",
-                caption="(a) The phi = pi/3 case of the bending-plane study from straight to k = pi/2L in "
-                "seven snapshots; (b) all seven bending planes at maximum curvature. Vertical axis: x "
-                "(up, against gravity).",
-                csv=("fig_3d_bending_plane.csv",),
-            ),
-            draw=lambda: pl.figure_3d(
-                plane_pos,
-                plane_t,
-                [r.peak_shape for r in plane.runs],
-                [r.label for r in plane.runs],
-                highlight=p3,
-                title="$\\phi = \\pi/3$, $k$ from 0 to $\\pi/2L$",
-            ),
-            tables=lambda: {
-                "fig_3d_bending_plane.csv": pair(
-                    lapse_rows(plane_case, plane_t, plane_s, plane_pos, plane.name),
-                    shape_frame(_peak_rows(plane)),
-                )
-            },
-        ),
-    ]
-    return jobs
+    methods = multiprocessing.get_all_start_methods()
+    context = multiprocessing.get_context("fork" if "fork" in methods else None)
+    return ProcessPoolExecutor(max_workers=workers, mp_context=context)
 
 
 # -- the whole reproduction ----------------------------------------------------------------
@@ -910,12 +561,23 @@ def _progress(enabled: bool) -> Any:
     )
 
 
+def _figure_data(
+    stem: str, runs: Mapping[str, StudyRun], loops: Mapping[str, ClosedLoop]
+) -> FigureData:
+    spec = FIGURES[stem]
+    return FigureData(
+        runs={name: runs[name] for name in spec.studies},
+        loops=dict(loops) if spec.loops else {},
+    )
+
+
 def reproduce(
     out: str | Path = DEFAULT_OUT,
     *,
     progress: bool = False,
-    formats: Sequence[str] = ("png", "svg"),
+    formats: Sequence[str] = DEFAULT_FORMATS,
     forward: Sequence[str] = FORWARD_MODES,
+    workers: int | None = None,
 ) -> Reproduction:
     """Run every study, check the claims and write figures, data and the report.
 
@@ -926,10 +588,15 @@ def reproduce(
     progress : bool
         Show a progress bar on stderr (only when stderr is a terminal).
     formats : sequence of str
-        Image formats of every figure (PNG is always written: the report embeds it).
+        Image formats of every figure, among ``png``, ``pdf``, ``svg`` (PNG is always
+        written: the report embeds it).
     forward : sequence of str
         Paper modes to close the loop for (:func:`run_closed_loops`); empty to skip
         the forward model (``--no-forward``).
+    workers : int, optional
+        Processes that run the closed loop and draw the figures beside the main one
+        (default: 2, or 1 on a one-CPU machine; 1 runs everything in this process).
+        The files do not depend on it.
 
     Returns
     -------
@@ -938,98 +605,116 @@ def reproduce(
     Raises
     ------
     ValueError
-        If ``out`` is not a writable directory (the message names ``--out``).
+        If ``out`` is not a writable directory (the message names ``--out``), or for
+        an unknown format (``--formats``) or ``workers`` below 1.
     """
     start = time.perf_counter()
+    formats = parse_formats(formats)
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers: must be >= 1, got {workers}")
     out_dir = prepare_out_dir(out)
-    formats = tuple(dict.fromkeys(("png", *formats)))
     forward = tuple(forward)
+    n_workers = workers if workers is not None else min(2, os.cpu_count() or 1)
     files: list[Path] = []
     runs: dict[str, StudyRun] = {}
-    with _progress(progress) as bar:
-        task = bar.add_task("studies", total=len(STUDY_NAMES))
-        for name in STUDY_NAMES:
-            bar.update(task, description=f"study {name}")
-            runs[name] = run_study(load_study(name))
-            bar.advance(task)
-        bar.update(task, description="studies")
-        check = bar.add_task("claims", total=1)
-        claims = check_claims(runs)
-        bar.advance(check)
-        loops: dict[str, ClosedLoop] = {}
-        checks: list[Claim] = []
-        loop_elapsed = 0.0
-        if forward:
-            loop_start = time.perf_counter()
-            loop_task = bar.add_task(f"closing the loop {', '.join(forward)}", total=None)
-
-            def loop_progress(done: int, total: int) -> None:
-                bar.update(loop_task, completed=done, total=total)
-
-            loops = run_closed_loops(forward, progress=loop_progress)
-            checks = check_closed_loop(loops, figure=LOOP_STEM)
-            loop_elapsed = time.perf_counter() - loop_start
-        jobs = _figure_jobs(runs) + ([_loop_job(loops)] if loops else [])
-        fig_task = bar.add_task("figures and data", total=len(jobs))
-        from tailload.plotting.style import save_figure
-
-        for job in jobs:
-            bar.update(fig_task, description=f"figure {job.entry.stem}")
-            files += save_figure(job.draw(), out_dir / job.entry.stem, formats)  # type: ignore[arg-type]
-            for fname, frame in job.tables().items():
-                files.append(_write_csv(frame, out_dir / fname))
-            bar.advance(fig_task)
-        bar.update(fig_task, description="figures and data")
-        write = bar.add_task("NetCDF, report, cases", total=3)
-        files.append(
-            _write_netcdf(build_dataset(runs, claims, loops, checks), out_dir / NETCDF_NAME)
-        )
-        bar.advance(write)
-        cases_dir = out_dir / "cases"
-        cases_dir.mkdir(exist_ok=True)
-        for sr in runs.values():
-            for r in sr.runs:
-                files.append(
-                    _write_text(
-                        case_path(r.study.file).read_text(encoding="utf-8"),
-                        cases_dir / f"{r.study.file}.toml",
+    pool = _executor(n_workers)
+    try:
+        # the forward model starts first, in a worker, while this process runs the studies
+        loop_job = pool.submit(_closed_loops_job, forward, LOOP_SPAN) if forward else None
+        if n_workers > 1:  # the other workers import matplotlib meanwhile
+            for _ in range(n_workers - (1 if forward else 0)):
+                pool.submit(_warm_up)
+        with _progress(progress) as bar:
+            task = bar.add_task("studies", total=len(STUDY_NAMES))
+            for name in STUDY_NAMES:
+                bar.update(task, description=f"study {name}")
+                runs[name] = run_study(load_study(name))
+                bar.advance(task)
+            bar.update(task, description="studies")
+            stems = [s for s, spec in FIGURES.items() if not spec.loops or forward]
+            fig_task = bar.add_task("figures and data", total=len(stems))
+            jobs: dict[str, Future[tuple[FigureEntry, list[Path]]]] = {}
+            for stem in stems:
+                if not FIGURES[stem].loops:
+                    data = _figure_data(stem, runs, {})
+                    jobs[stem] = pool.submit(render_figure, stem, data, out_dir, formats)
+            check = bar.add_task("claims", total=1)
+            claims = check_claims(runs)
+            bar.advance(check)
+            cases_dir = out_dir / "cases"
+            cases_dir.mkdir(exist_ok=True)
+            for sr in runs.values():
+                for r in sr.runs:
+                    files.append(
+                        _write_text(
+                            case_path(r.study.file).read_text(encoding="utf-8"),
+                            cases_dir / f"{r.study.file}.toml",
+                        )
                     )
-                )
-        bar.advance(write)
-        entries = tuple(job.entry for job in jobs)
-        elapsed = time.perf_counter() - start
-        import tailload
-
-        meta = {
-            "tailload": tailload.__version__,
-            "cases": f"{sum(len(sr.runs) for sr in runs.values())} in {len(runs)} studies, "
-            f"{runs['modes'].runs[0].time.size} time samples each",
-            "run time (studies, claims, figures, data; report excluded)": f"{elapsed:.1f} s",
-            "closing the loop (forward model)": (
-                f"{', '.join(forward)}, {loop_elapsed:.1f} s of the run time (numba compiles the kernel on "
-                "first use, about 5 s, cached afterwards)"
-                if forward
-                else "skipped (--no-forward)"
-            ),
-            "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}",
-            "NetCDF with everything": NETCDF_NAME,
-            "case files of every study": "cases/*.toml (run any with `tailload run`)",
-        }
-        files.append(
-            _write_text(render_markdown(entries, claims, meta, checks), out_dir / "report.md")
-        )
-        png = {e.stem: (out_dir / f"{e.stem}.png").read_bytes() for e in entries}
-        files.append(
-            _write_text(
-                render_html(entries, claims, meta, png.__getitem__, checks), out_dir / "report.html"
+            loops: dict[str, ClosedLoop] = {}
+            checks: list[Claim] = []
+            loop_elapsed = 0.0
+            if loop_job is not None:
+                loop_task = bar.add_task(f"closing the loop {', '.join(forward)}", total=1)
+                loops, loop_elapsed = loop_job.result()
+                checks = check_closed_loop(loops, figure=LOOP_STEM)
+                bar.advance(loop_task)
+                for stem in stems:
+                    if FIGURES[stem].loops:
+                        data = _figure_data(stem, runs, loops)
+                        jobs[stem] = pool.submit(render_figure, stem, data, out_dir, formats)
+            write = bar.add_task("NetCDF, report", total=2)
+            files.append(
+                _write_netcdf(build_dataset(runs, claims, loops, checks), out_dir / NETCDF_NAME)
             )
-        )
-        bar.advance(write)
+            bar.advance(write)
+            entries = []
+            for stem in stems:
+                bar.update(fig_task, description=f"figure {stem}")
+                entry, written = jobs[stem].result()
+                entries.append(entry)
+                files += written
+                bar.advance(fig_task)
+            bar.update(fig_task, description="figures and data")
+            elapsed = time.perf_counter() - start
+            import tailload
+
+            meta = {
+                "tailload": tailload.__version__,
+                "cases": f"{sum(len(sr.runs) for sr in runs.values())} in {len(runs)} studies, "
+                f"{runs['modes'].runs[0].time.size} time samples each",
+                "run time (studies, claims, figures, data; report excluded)": f"{elapsed:.1f} s",
+                "closing the loop (forward model)": (
+                    f"{', '.join(forward)}, {loop_elapsed:.1f} s in a worker process beside the "
+                    "studies and figures (numba compiles the kernel on first use, about 5 s, cached "
+                    "afterwards)"
+                    if forward
+                    else "skipped (--no-forward)"
+                ),
+                "figures": f"{len(entries)}, as {', '.join(formats)} (PNG at 300 dpi), drawn in "
+                f"{n_workers} process{'es' if n_workers > 1 else ''}",
+                "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}",
+                "NetCDF with everything": NETCDF_NAME,
+                "case files of every study": "cases/*.toml (run any with `tailload run`)",
+            }
+            files.append(
+                _write_text(render_markdown(entries, claims, meta, checks), out_dir / "report.md")
+            )
+            png = {e.stem: (out_dir / f"{e.stem}.png").read_bytes() for e in entries}
+            files.append(
+                _write_text(
+                    render_html(entries, claims, meta, png.__getitem__, checks),
+                    out_dir / "report.html",
+                )
+            )
+            bar.advance(write)
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
     return Reproduction(
         out=out_dir,
         files=tuple(files),
         claims=tuple(claims),
-        figures=entries,
+        figures=tuple(entries),
         runs=runs,
         elapsed=time.perf_counter() - start,
         checks=tuple(checks),

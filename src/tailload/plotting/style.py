@@ -1,7 +1,13 @@
-"""The one style of every tailload figure, and atomic figure files.
+"""The one style of every tailload figure, and atomic, reproducible figure files.
 
-Matplotlib is imported lazily, with the non-interactive Agg backend, so that
-importing :mod:`tailload` never needs it.
+Figures are drawn at their printed size, :data:`COLUMN` (3.5 in) or :data:`PAGE`
+(7 in) wide, with no text smaller than :data:`MIN_FONT` (8 pt), so that nothing is
+scaled when they are placed in a paper. :func:`save_figure` writes PNG at
+:data:`DPI` (300 dpi), PDF and SVG with editable text (TrueType fonts in PDF, real
+text elements in SVG), byte-identical from one run to the next (fixed SVG hash salt,
+no dates). Sequential colours stop short of the pale end of their map
+(:data:`MAX_LUMINANCE`). Matplotlib is imported lazily, with the non-interactive Agg
+backend, so that importing :mod:`tailload` never needs it.
 """
 
 from __future__ import annotations
@@ -19,8 +25,17 @@ if TYPE_CHECKING:
 
 __all__ = [
     "COMPONENTS",
+    "COLUMN",
+    "PAGE",
+    "DPI",
+    "MIN_FONT",
+    "FORMATS",
+    "MAX_LUMINANCE",
     "style",
     "case_colors",
+    "sequential_cmap",
+    "luminance",
+    "legend_below",
     "readable",
     "save_figure",
 ]
@@ -37,25 +52,53 @@ COMPONENTS: dict[str, tuple[str, int, str]] = {
 }
 
 
+#: Width [in] of a figure that spans one column of a two-column page.
+COLUMN = 3.5
+#: Width [in] of a figure that spans the whole page.
+PAGE = 7.0
+#: Resolution of PNG files [dots per inch].
+DPI = 300
+#: Smallest font size [pt] of any text in a figure (drawn at its printed size).
+MIN_FONT = 8.0
+#: Image formats :func:`save_figure` can write.
+FORMATS = ("png", "pdf", "svg")
+#: Largest relative luminance (WCAG, 0 black .. 1 white) of a line colour on white.
+MAX_LUMINANCE = 0.45
+#: Fractions of the sequential maps used: dark to mid, never the pale end.
+_SEQUENTIAL = {"viridis": (0.0, 0.72), "plasma": (0.0, 0.75)}
+
 _RC = {
-    "font.size": 9.0,
-    "axes.titlesize": 9.5,
-    "axes.labelsize": 9.0,
+    "font.size": 8.0,
+    "axes.titlesize": 8.5,
+    "axes.labelsize": 8.0,
     "legend.fontsize": 8.0,
     "xtick.labelsize": 8.0,
     "ytick.labelsize": 8.0,
-    "lines.linewidth": 1.5,
+    "figure.titlesize": 9.0,
+    "lines.linewidth": 1.3,
+    "lines.markersize": 4.0,
+    "axes.linewidth": 0.6,
+    "xtick.major.width": 0.6,
+    "ytick.major.width": 0.6,
     "axes.grid": True,
     "grid.alpha": 0.3,
-    "grid.linewidth": 0.6,
+    "grid.linewidth": 0.5,
     "axes.spines.top": False,
     "axes.spines.right": False,
+    "axes.titlepad": 3.0,
     "legend.frameon": False,
+    "legend.handlelength": 2.4,
+    "legend.columnspacing": 1.2,
     "figure.dpi": 100.0,
-    "savefig.dpi": 150.0,
+    "savefig.dpi": float(DPI),
     "svg.fonttype": "none",
+    "svg.hashsalt": "tailload",
+    "pdf.fonttype": 42,
+    "ps.fonttype": 42,
     "mathtext.fontset": "dejavusans",
     "figure.constrained_layout.use": True,
+    "figure.constrained_layout.h_pad": 0.03,
+    "figure.constrained_layout.w_pad": 0.03,
 }
 
 
@@ -76,14 +119,46 @@ def style() -> Iterator[None]:
         yield
 
 
+def sequential_cmap(name: str = "viridis") -> Any:
+    """A sequential colormap cut to its dark-to-mid part (no pale end), for lines and colorbars."""
+    matplotlib, _ = _mpl()
+    lo, hi = _SEQUENTIAL[name]
+    base = matplotlib.colormaps[name]
+    return matplotlib.colors.ListedColormap(base(np.linspace(lo, hi, 256)), name=f"{name}_dark")
+
+
 def case_colors(n: int, *, ordered: bool = True) -> list[tuple[float, float, float, float]]:
-    """Colours for ``n`` cases: a sequential map for an ordered parameter, else categorical."""
+    """Colours for ``n`` cases: a sequential map for an ordered parameter, else categorical.
+
+    The sequential colours span :func:`sequential_cmap` (dark to mid viridis); every
+    colour has a relative luminance of at most :data:`MAX_LUMINANCE`.
+    """
     matplotlib, _ = _mpl()
     if ordered:
-        cmap = matplotlib.colormaps["viridis"]
-        return [cmap(x) for x in np.linspace(0.0, 0.88, max(n, 2))[:n]]
+        cmap = sequential_cmap("viridis")
+        return [tuple(cmap(x)) for x in np.linspace(0.0, 1.0, max(n, 2))[:n]]
     cmap = matplotlib.colormaps["tab10"]
     return [cmap(i % 10) for i in range(n)]
+
+
+def luminance(color: Sequence[float]) -> float:
+    """Relative luminance (WCAG 2) of an RGB(A) colour with components in [0, 1]."""
+    c = np.asarray(color[:3], dtype=float)
+    lin = np.where(c <= 0.03928, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return float(0.2126 * lin[0] + 0.7152 * lin[1] + 0.0722 * lin[2])
+
+
+def legend_below(owner: Any, handles: Sequence[Any], labels: Sequence[str], ncol: int) -> Any:
+    """The one legend placement of every figure: below the plot, centred, without a frame.
+
+    ``owner`` is a Figure (one legend for all panels, under the whole figure) or an
+    Axes (a legend for that panel, under its x label).
+    """
+    from matplotlib.figure import Figure
+
+    if isinstance(owner, Figure):
+        return owner.legend(handles, labels, loc="outside lower center", ncol=ncol)
+    return owner.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=ncol)
 
 
 def readable(path: str | Path) -> None:
@@ -93,33 +168,52 @@ def readable(path: str | Path) -> None:
     os.chmod(path, 0o666 & ~mask)
 
 
-def save_figure(
-    fig: Figure, base: str | Path, formats: Sequence[str] = ("png", "svg")
-) -> list[Path]:
+def save_figure(fig: Figure, base: str | Path, formats: Sequence[str] = FORMATS) -> list[Path]:
     """Write ``fig`` as ``base.<fmt>`` for every format, each atomically; close it.
+
+    PNG at :data:`DPI`; PDF with TrueType (editable) text; SVG with text as text.
+    No dates and a fixed hash salt: the same figure gives the same bytes on every run.
+
+    Parameters
+    ----------
+    fig : Figure
+        The figure.
+    base : str or Path
+        Path without suffix.
+    formats : sequence of str
+        Any of :data:`FORMATS`.
 
     Returns
     -------
     list of Path
         The files written.
+
+    Raises
+    ------
+    ValueError
+        For a format not in :data:`FORMATS` (nothing written).
     """
     from tailload.results.files import atomic_path
 
-    _, plt = _mpl()
+    for fmt in formats:
+        if fmt not in FORMATS:
+            raise ValueError(f"formats: must be among {', '.join(FORMATS)}, got {fmt!r}")
+    matplotlib, plt = _mpl()
     base = Path(base)
+    metadata: dict[str, dict[str, Any]] = {
+        "png": {},
+        "pdf": {"CreationDate": None, "ModDate": None},
+        "svg": {"Date": None},
+    }
     written = []
     try:
-        for fmt in formats:
-            target = base.with_name(f"{base.name}.{fmt}")
-            with atomic_path(target) as tmp:
-                fig.savefig(
-                    tmp,
-                    format=fmt,
-                    dpi=_RC["savefig.dpi"],
-                    metadata={"Date": None} if fmt == "svg" else None,
-                )
-                readable(tmp)
-            written.append(target)
+        with matplotlib.rc_context(_RC):
+            for fmt in formats:
+                target = base.with_name(f"{base.name}.{fmt}")
+                with atomic_path(target) as tmp:
+                    fig.savefig(tmp, format=fmt, dpi=DPI, metadata=metadata[fmt] or None)
+                    readable(tmp)
+                written.append(target)
     finally:
         plt.close(fig)
     return written
