@@ -1,7 +1,8 @@
 """``tailload reproduce``: every file written, the data consistent, every claim in the report.
 
-One full reproduction runs once per module (about 13 s with closing the loop for M1
-and M4; 5 s more when numba compiles the forward kernel) into a temporary directory.
+One full reproduction runs once per module (default formats PNG and PDF, closing the
+loop for M1 and M4; 5 s more when numba compiles the forward kernel) into a temporary
+directory.
 """
 
 from __future__ import annotations
@@ -16,7 +17,13 @@ import pytest
 from tailload.cases.tail_case import load_case
 from tailload.cli import main_cli
 from tailload.paper.claims import QUARTER_CIRCLE_DROP
-from tailload.paper.reproduce import FORWARD_MODES, NETCDF_NAME, prepare_out_dir, reproduce
+from tailload.paper.reproduce import (
+    FORWARD_MODES,
+    NETCDF_NAME,
+    parse_formats,
+    prepare_out_dir,
+    reproduce,
+)
 from tailload.paper.studies import case_files, case_path
 from tailload.results.files import netcdf_engine
 
@@ -33,7 +40,21 @@ FIGURES = (
     "fig_3d_bending_plane",
     "fig_closed_loop",
 )
-LOADING_COLUMNS = ["study", "case", "part", "t", "t_normalised", "fx", "fy", "fz", "mx", "my", "mz"]
+LOADING_COLUMNS = [
+    "study",
+    "case",
+    "part",
+    "t [s]",
+    "t_normalised [-]",
+    "fx [N]",
+    "fy [N]",
+    "fz [N]",
+    "mx [N m]",
+    "my [N m]",
+    "mz [N m]",
+]
+#: The claims the reproduction finds not to hold (the report says so).
+NOT_HOLDING = {"concl-b-actuation"}
 
 
 @pytest.fixture(scope="module")
@@ -46,21 +67,27 @@ def test_runs_in_under_60_seconds(result):
     assert result.elapsed < 60.0
 
 
-def test_every_figure_written_as_png_and_svg(result):
+def test_every_figure_written_as_png_and_pdf(result):
+    from PIL import Image
+
     assert [f.stem for f in result.figures] == list(FIGURES)
     for stem in FIGURES:
         png = result.out / f"{stem}.png"
-        svg = result.out / f"{stem}.svg"
+        pdf = result.out / f"{stem}.pdf"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert png.stat().st_size > 20_000  # a real figure, not an empty canvas
-        text = svg.read_text(encoding="utf-8")
-        assert "<svg" in text[:2000] and text.rstrip().endswith("</svg>")
-    from PIL import Image
-
+        with Image.open(png) as im:
+            assert im.info["dpi"] == pytest.approx((300, 300), abs=0.01)
+            # drawn at print size: a 3.5 in column or a 7 in page at 300 dpi
+            assert im.size[0] in (1050, 2100), (stem, im.size)
+        data = pdf.read_bytes()
+        assert data[:5] == b"%PDF-" and data.rstrip().endswith(b"%%EOF")
+        assert b"/FontFile2" in data and b"/Type3" not in data  # TrueType text, editable
+        assert not (result.out / f"{stem}.svg").exists()  # SVG only on request
     with Image.open(result.out / "fig10_bending_plane.png") as im:
-        assert im.size[0] > 1000 and im.size[1] > 600  # 150 dpi
         # non-empty: many distinct colours (lines of seven cases)
         assert len(im.convert("RGB").getcolors(1_000_000)) > 100
+    assert {e.formats for e in result.figures} == {("png", "pdf")}
 
 
 def test_no_temporary_files_left_and_files_readable(result):
@@ -102,19 +129,35 @@ def test_loading_csvs_are_tidy_and_match_the_runs(result):
     rows = read_csv(result.out / "fig08_gravity_inertia.csv")
     run = result.runs["speed"].runs[2]
     grav = [r for r in rows if r["case"] == run.name and r["part"] == "gravity"]
-    np.testing.assert_allclose([float(r["my"]) for r in grav], run.gravity.moment[:, 1], rtol=1e-9)
     np.testing.assert_allclose(
-        [float(r["t_normalised"]) for r in grav], run.time / run.duration, rtol=1e-9
+        [float(r["my [N m]"]) for r in grav], run.gravity.moment[:, 1], rtol=1e-9
     )
+    np.testing.assert_allclose(
+        [float(r["t_normalised [-]"]) for r in grav], run.time / run.duration, rtol=1e-9
+    )
+
+
+UNIT = re.compile(r"^\w+ \[(-|s|m|N|N m|1/m)\]$")
+
+
+def test_every_figure_csv_column_says_its_unit(result):
+    labels = {"study", "case", "part", "kind"}  # categorical columns, no unit
+    names = [f for e in result.figures for f in e.csv]
+    assert len(names) == 12
+    for name in names:
+        with open(result.out / name, newline="", encoding="utf-8") as fh:
+            header = next(csv.reader(fh))
+        for col in header:
+            assert col in labels or UNIT.match(col), (name, col)
 
 
 def test_shape_csvs(result):
     rows = read_csv(result.out / "fig05_mode_shapes.csv")
-    assert list(rows[0].keys()) == ["study", "case", "t", "s", "x", "y", "z"]
+    assert list(rows[0].keys()) == ["study", "case", "t [s]", "s [m]", "x [m]", "y [m]", "z [m]"]
     assert {r["case"] for r in rows} == {"S1", "M1", "M2", "M3", "M4"}
     rows = read_csv(result.out / "fig06_m4_curvature.csv")
-    assert max(float(r["beta_1"]) for r in rows) == pytest.approx(np.pi / (2 * 0.25))
-    assert min(float(r["beta_2"]) for r in rows) == pytest.approx(-np.pi / (4 * 0.25))
+    assert max(float(r["beta_1 [1/m]"]) for r in rows) == pytest.approx(np.pi / (2 * 0.25))
+    assert min(float(r["beta_2 [1/m]"]) for r in rows) == pytest.approx(-np.pi / (4 * 0.25))
     for name in ("fig06_m4_time_lapse.csv", "fig11_length_shapes.csv", "fig_3d_bending_plane.csv"):
         assert len(read_csv(result.out / name)) > 100
 
@@ -131,7 +174,12 @@ def test_netcdf_holds_everything(result):
         np.testing.assert_array_equal(sel["base_moment"].sel(part="total").values, run.total.moment)
         np.testing.assert_array_equal(sel["time"].values, run.time)
         assert str(sel["case_toml"].values) == case_path(run.study.file).read_text(encoding="utf-8")
-        assert int(ds["claim_holds"].sum()) == len(result.claims)
+        assert int(ds["claim_holds"].sum()) == sum(c.holds for c in result.claims)
+        assert ds["claim"].values.tolist() == [c.id for c in result.claims]
+        assert ds["claim_by_construction"].values.tolist() == [
+            int(c.by_construction) for c in result.claims
+        ]
+        assert ds["claim_criterion"].values.tolist() == [c.criterion for c in result.claims]
 
 
 def test_case_files_copied_and_loadable(result):
@@ -141,36 +189,48 @@ def test_case_files_copied_and_loadable(result):
     assert case.name == "M4" and case.samples == 501
 
 
-def test_every_claim_holds_and_is_in_the_report(result):
+def test_every_claim_is_in_the_report_once_with_its_verdict(result):
     md = (result.out / "report.md").read_text(encoding="utf-8")
     page = (result.out / "report.html").read_text(encoding="utf-8")
-    assert len(result.claims) >= 15
+    assert len(result.claims) >= 23
     for claim in result.claims:
-        assert claim.holds, f"{claim.id}: {claim.measured}"
+        assert claim.holds == (claim.id not in NOT_HOLDING), f"{claim.id}: {claim.measured}"
         assert f"`{claim.id}`" in md and f"<code>{claim.id}</code>" in page
     ids = [c.id for c in result.claims]
     assert len(set(ids)) == len(ids)
     for needed in (
+        "fig7-in-plane",
+        "fig7-similar-shapes",
+        "fig7-segment1-dominates",
         "fig8-gravity-duration",
         "fig8-sum",
         "fig8-mean-inertia",
+        "concl-a-straight-largest",
         "fig10-fz",
         "fig10-mz-supplementary",
         "fig10-mz-odd",
+        "fig10-mz-out-of-plane",
         "fig12a-range-constant",
+        "fig12a-linear",
         "fig12b-shorter-l1",
+        "concl-b-tip-range",
+        "concl-b-actuation",
         "fig13a-tip-mass",
         "fig13b-segment2-mass",
-        "fig7-in-plane",
-        "fig12a-linear",
     ):
         assert needed in ids
-    assert f"{len(result.claims)} of {len(result.claims)} claims hold" in md
-    assert md.count("| holds |") == len(result.claims) + len(
-        result.checks
-    )  # claims and loop tables
-    # the erratum of MODEL.md is stated
+    held = sum(c.holds for c in result.claims)
+    assert f"{held} of {len(result.claims)} claims hold" in md
+    assert "Does not hold: concl-b-actuation." in md
+    assert md.count("| holds |") == held + len(result.checks)  # claims and loop tables
+    assert md.count("| **does not hold** |") == len(result.claims) - held
+    # the slip in the conventions is stated
     assert "1 - 8/pi^2" in md and "1 - 4/pi^2" in md
+    # the readings the reproduction makes of the paper
+    for reading in ("total duration", "quintic", "six coefficients", "uniform"):
+        assert reading in md and reading in page
+    # no raw Markdown in the HTML page
+    assert "`" not in page and "**" not in page
 
 
 def test_report_numbers_are_the_paper_values(result):
@@ -193,8 +253,16 @@ def test_html_is_self_contained(result):
     assert "<link" not in page and "<script" not in page
 
 
-# -- closing the loop (issue 5, item 4) --------------------------------------------------------
-LOOP_COLUMNS = ["case", "kind", "t", "tip_x", "tip_y", "tip_z", "fx", "fy", "fz", "mx", "my", "mz"]
+# -- closing the loop --------------------------------------------------------
+LOOP_COLUMNS = [
+    "case",
+    "kind",
+    "t [s]",
+    "tip_x [m]",
+    "tip_y [m]",
+    "tip_z [m]",
+    *LOADING_COLUMNS[5:],
+]
 
 
 def test_closed_loop_figure_is_a_real_figure(result):
@@ -203,7 +271,7 @@ def test_closed_loop_figure_is_a_real_figure(result):
     assert FORWARD_MODES == ("M1", "M4")
     assert result.out / "fig_closed_loop.png" in result.files
     with Image.open(result.out / "fig_closed_loop.png") as im:
-        assert im.size[0] > 1400 and im.size[1] > 700  # eight panels at 150 dpi
+        assert im.size[0] == 2100 and im.size[1] > 1200  # eight panels, 7 in at 300 dpi
         assert len(im.convert("RGB").getcolors(1_000_000)) > 100
 
 
@@ -222,21 +290,21 @@ def test_closed_loop_csv_is_tidy_and_matches_the_runs(result):
     m4 = loops["M4"]
     fw = [r for r in rows if r["case"] == "M4" and r["kind"] == "forward"]
     np.testing.assert_allclose(
-        [float(r["my"]) for r in fw], m4.forward.base_moment[:, 1], rtol=1e-9
+        [float(r["my [N m]"]) for r in fw], m4.forward.base_moment[:, 1], rtol=1e-9
     )
     np.testing.assert_allclose(
-        [float(r["tip_x"]) for r in fw], m4.forward.tip_position[:, 0], rtol=1e-9, atol=1e-12
+        [float(r["tip_x [m]"]) for r in fw], m4.forward.tip_position[:, 0], rtol=1e-9, atol=1e-12
     )
     # the prescribed side is the paper's M1 of Figs. 5-7 (the modes study), on the common 0.01 s grid
     m1 = [r for r in rows if r["case"] == "M1" and r["kind"] == "prescribed"]
     study = next(r for r in result.runs["modes"].runs if r.name == "M1")
-    t = np.array([float(r["t"]) for r in m1])
+    t = np.array([float(r["t [s]"]) for r in m1])
     on_grid = np.isin(np.round(t / 0.01, 6) % 1.0, [0.0])
     assert on_grid.sum() == study.time.size
     for col, series in (
-        ("fx", study.total.force[:, 0]),
-        ("fz", study.total.force[:, 2]),
-        ("my", study.total.moment[:, 1]),
+        ("fx [N]", study.total.force[:, 0]),
+        ("fz [N]", study.total.force[:, 2]),
+        ("my [N m]", study.total.moment[:, 1]),
     ):
         np.testing.assert_allclose(
             np.array([float(r[col]) for r in m1])[on_grid], series, rtol=1e-8, atol=1e-10
@@ -265,7 +333,7 @@ def test_closed_loop_in_the_netcdf(result):
 
 
 def test_closed_loop_section_numbers_match_a_direct_call(result, tmp_path):
-    """The report's numbers are those of tailload.results.closed_loop.paper_closed_loop_figure (issue 5)."""
+    """The report's numbers are those of tailload.paper.closed_loop.paper_closed_loop_figure."""
     from tailload.paper.claims import LOOP_TOLERANCE
     from tailload.paper.closed_loop import paper_closed_loop_figure
 
@@ -343,6 +411,13 @@ def test_no_forward_leaves_the_loop_out(result, monkeypatch, capsys):
     assert "closing the loop" not in capsys.readouterr().err
     assert main_cli(["reproduce", "--out", str(result.out)]) == 0
     assert seen["forward"] == FORWARD_MODES
+    assert seen["formats"] == ("png", "pdf")
+    assert main_cli(["reproduce", "--out", str(result.out), "--formats", "svg,pdf"]) == 0
+    assert seen["formats"] == ("png", "svg", "pdf")
+    assert (
+        main_cli(["reproduce", "--out", str(result.out), "--formats", "png,svg", "--no-svg"]) == 0
+    )
+    assert seen["formats"] == ("png",)
     md = render_markdown(result.figures[:-1], result.claims, {})
     assert "Closing the loop" not in md and "loop-M1" not in md
     ds = rp.build_dataset(result.runs, result.claims)
@@ -372,6 +447,22 @@ def test_out_not_writable(tmp_path):
             prepare_out_dir(locked)
     finally:
         locked.chmod(0o700)
+
+
+def test_cli_reports_bad_formats(tmp_path, capsys):
+    out = tmp_path / "results"
+    assert main_cli(["reproduce", "--out", str(out), "--formats", "png,gif"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(
+        "tailload: error: --formats: must be a comma-separated list of png, pdf, svg"
+    )
+    assert "gif" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+    with pytest.raises(ValueError, match="^--formats: .*got nothing"):
+        parse_formats(" , ")
+    with pytest.raises(ValueError, match="^workers: must be >= 1"):
+        reproduce(out, workers=0)
+    assert not out.exists()
 
 
 def test_cli_reports_bad_out(tmp_path, capsys):

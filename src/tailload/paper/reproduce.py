@@ -512,13 +512,19 @@ def _closed_loops_job(modes: Sequence[str], span: float) -> tuple[dict[str, Clos
     return loops, time.perf_counter() - start
 
 
-def _warm_up() -> None:
-    """Worker job: import matplotlib's pyplot and pandas while the studies run."""
+def _import_plotting() -> None:
+    """Import matplotlib (Agg), pyplot, pandas and xarray: done once before the workers
+    fork, so that they start with them."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot  # noqa: F401
     import pandas  # noqa: F401
+    import xarray  # noqa: F401
+
+
+def _ready() -> None:
+    """Worker job that does nothing: it starts the workers (fork) before any thread."""
 
 
 class _Inline(Executor):
@@ -617,13 +623,13 @@ def reproduce(
     n_workers = workers if workers is not None else min(2, os.cpu_count() or 1)
     files: list[Path] = []
     runs: dict[str, StudyRun] = {}
+    _import_plotting()
     pool = _executor(n_workers)
     try:
-        # the forward model starts first, in a worker, while this process runs the studies
+        # the workers start now, before the progress bar's thread; the forward model runs
+        # first, in a worker, while this process computes the studies
+        pool.submit(_ready)
         loop_job = pool.submit(_closed_loops_job, forward, LOOP_SPAN) if forward else None
-        if n_workers > 1:  # the other workers import matplotlib meanwhile
-            for _ in range(n_workers - (1 if forward else 0)):
-                pool.submit(_warm_up)
         with _progress(progress) as bar:
             task = bar.add_task("studies", total=len(STUDY_NAMES))
             for name in STUDY_NAMES:

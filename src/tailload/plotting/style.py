@@ -208,6 +208,11 @@ def save_figure(fig: Figure, base: str | Path, formats: Sequence[str] = FORMATS)
     written = []
     try:
         with matplotlib.rc_context(_RC):
+            # lay the figure out once, then keep that layout for every format (each
+            # savefig would otherwise draw twice: once to lay out, once to render)
+            fig.draw_without_rendering()
+            with matplotlib.rc_context({"figure.constrained_layout.use": False}):
+                fig.set_layout_engine(None)
             for fmt in formats:
                 target = base.with_name(f"{base.name}.{fmt}")
                 with atomic_path(target) as tmp:
