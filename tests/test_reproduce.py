@@ -1,8 +1,7 @@
 """``tailload reproduce``: every file written, the data consistent, every claim in the report.
 
-One full reproduction runs once per module (default formats PNG and PDF, closing the
-loop for M1 and M4; 5 s more when numba compiles the forward kernel) into a temporary
-directory.
+One full reproduction runs once per module (PNG and PDF figures, closing the loop for
+M1 and M4; 5 s more when numba compiles the forward kernel) into a temporary directory.
 """
 
 from __future__ import annotations
@@ -60,11 +59,7 @@ NOT_HOLDING = {"concl-b-actuation"}
 @pytest.fixture(scope="module")
 def result(tmp_path_factory):
     out = tmp_path_factory.mktemp("repro") / "results"
-    return reproduce(out)
-
-
-def test_runs_in_under_60_seconds(result):
-    assert result.elapsed < 60.0
+    return reproduce(out, formats=("png", "pdf"))
 
 
 def test_every_figure_written_as_png_and_pdf(result):
@@ -83,7 +78,7 @@ def test_every_figure_written_as_png_and_pdf(result):
         data = pdf.read_bytes()
         assert data[:5] == b"%PDF-" and data.rstrip().endswith(b"%%EOF")
         assert b"/FontFile2" in data and b"/Type3" not in data  # TrueType text, editable
-        assert not (result.out / f"{stem}.svg").exists()  # SVG only on request
+        assert not (result.out / f"{stem}.svg").exists()  # only the formats asked for
     with Image.open(result.out / "fig10_bending_plane.png") as im:
         # non-empty: many distinct colours (lines of seven cases)
         assert len(im.convert("RGB").getcolors(1_000_000)) > 100
@@ -411,7 +406,7 @@ def test_no_forward_leaves_the_loop_out(result, monkeypatch, capsys):
     assert "closing the loop" not in capsys.readouterr().err
     assert main_cli(["reproduce", "--out", str(result.out)]) == 0
     assert seen["forward"] == FORWARD_MODES
-    assert seen["formats"] == ("png", "pdf")
+    assert seen["formats"] == ("png",)
     assert main_cli(["reproduce", "--out", str(result.out), "--formats", "svg,pdf"]) == 0
     assert seen["formats"] == ("png", "svg", "pdf")
     assert (

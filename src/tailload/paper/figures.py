@@ -637,7 +637,7 @@ def figure_closed_loop(
                 top.plot(loop.time, forw, color=c, **fw_kw, label=f"{label} forward")
                 bottom.plot(loop.time, forw - pres, color=c, lw=0.9)
             top.set_title(f"({chr(97 + j)}) base {name}")
-            bottom.set_title(f"({chr(101 + j)}) {dlabel.split(' [')[0]}, fwd $-$ pres.")
+            bottom.set_title(f"({chr(101 + j)}) {dlabel.split(' [')[0]}")
             top.set_ylabel(ylabel)
             bottom.set_ylabel(dlabel)
             for a in (top, bottom):

@@ -5,8 +5,8 @@ Runs the studies of :mod:`tailload.paper.studies`, checks the paper's claims in 
 (:data:`tailload.paper.figures.FIGURES`) and writes into ``--out`` (default
 ``./tailload-results``):
 
-- ``figNN_*.png`` (300 dpi), ``.pdf`` and ``.svg`` (editable text): the paper's
-  Figs. 5-13 and a 3D view of bending out of the vertical plane (``formats``);
+- ``figNN_*.png`` (300 dpi) and, on request, ``.pdf`` and ``.svg`` (editable text):
+  the paper's Figs. 5-13 and a 3D view of bending out of the vertical plane;
 - ``fig_closed_loop.*``: closing the paper's loop: the required actuation of modes M1
   and M4 fed open loop to the forward Cosserat model, its motion and base loading
   against the prescribed ones (skipped with ``--no-forward``);
@@ -82,9 +82,10 @@ _LOOP_KINDS = ("prescribed", "forward")
 
 #: Paper modes whose required actuation is fed to the forward model (closing the loop).
 FORWARD_MODES: tuple[str, ...] = ("M1", "M4")
-#: Image formats written by default: PNG (300 dpi, embedded in the report) and PDF
-#: (vector, editable text) for a paper; SVG on request (``--formats png,pdf,svg``).
-DEFAULT_FORMATS: tuple[str, ...] = ("png", "pdf")
+#: Image formats written by default: PNG at 300 dpi (the report embeds it). The vector
+#: files for a paper, PDF and SVG with editable text, on request
+#: (``--formats png,pdf,svg``): they take longer to write than the rest of the run.
+DEFAULT_FORMATS: tuple[str, ...] = ("png",)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -540,13 +541,16 @@ class _Inline(Executor):
 
 
 def _executor(workers: int) -> Executor:
-    """Worker processes (forked where the platform allows), or inline for one worker."""
+    """Worker processes, or inline for one worker."""
     if workers <= 1:
         return _Inline()
     import multiprocessing
+    import sys
 
-    methods = multiprocessing.get_all_start_methods()
-    context = multiprocessing.get_context("fork" if "fork" in methods else None)
+    # fork (Linux): the workers start with this process's imports; elsewhere spawn
+    # (fork is unsafe with macOS system frameworks), the jobs pickle either way
+    method = "fork" if sys.platform.startswith("linux") else "spawn"
+    context = multiprocessing.get_context(method)
     return ProcessPoolExecutor(max_workers=workers, mp_context=context)
 
 
