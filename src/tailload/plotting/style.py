@@ -168,7 +168,7 @@ def readable(path: str | Path) -> None:
     os.chmod(path, 0o666 & ~mask)
 
 
-def save_figure(fig: Figure, base: str | Path, formats: Sequence[str] = FORMATS) -> list[Path]:
+def save_figure(fig: Figure, base: str | Path, formats: Sequence[str] = ("png",)) -> list[Path]:
     """Write ``fig`` as ``base.<fmt>`` for every format, each atomically; close it.
 
     PNG at :data:`DPI`; PDF with TrueType (editable) text; SVG with text as text.
