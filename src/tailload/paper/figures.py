@@ -905,11 +905,27 @@ def paper_figure(
     return register
 
 
+def _csv_column(values: Any) -> list[str]:
+    """One column as CSV text: floats as ``%.10g`` (empty for NaN), anything else as ``str``."""
+    arr = np.asarray(values)
+    if arr.dtype.kind == "f":
+        return ["" if v != v else f"{v:.10g}" for v in arr.tolist()]
+    return [str(v) for v in arr.tolist()]
+
+
 def _write_csv(frame: pandas.DataFrame, path: Path) -> Path:
+    """Write a table as CSV, atomically: the text of ``frame.to_csv(index=False,
+    float_format="%.10g")``, formatted column by column (several times faster)."""
+    import csv
+
     from tailload.results.files import atomic_path
 
+    columns = [_csv_column(frame[name].to_numpy()) for name in frame.columns]
     with atomic_path(path) as tmp:
-        frame.to_csv(tmp, index=False, float_format="%.10g")
+        with open(tmp, "w", newline="", encoding="utf-8") as fh:
+            writer = csv.writer(fh, lineterminator="\n")
+            writer.writerow([str(c) for c in frame.columns])
+            writer.writerows(zip(*columns, strict=True))
         readable(tmp)
     return path
 
