@@ -31,17 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tailload.model.kinematics import (
-    FrameState,
-    NodeState,
-    _cross,
-    _vcross,
-    check_trajectory,
-    propagate,
-    propagate_nodes,
-)
+from tailload.model.kinematics import check_trajectory
 from tailload.model.tail import Tail
-from tailload.model.trajectory import CurvatureState, Trajectory
+from tailload.model.trajectory import Trajectory, WaypointTrajectory
 
 __all__ = [
     "QuadratureOptions",
@@ -53,7 +45,6 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-_E1 = np.array([1.0, 0.0, 0.0])  # x: gravity acts along -x (MODEL.md)
 
 #: Largest bending angle of one segment [rad] (|curvature| x length, ~159 turns); beyond it
 #: the quadrature would need an unbounded number of pieces.
@@ -171,28 +162,6 @@ class InternalLoading:
     inertia: Wrench
 
 
-@dataclass(frozen=True, slots=True)
-class _Nodes:
-    """Quadrature nodes grouped by segment, and the pieces they integrate."""
-
-    sigma: list[Array]  # local arc length per segment
-    weight: list[Array]  # quadrature weight x rhoA(s) [kg], per segment
-    piece: list[Array]  # index of the piece each node belongs to, per segment
-    piece_start: Array  # arc length where each piece starts [m], sorted
-    n_pieces: int
-
-    def tail_matrices(self, first_piece: Array) -> list[Array]:
-        """Per segment, ``C[j, k] = weight_j`` if node j lies beyond output ``k``, else 0.
-
-        ``X @ C`` then gives, for every output arc length, the weighted integral of
-        ``X`` from there to the tip.
-        """
-        return [
-            np.where(piece[:, None] >= first_piece[None, :], weight[:, None], 0.0)
-            for weight, piece in zip(self.weight, self.piece)
-        ]
-
-
 @functools.lru_cache(maxsize=16)
 def _gauss_legendre(n: int) -> tuple[Array, Array]:
     """Gauss-Legendre nodes and weights on [-1, 1] (cached: leggauss costs ~0.2 ms)."""
@@ -200,42 +169,6 @@ def _gauss_legendre(n: int) -> tuple[Array, Array]:
     x.setflags(write=False)
     w.setflags(write=False)
     return x, w
-
-
-def _build_nodes(tail: Tail, k_max: Array, cuts: Array, options: QuadratureOptions) -> _Nodes:
-    """Gauss-Legendre nodes for ``rhoA``-weighted integrals over the whole tail.
-
-    ``cuts`` are extra breakpoints (requested arc lengths) [m].
-    """
-    gl_x, gl_w = _gauss_legendre(options.nodes)
-    joints = tail.joints
-    n_seg = len(tail.segments)
-    sig: list[list[Array]] = [[] for _ in range(n_seg)]
-    wts: list[list[Array]] = [[] for _ in range(n_seg)]
-    pcs: list[list[Array]] = [[] for _ in range(n_seg)]
-    starts: list[float] = []
-    for piece in tail.density_pieces():
-        i = piece.segment
-        inner = cuts[(cuts > piece.start) & (cuts < piece.end)]
-        edges = np.concatenate([[piece.start], inner, [piece.end]])
-        slope = (piece.rho_end - piece.rho_start) / (piece.end - piece.start)
-        for lo, hi in zip(edges[:-1], edges[1:]):
-            n_sub = max(1, int(np.ceil(k_max[i] * (hi - lo) / options.max_piece_angle)))
-            sub = np.linspace(lo, hi, n_sub + 1)
-            for a, b in zip(sub[:-1], sub[1:]):
-                s_nodes = 0.5 * (a + b) + 0.5 * (b - a) * gl_x
-                rho = piece.rho_start + slope * (s_nodes - piece.start)
-                sig[i].append(s_nodes - joints[i])
-                wts[i].append(0.5 * (b - a) * gl_w * rho)
-                pcs[i].append(np.full(options.nodes, len(starts)))
-                starts.append(float(a))
-    return _Nodes(
-        sigma=[np.concatenate(x) if x else np.zeros(0) for x in sig],
-        weight=[np.concatenate(x) if x else np.zeros(0) for x in wts],
-        piece=[np.concatenate(x).astype(np.intp) if x else np.zeros(0, np.intp) for x in pcs],
-        piece_start=np.asarray(starts),
-        n_pieces=len(starts),
-    )
 
 
 def _max_curvature(trajectory: Trajectory, t: Array, chunks: list[slice]) -> Array:
@@ -254,59 +187,6 @@ def _max_curvature(trajectory: Trajectory, t: Array, chunks: list[slice]) -> Arr
     return out
 
 
-def _integrands(node: NodeState, c_rot: float) -> Array:
-    """Unweighted integrands at nodes, stacked ``(8, n_t, n)``.
-
-    Rows: ``p_tt`` (3) [m/s^2]; ``p x p_tt + h / rhoA`` (3) [m^2/s^2], with
-    ``h / rhoA = r^2/4 [w_t + tau (tau . w_t) + (tau . w)(w x tau)]`` since
-    ``R rhoJ R^T = rhoA r^2/4 (I + tau tau^T)``; and ``p_y``, ``p_z`` [m] for the
-    gravity moment ``p x g x = g (0, p_z, -p_y)``. Multiplied by the quadrature
-    weights times ``rhoA`` they integrate to the loads.
-    """
-    acc, pos, tau = node.acceleration, node.position, node.tangent
-    om, om_t = node.angular_velocity, node.angular_acceleration
-    tw_t = tau[0] * om_t[0] + tau[1] * om_t[1] + tau[2] * om_t[2]
-    tw = tau[0] * om[0] + tau[1] * om[1] + tau[2] * om[2]
-    w_tau = _vcross(om, tau)
-    p_acc = _vcross(pos, acc)
-    out = np.empty((8,) + acc[0].shape)
-    for k in range(3):
-        out[k] = acc[k]
-        out[3 + k] = p_acc[k] + c_rot * (om_t[k] + tau[k] * tw_t + tw * w_tau[k])
-    out[6] = pos[1]
-    out[7] = pos[2]
-    return out
-
-
-def _body_terms(tail: Tail, frames: list[FrameState], gravity: float) -> tuple[Array, ...]:
-    """Body contributions ``Q_b`` and ``p_b x Q_b + h_b``, each ``(n_t, n_b, 3)``."""
-    pos = np.concatenate([f.position for f in frames], axis=1)
-    acc = np.concatenate([f.acceleration for f in frames], axis=1)
-    om = np.concatenate([f.angular_velocity for f in frames], axis=1)
-    om_t = np.concatenate([f.angular_acceleration for f in frames], axis=1)
-    rot = np.concatenate([f.rotation for f in frames if f.rotation is not None], axis=1)
-    mass = np.array([b.mass for b in tail.bodies])[None, :, None]
-    inertia = np.array([b.inertia for b in tail.bodies])  # (n_b, 3) principal
-    q_inr = mass * acc
-    q_grv = np.broadcast_to(mass * gravity * _E1, q_inr.shape)
-
-    def spatial(v: Array) -> Array:  # R diag(I) R^T v
-        body = np.einsum("tbji,tbj->tbi", rot, v) * inertia[None]
-        return np.einsum("tbij,tbj->tbi", rot, body)
-
-    h = spatial(om_t) + _cross(om, spatial(om))
-    return q_grv, q_inr, _cross(pos, q_grv), _cross(pos, q_inr) + h
-
-
-def _body_frames(tail: Tail, state: CurvatureState) -> tuple[list[FrameState], NDArray[np.intp]]:
-    s_b = np.array([b.s for b in tail.bodies])
-    order = np.argsort(s_b, kind="stable")
-    seg_idx = tail.segment_index(s_b[order])
-    joints = tail.joints
-    sigmas = [s_b[order][seg_idx == i] - joints[i] for i in range(len(tail.segments))]
-    return propagate(tail, state, sigmas, want_rotation=True), order
-
-
 def _check_times(tail: Tail, trajectory: Trajectory, t: ArrayLike) -> Array:
     check_trajectory(tail, trajectory)
     t_arr = np.atleast_1d(np.asarray(t, dtype=float))
@@ -319,6 +199,273 @@ def _check_times(tail: Tail, trajectory: Trajectory, t: ArrayLike) -> Array:
 
 def _chunks(n: int, size: int) -> list[slice]:
     return [slice(i, min(i + size, n)) for i in range(0, n, size)] or [slice(0, 0)]
+
+
+_BASE = np.zeros(1)
+
+
+@dataclass(frozen=True, slots=True)
+class _Layout:
+    """Quadrature nodes, pieces, sections and bodies as the arrays of the compiled loop.
+
+    ``arrays`` is the tuple described in :mod:`tailload.model.loading_kernel`.
+    """
+
+    arrays: tuple
+    n_nodes: int
+
+
+def _pieces(tail: Tail, k_max: Array, options: QuadratureOptions) -> list[tuple]:
+    """``(start, end, segment, rho_start, slope)`` of every quadrature piece, base to tip.
+
+    The density pieces (``rhoA`` linear, within one segment), each cut into equal parts
+    that bend by at most ``max_piece_angle``.
+    """
+    out = []
+    for dp in tail.density_pieces():
+        slope = (dp.rho_end - dp.rho_start) / (dp.end - dp.start)
+        n_sub = max(1, int(np.ceil(k_max[dp.segment] * (dp.end - dp.start) / options.max_piece_angle)))
+        sub = np.linspace(dp.start, dp.end, n_sub + 1)
+        for lo, hi in zip(sub[:-1], sub[1:]):
+            out.append((float(lo), float(hi), dp.segment, dp.rho_start - slope * dp.start, slope))
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _layout_cached(
+    tail: Tail, k_max: bytes, s: bytes, options: QuadratureOptions
+) -> _Layout:
+    return _layout(tail, np.frombuffer(k_max), np.frombuffer(s), options)
+
+
+def _layout(tail: Tail, k_max: Array, s_arr: Array, options: QuadratureOptions) -> _Layout:
+    """Nodes of every piece, and for every section the pieces and bodies beyond it.
+
+    A section closer than ``1e-15 L`` to a piece edge takes every piece from that edge
+    on; one inside a piece also gets that piece's interpolatory partial weights, and
+    such a piece carries ``2 nodes`` Gauss-Legendre nodes (the interpolating polynomial
+    of degree ``2 nodes - 1`` integrates the smooth integrand to round-off over any
+    part of a piece, as the Gauss rule over the whole piece).
+    """
+    from tailload.model.loading_kernel import partial_weights
+
+    pieces = _pieces(tail, k_max, options)
+    n_p = len(pieces)
+    joints = tail.joints
+    length = tail.length
+    tol = 1e-15 * length
+    edges = np.array([p[0] for p in pieces] + [length])
+    n_s = s_arr.shape[0]
+    sec_first = np.empty(n_s, np.intp)
+    sec_part = np.full(n_s, -1, np.intp)
+    near = np.clip(np.searchsorted(edges, s_arr), 1, n_p) - 1  # edges[near] <= s, roughly
+    for j, sv in enumerate(s_arr):
+        lo, hi = near[j], near[j] + 1
+        if abs(sv - edges[lo]) <= tol:
+            sec_first[j] = lo
+        elif abs(sv - edges[hi]) <= tol:
+            sec_first[j] = hi
+        else:
+            p = int(np.searchsorted(edges, sv, side="right")) - 1
+            p = min(max(p, 0), n_p - 1)
+            sec_first[j], sec_part[j] = p + 1, p
+    split = set(sec_part[sec_part >= 0].tolist())
+    node_s, node_w, node_piece, piece_node = [], [], [], [0]
+    for k, (lo, hi, _seg, rho0, slope) in enumerate(pieces):
+        gl_x, gl_w = _gauss_legendre(2 * options.nodes if k in split else options.nodes)
+        half = 0.5 * (hi - lo)
+        s_nodes = 0.5 * (lo + hi) + half * gl_x
+        node_s.append(s_nodes)
+        node_w.append(half * gl_w * (rho0 + slope * s_nodes))
+        node_piece.append(np.full(gl_x.shape[0], k, np.intp))
+        piece_node.append(piece_node[-1] + gl_x.shape[0])
+    s_nodes = np.concatenate(node_s)
+    weights = np.concatenate(node_w)
+    piece_of_node = np.concatenate(node_piece)
+    seg_of_piece = np.array([p[2] for p in pieces], np.intp)
+    seg_of_node = seg_of_piece[piece_of_node]
+    n_seg = len(tail.segments)
+    node_start = np.searchsorted(seg_of_node, np.arange(n_seg + 1), side="left").astype(np.intp)
+    n_max = max(2 * options.nodes if split else options.nodes, 1)
+    sec_weight = np.zeros((n_s, n_max))
+    mass_beyond = np.empty(n_s)
+    beyond = np.concatenate([np.cumsum(weights[::-1])[::-1], [0.0]])
+    for j in range(n_s):
+        mass_beyond[j] = beyond[piece_node[sec_first[j]]]
+        p = sec_part[j]
+        if p >= 0:
+            lo, hi, _seg, rho0, slope = pieces[p]
+            nodes = slice(piece_node[p], piece_node[p + 1])
+            u = (2.0 * s_arr[j] - lo - hi) / (hi - lo)
+            w = partial_weights(piece_node[p + 1] - piece_node[p], np.array([u]))[0]
+            w = 0.5 * (hi - lo) * w * (rho0 + slope * s_nodes[nodes])
+            sec_weight[j, : w.shape[0]] = w
+            mass_beyond[j] += w.sum()
+    sec_seg = tail.segment_index(s_arr).astype(np.intp)
+    sec_sigma = s_arr - joints[sec_seg]
+    body_s = np.array([b.s for b in tail.bodies], dtype=float)
+    order = np.argsort(body_s, kind="stable")
+    body_s = body_s[order]
+    body_seg = tail.segment_index(body_s).astype(np.intp)
+    body_mass = np.array([tail.bodies[i].mass for i in order], dtype=float)
+    body_inertia = np.array([tail.bodies[i].inertia for i in order], dtype=float).reshape(-1, 3)
+    sec_body = np.searchsorted(body_s, s_arr - tol, side="left").astype(np.intp)
+    arrays = (
+        float(tail.gravity),
+        0.25 * tail.radius**2,
+        np.array([seg.length for seg in tail.segments]),
+        node_start,
+        s_nodes - joints[seg_of_node],
+        weights,
+        piece_of_node,
+        np.asarray(piece_node, np.intp),
+        sec_seg,
+        sec_sigma,
+        sec_first,
+        sec_part,
+        sec_weight,
+        sec_body,
+        mass_beyond,
+        body_seg,
+        body_s - joints[body_seg],
+        body_mass,
+        body_inertia,
+    )
+    return _Layout(arrays=arrays, n_nodes=int(s_nodes.shape[0]))
+
+
+def _loads(
+    tail: Tail,
+    trajectory: Trajectory,
+    t_arr: Array,
+    s_arr: Array,
+    options: QuadratureOptions,
+    progress: Callable[[int, int], None] | None,
+) -> tuple[Array, Array, Array, Array, Array]:
+    """``fg, fi, mg, mi`` ``(n_t, n_s, 3)`` and the tip velocity ``(n_t, 3)``, compiled loop."""
+    from tailload.model.loading_kernel import kernels, workspace
+
+    n_t, n_s = t_arr.shape[0], s_arr.shape[0]
+    chunks = _chunks(n_t, options.chunk) if progress is not None else [slice(0, n_t)]
+    waypoints = isinstance(trajectory, WaypointTrajectory)
+    k_max = (
+        trajectory.max_curvature()
+        if waypoints
+        else _max_curvature(trajectory, t_arr, _chunks(n_t, options.chunk))
+    )
+    check_bend_angles(tail, k_max)
+    lay = _layout_cached(tail, np.ascontiguousarray(k_max, float).tobytes(), s_arr.tobytes(), options)
+    ws = workspace(lay.arrays)
+    fg, fi, mg, mi = (np.empty((n_t, n_s, 3)) for _ in range(4))
+    tip = np.empty((n_t, 3))
+    run = kernels()
+    if waypoints:
+        edges = trajectory.boundaries
+        dur = np.asarray(trajectory.durations, dtype=float)
+        wp = np.ascontiguousarray(trajectory.waypoints)
+    # overflow in a too-fast motion is reported below, by time, not as numpy warnings
+    with np.errstate(over="ignore", invalid="ignore"):
+        for sl in chunks:
+            out = (fg[sl], fi[sl], mg[sl], mi[sl], tip[sl])
+            if waypoints:
+                run["waypoints"](t_arr[sl], edges, dur, wp, lay.arrays, ws, *out)
+            else:
+                state = trajectory.evaluate(t_arr[sl])
+                curv, rate, acc = (np.ascontiguousarray(a, float) for a in state)
+                run["state"](curv, rate, acc, lay.arrays, ws, *out)
+            if progress is not None:
+                progress(sl.stop, n_t)
+    finite = np.isfinite(fi).all(axis=(1, 2)) & np.isfinite(mi).all(axis=(1, 2))
+    if not finite.all():
+        first = int(np.argmax(~finite))
+        trajectory.evaluate(t_arr[first : first + 1])  # names a span too short, if that is why
+        _check_finite_loads(t_arr, {"fi": fi, "mi": mi}, slice(0, n_t))
+    return fg, fi, mg, mi, tip
+
+
+def internal_loading(
+    tail: Tail,
+    trajectory: Trajectory,
+    t: ArrayLike,
+    s: ArrayLike,
+    *,
+    options: QuadratureOptions | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> InternalLoading:
+    """Internal force ``n(s, t)`` and moment ``m(s, t)`` along the tail.
+
+    Parameters
+    ----------
+    tail : Tail
+        The tail.
+    trajectory : Trajectory
+        Its motion.
+    t : array_like, shape (n_t,)
+        Times [s].
+    s : array_like, shape (n_s,)
+        Arc lengths [m] in ``[0, L]``, any order.
+    options : QuadratureOptions, optional
+        Numerical settings.
+    progress : callable, optional
+        Called as ``progress(done, total)`` after every chunk of time samples.
+
+    Returns
+    -------
+    InternalLoading
+        Arrays ``(n_t, n_s, 3)`` [N], [N m], base frame, split by cause. At
+        ``s = 0`` this is the base wrench; at the tip it vanishes (Eq. 3) unless a
+        body sits there.
+
+    Notes
+    -----
+    The cost is linear in ``n_s``: the quadrature nodes are those of the base wrench
+    (the pieces do not depend on ``s``); a section inside a piece adds the exact
+    integral, over the part of the piece beyond it, of the polynomial interpolating
+    the integrand at that piece's nodes (``2 nodes`` of them in such a piece).
+    """
+    options = options or QuadratureOptions()
+    t_arr = _check_times(tail, trajectory, t)
+    s_arr = internal_arc_lengths(tail, s)
+    fg, fi, mg, mi, _ = _loads(tail, trajectory, t_arr, s_arr, options, progress)
+    gravity = Wrench(fg, mg)
+    inertia = Wrench(fi, mi)
+    return InternalLoading(
+        time=t_arr, s=s_arr, total=gravity + inertia, gravity=gravity, inertia=inertia
+    )
+
+
+def internal_arc_lengths(tail: Tail, s: ArrayLike) -> Array:
+    """Checked arc lengths ``s`` [m] of :func:`internal_loading`, clipped to ``L``."""
+    s_arr = np.atleast_1d(np.asarray(s, dtype=float))
+    if s_arr.ndim != 1:
+        raise ValueError(f"s: must be one-dimensional, got shape {s_arr.shape}")
+    tail.check_arc_lengths(s_arr)
+    return np.ascontiguousarray(np.minimum(s_arr, tail.length))
+
+
+def loading_pass(
+    tail: Tail,
+    trajectory: Trajectory,
+    t: ArrayLike,
+    s: ArrayLike,
+    *,
+    options: QuadratureOptions | None = None,
+) -> tuple[InternalLoading, Array]:
+    """:func:`internal_loading` and, from the same pass, the tip velocity ``(n_t, 3)`` [m/s].
+
+    The velocity of the cross-section at ``s = L`` in the base frame, as
+    :func:`tailload.compute_kinematics` gives it.
+    """
+    options = options or QuadratureOptions()
+    t_arr = _check_times(tail, trajectory, t)
+    s_arr = internal_arc_lengths(tail, s)
+    fg, fi, mg, mi, tip = _loads(tail, trajectory, t_arr, s_arr, options, None)
+    gravity = Wrench(fg, mg)
+    inertia = Wrench(fi, mi)
+    loads = InternalLoading(
+        time=t_arr, s=s_arr, total=gravity + inertia, gravity=gravity, inertia=inertia
+    )
+    return loads, tip
 
 
 def base_loading(
@@ -366,125 +513,10 @@ def base_loading(
     >>> np.round(load.total.force[0], 4), np.round(load.total.moment[0], 6)
     (array([-22.0725,   0.    ,   0.    ]), array([ 0.      , -5.518125,  0.      ]))
     """
-    internal = internal_loading(tail, trajectory, t, [0.0], options=options, progress=progress)
-    return BaseLoading(
-        time=internal.time,
-        total=Wrench(internal.total.force[:, 0], internal.total.moment[:, 0]),
-        gravity=Wrench(internal.gravity.force[:, 0], internal.gravity.moment[:, 0]),
-        inertia=Wrench(internal.inertia.force[:, 0], internal.inertia.moment[:, 0]),
-    )
-
-
-def internal_loading(
-    tail: Tail,
-    trajectory: Trajectory,
-    t: ArrayLike,
-    s: ArrayLike,
-    *,
-    options: QuadratureOptions | None = None,
-    progress: Callable[[int, int], None] | None = None,
-) -> InternalLoading:
-    """Internal force ``n(s, t)`` and moment ``m(s, t)`` along the tail.
-
-    Parameters
-    ----------
-    tail : Tail
-        The tail.
-    trajectory : Trajectory
-        Its motion.
-    t : array_like, shape (n_t,)
-        Times [s].
-    s : array_like, shape (n_s,)
-        Arc lengths [m] in ``[0, L]``, any order.
-    options : QuadratureOptions, optional
-        Numerical settings.
-    progress : callable, optional
-        Called as ``progress(done, total)`` after every chunk of time samples.
-
-    Returns
-    -------
-    InternalLoading
-        Arrays ``(n_t, n_s, 3)`` [N], [N m], base frame, split by cause. At
-        ``s = 0`` this is the base wrench; at the tip it vanishes (Eq. 3) unless a
-        body sits there.
-    """
     options = options or QuadratureOptions()
     t_arr = _check_times(tail, trajectory, t)
-    chunks = _chunks(t_arr.shape[0], options.chunk)
-    s_arr = np.atleast_1d(np.asarray(s, dtype=float))
-    if s_arr.ndim != 1:
-        raise ValueError(f"s: must be one-dimensional, got shape {s_arr.shape}")
-    tail.check_arc_lengths(s_arr)
-    s_arr = np.minimum(s_arr, tail.length)
-    k_max = _max_curvature(trajectory, t_arr, chunks)
-    check_bend_angles(tail, k_max)
-    nodes = _build_nodes(tail, k_max, np.unique(s_arr), options)
-    # a requested s gets the integral over pieces that start at or beyond it
-    first_piece = np.searchsorted(nodes.piece_start, s_arr - 1e-15 * tail.length, side="left")
-    seg_out = tail.segment_index(s_arr)
-    joints = tail.joints
-    out_sigmas = [s_arr[seg_out == i] - joints[i] for i in range(len(tail.segments))]
-    body_s = np.array([b.s for b in tail.bodies])
-    c_rot = 0.25 * tail.radius**2
-    g = tail.gravity
-    n_t, n_s = t_arr.shape[0], s_arr.shape[0]
-    mats = nodes.tail_matrices(first_piece)
-    # the requested sections ride along in the node pass as zero-weight columns
-    need_positions = bool(np.any(s_arr > 0.0))
-    n_quad = [sig.shape[0] for sig in nodes.sigma]
-    if need_positions:
-        sigmas = [np.concatenate([q, o]) for q, o in zip(nodes.sigma, out_sigmas)]
-        mats = [np.vstack([m, np.zeros((o.shape[0], n_s))]) for m, o in zip(mats, out_sigmas)]
-    else:
-        sigmas = nodes.sigma
-    # gravity force beyond s: constant in time, -g x times the mass beyond s
-    mass_beyond = sum((m.sum(axis=0) for m in mats), np.zeros(n_s))
-    result = {k: np.zeros((n_t, n_s, 3)) for k in ("fg", "fi", "mg", "mi")}
-    result["fg"][..., 0] = -g * mass_beyond
-    # overflow in a too-fast motion is reported below, by time, not as numpy warnings
-    with np.errstate(over="ignore", invalid="ignore"):
-        for sl in chunks:
-            part = trajectory.evaluate(t_arr[sl])
-            m_t = part.curvature.shape[0]
-            sums = np.zeros((8, m_t, n_s))
-            frames = propagate_nodes(tail, part, sigmas, want_velocity=False)
-            for node, mat in zip(frames, mats):
-                if mat.shape[0]:
-                    sums += _integrands(node, c_rot) @ mat  # (8, m_t, n) @ (n, n_s)
-            n_grv = np.broadcast_to(result["fg"][sl], (m_t, n_s, 3))
-            n_inr = -np.moveaxis(sums[0:3], 0, -1)
-            big_inr = np.moveaxis(sums[3:6], 0, -1)
-            big_grv = np.zeros((m_t, n_s, 3))
-            big_grv[..., 1] = g * sums[7]
-            big_grv[..., 2] = -g * sums[6]
-            if tail.bodies:
-                bframes, order = _body_frames(tail, part)
-                bq_grv, bq_inr, bm_grv, bm_inr = _body_terms(tail, bframes, g)
-                include = body_s[order][None, :] >= s_arr[:, None] - 1e-15 * tail.length
-                inc = include.astype(float)  # (n_s, n_b)
-                n_grv = n_grv - np.einsum("sb,tbi->tsi", inc, bq_grv)
-                n_inr = n_inr - np.einsum("sb,tbi->tsi", inc, bq_inr)
-                big_grv = big_grv + np.einsum("sb,tbi->tsi", inc, bm_grv)
-                big_inr = big_inr + np.einsum("sb,tbi->tsi", inc, bm_inr)
-            if need_positions:
-                p_out = np.empty((m_t, n_s, 3))
-                for i, frame in enumerate(frames):
-                    cols = slice(n_quad[i], None)
-                    p_out[:, seg_out == i] = np.stack([c[:, cols] for c in frame.position], axis=-1)
-                mg = -big_grv - _cross(p_out, n_grv)
-                mi = -big_inr - _cross(p_out, n_inr)
-            else:  # the base: p(0) = 0
-                mg, mi = -big_grv, -big_inr
-            # (+ 0.0 turns the negative zeros of negated sums into plain zeros)
-            result["fg"][sl] = n_grv + 0.0
-            result["fi"][sl] = n_inr + 0.0
-            result["mg"][sl] = mg + 0.0
-            result["mi"][sl] = mi + 0.0
-            _check_finite_loads(t_arr[sl], result, sl)
-            if progress is not None:
-                progress(sl.stop, n_t)
-    gravity = Wrench(result["fg"], result["mg"])
-    inertia = Wrench(result["fi"], result["mi"])
-    return InternalLoading(
-        time=t_arr, s=s_arr, total=gravity + inertia, gravity=gravity, inertia=inertia
-    )
+    fg, fi, mg, mi, _ = _loads(tail, trajectory, t_arr, _BASE, options, progress)
+    shape = (t_arr.shape[0], 3)
+    gravity = Wrench(fg.reshape(shape), mg.reshape(shape))
+    inertia = Wrench(fi.reshape(shape), mi.reshape(shape))
+    return BaseLoading(time=t_arr, total=gravity + inertia, gravity=gravity, inertia=inertia)
