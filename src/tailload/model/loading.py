@@ -202,6 +202,9 @@ def _chunks(n: int, size: int) -> list[slice]:
 
 
 _BASE = np.zeros(1)
+_NO_STATE = np.zeros((0, 1, 2))
+_NO_DURATIONS = np.ones(1)
+_NO_WAYPOINTS = np.zeros((1, 2, 2))
 
 
 @dataclass(frozen=True, slots=True)
@@ -358,21 +361,23 @@ def _loads(
     ws = workspace(lay.arrays)
     fg, fi, mg, mi = (np.empty((n_t, n_s, 3)) for _ in range(4))
     tip = np.empty((n_t, 3))
-    run = kernels()
+    run = kernels()["run"]
     if waypoints:
-        edges = trajectory.boundaries
         dur = np.asarray(trajectory.durations, dtype=float)
         wp = np.ascontiguousarray(trajectory.waypoints)
+        no_state = _NO_STATE
+    else:
+        dur, wp = _NO_DURATIONS, _NO_WAYPOINTS
     # overflow in a too-fast motion is reported below, by time, not as numpy warnings
     with np.errstate(over="ignore", invalid="ignore"):
         for sl in chunks:
             out = (fg[sl], fi[sl], mg[sl], mi[sl], tip[sl])
             if waypoints:
-                run["waypoints"](t_arr[sl], edges, dur, wp, lay.arrays, ws, *out)
+                run(True, t_arr[sl], dur, wp, no_state, no_state, no_state, lay.arrays, ws, *out)
             else:
                 state = trajectory.evaluate(t_arr[sl])
                 curv, rate, acc = (np.ascontiguousarray(a, float) for a in state)
-                run["state"](curv, rate, acc, lay.arrays, ws, *out)
+                run(False, t_arr[sl], dur, wp, curv, rate, acc, lay.arrays, ws, *out)
             if progress is not None:
                 progress(sl.stop, n_t)
     finite = np.isfinite(fi).all(axis=(1, 2)) & np.isfinite(mi).all(axis=(1, 2))

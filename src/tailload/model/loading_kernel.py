@@ -47,6 +47,27 @@ Array = NDArray[np.float64]
 _SERIES_LIMIT = 4.0  # as tailload.model.special_functions
 _SERIES_TERMS = 16
 _INV_FACT = tuple(1.0 / math.factorial(m) for m in range(7))
+#: Terms of the power series kept here: ``4^12 / 29! < 1e-21 F_6(4)``, below round-off
+_KERNEL_TERMS = 12
+#: Power-series coefficients ``(-1)^n / (2n + m)!`` of F_5 and F_6 (rows), n = 0 .. 11
+_COEF = np.array(
+    [[(-1.0) ** n / math.factorial(2 * n + m) for n in range(_KERNEL_TERMS)] for m in (5, 6)]
+)
+
+
+def _series(r, x, x2, x4, x8):  # type: ignore[no-untyped-def]
+    """``sum_{n=0}^{11} c[n] x^n``, ``c = _COEF[r]``, by Estrin's scheme (short chains)."""
+    c = _COEF
+    b0 = c[r, 0] + c[r, 1] * x
+    b1 = c[r, 2] + c[r, 3] * x
+    b2 = c[r, 4] + c[r, 5] * x
+    b3 = c[r, 6] + c[r, 7] * x
+    b4 = c[r, 8] + c[r, 9] * x
+    b5 = c[r, 10] + c[r, 11] * x
+    d0 = b0 + b1 * x2
+    d1 = b2 + b3 * x2
+    d2 = b4 + b5 * x2
+    return (d0 + d1 * x4) + d2 * x8
 
 
 def partial_weights(n: int, u: Array) -> Array:
@@ -88,38 +109,41 @@ def partial_weights(n: int, u: Array) -> Array:
     return 0.5 * w[None, :] * inner
 
 
-# -- the loop (plain Python, compiled by kernels()) ---------------------------------------
-
-
-def _angle_functions(x, f):  # type: ignore[no-untyped-def]
-    """``F_0 .. F_6`` at ``x = theta^2`` into ``f`` (as tailload.model.special_functions)."""
+def _angle_functions(x):  # type: ignore[no-untyped-def]
+    """``F_0 .. F_6`` at ``x = theta^2`` (the scheme of tailload.model.special_functions)."""
     if x < _SERIES_LIMIT:
-        for m in (5, 6):
-            acc = 1.0
-            for n in range(_SERIES_TERMS, 0, -1):
-                acc = 1.0 - x * acc / ((2 * n + m) * (2 * n + m - 1))
-            f[m] = acc * _INV_FACT[m]
-        for m in range(4, -1, -1):
-            f[m] = _INV_FACT[m] - x * f[m + 2]
+        x2 = x * x
+        x4 = x2 * x2
+        x8 = x4 * x4
+        f5 = _series(0, x, x2, x4, x8)
+        f6 = _series(1, x, x2, x4, x8)
+        f4 = _INV_FACT[4] - x * f6
+        f3 = _INV_FACT[3] - x * f5
+        f2 = _INV_FACT[2] - x * f4
+        f1 = 1.0 - x * f3
+        f0 = 1.0 - x * f2
     else:
         theta = math.sqrt(x)
-        f[0] = math.cos(theta)
-        f[1] = math.sin(theta) / theta
-        for m in range(2, 7):
-            f[m] = (_INV_FACT[m - 2] - f[m - 2]) / x
+        f0 = math.cos(theta)
+        f1 = math.sin(theta) / theta
+        f2 = (1.0 - f0) / x
+        f3 = (1.0 - f1) / x
+        f4 = (_INV_FACT[2] - f2) / x
+        f5 = (_INV_FACT[3] - f3) / x
+        f6 = (_INV_FACT[4] - f4) / x
+    return f0, f1, f2, f3, f4, f5, f6
 
 
-def _local(k, seg, sigma, want_e, f, out):  # type: ignore[no-untyped-def]
-    """Segment-local kinematics (tailload.model.kinematics._local) at one node into ``out``.
+def _local(k, seg, sg):  # type: ignore[no-untyped-def]
+    """Segment-local kinematics (tailload.model.kinematics._local) at local arc length ``sg``.
 
     ``k`` is the curvature state of the sample, ``(3, n_seg, 2)``: curvature, rate,
-    acceleration. ``out``: d (0:3), d_t (3:6), d_tt (6:9), tangent (9:12), w_loc (12:15),
-    w_loc,t (15:18), rows of E (18:27, when ``want_e``).
+    acceleration. Returns d, d_t, d_tt, the tangent, w_loc, w_loc,t (3 values each),
+    then ``A = F_1``, ``B = F_2``, ``F_0``, ``a``, ``b`` for :func:`_local_rotation`.
     """
     beta, gamma = k[0, seg, 0], k[0, seg, 1]
     beta_t, gamma_t = k[1, seg, 0], k[1, seg, 1]
     beta_tt, gamma_tt = k[2, seg, 0], k[2, seg, 1]
-    sg = sigma
     a, b = -gamma * sg, beta * sg
     a_t, b_t = -gamma_t * sg, beta_t * sg
     a_tt, b_tt = -gamma_tt * sg, beta_tt * sg
@@ -127,191 +151,168 @@ def _local(k, seg, sigma, want_e, f, out):  # type: ignore[no-untyped-def]
     e = a * a_t + b * b_t
     e_t = a_t * a_t + b_t * b_t + a * a_tt + b * b_tt
     x_t, x_tt = 2.0 * e, 2.0 * e_t
-    _angle_functions(x, f)
-    f1_x = 0.5 * (f[3] - f[2])
-    f2_x = 0.5 * (2.0 * f[4] - f[3])
-    f3_x = 0.5 * (3.0 * f[5] - f[4])
-    f1_xx = 0.25 * (f[3] - 3.0 * f[4] + 3.0 * f[5])
-    f2_xx = 0.25 * (f[4] - 5.0 * f[5] + 8.0 * f[6])
-    A, B, C = f[1], f[2], f[3]
+    f0, f1, f2, f3, f4, f5, f6 = _angle_functions(x)
+    f1_x = 0.5 * (f3 - f2)
+    f2_x = 0.5 * (2.0 * f4 - f3)
+    f3_x = 0.5 * (3.0 * f5 - f4)
+    f1_xx = 0.25 * (f3 - 3.0 * f4 + 3.0 * f5)
+    f2_xx = 0.25 * (f4 - 5.0 * f5 + 8.0 * f6)
+    A, B, C = f1, f2, f3
     A_t, B_t, C_t = f1_x * x_t, f2_x * x_t, f3_x * x_t
     A_tt = f1_xx * x_t * x_t + f1_x * x_tt
     B_tt = f2_xx * x_t * x_t + f2_x * x_tt
-    out[0] = sg * (B * b)
-    out[1] = sg * (-B * a)
-    out[2] = sg * A
-    out[3] = sg * (B_t * b + B * b_t)
-    out[4] = -sg * (B_t * a + B * a_t)
-    out[5] = sg * A_t
-    out[6] = sg * (B_tt * b + 2.0 * B_t * b_t + B * b_tt)
-    out[7] = -sg * (B_tt * a + 2.0 * B_t * a_t + B * a_tt)
-    out[8] = sg * A_tt
-    out[9] = A * b
-    out[10] = -A * a
-    out[11] = f[0]
     c = a * b_t - b * a_t
     c_t = a * b_tt - b * a_tt
     gx = a * e - a_t * x
     gy = b * e - b_t * x
     gx_t = a_t * e + a * e_t - a_tt * x - a_t * x_t
     gy_t = b_t * e + b * e_t - b_tt * x - b_t * x_t
-    out[12] = a_t + C * gx
-    out[13] = b_t + C * gy
-    out[14] = B * c
-    out[15] = a_tt + C_t * gx + C * gx_t
-    out[16] = b_tt + C_t * gy + C * gy_t
-    out[17] = B_t * c + B * c_t
-    if want_e:
-        ab = B * a * b
-        out[18] = 1.0 - B * b * b
-        out[19] = ab
-        out[20] = A * b
-        out[21] = ab
-        out[22] = 1.0 - B * a * a
-        out[23] = -A * a
-        out[24] = -A * b
-        out[25] = A * a
-        out[26] = f[0]
+    return (
+        sg * (B * b),
+        sg * (-B * a),
+        sg * A,
+        sg * (B_t * b + B * b_t),
+        -sg * (B_t * a + B * a_t),
+        sg * A_t,
+        sg * (B_tt * b + 2.0 * B_t * b_t + B * b_tt),
+        -sg * (B_tt * a + 2.0 * B_t * a_t + B * a_tt),
+        sg * A_tt,
+        A * b,
+        -A * a,
+        f0,
+        a_t + C * gx,
+        b_t + C * gy,
+        B * c,
+        a_tt + C_t * gx + C * gx_t,
+        b_tt + C_t * gy + C * gy_t,
+        B_t * c + B * c_t,
+        A,
+        B,
+        f0,
+        a,
+        b,
+    )
 
 
-def _rot(r, v0, v1, v2, out, o):  # type: ignore[no-untyped-def]
-    """``out[o:o+3] = R v`` for R (3, 3)."""
-    out[o] = r[0, 0] * v0 + r[0, 1] * v1 + r[0, 2] * v2
-    out[o + 1] = r[1, 0] * v0 + r[1, 1] * v1 + r[1, 2] * v2
-    out[o + 2] = r[2, 0] * v0 + r[2, 1] * v1 + r[2, 2] * v2
+def _local_rotation(A, B, f0, a, b):  # type: ignore[no-untyped-def]
+    """Rows of the local rotation ``E = I + F_1 H + F_2 H^2``, row-major (9 values)."""
+    ab = B * a * b
+    return (1.0 - B * b * b, ab, A * b, ab, 1.0 - B * a * a, -A * a, -A * b, A * a, f0)
 
 
-def _cross_into(a0, a1, a2, b0, b1, b2, out, o):  # type: ignore[no-untyped-def]
-    out[o] = a1 * b2 - a2 * b1
-    out[o + 1] = a2 * b0 - a0 * b2
-    out[o + 2] = a0 * b1 - a1 * b0
+def _global(fr, lc):  # type: ignore[no-untyped-def]
+    """Base-frame p, p_tt, w, w_t, tangent (3 each) from the start frame ``fr`` and ``lc``.
 
-
-def _global(fr, loc, want_v, g):  # type: ignore[no-untyped-def]
-    """Base-frame kinematics of a node from the segment start frame ``fr`` and ``loc``.
-
-    ``fr``: R (0:9 row-major), p (9:12), v (12:15), a (15:18), w (18:21), w_t (21:24).
-    Writes into ``g``: p (0:3), a (3:6), w (6:9), w_t (9:12), tangent (12:15), v (15:18,
-    when ``want_v``); scratch 18:36.
+    ``fr``: R (0:9 row-major), p (9:12), v (12:15), a (15:18), w (18:21), w_t (21:24);
+    ``lc``: the values of :func:`_local`.
     """
-    r = fr[0:9].reshape((3, 3))
-    _rot(r, loc[0], loc[1], loc[2], g, 18)  # rd
-    _rot(r, loc[3], loc[4], loc[5], g, 21)  # rdt
-    _rot(r, loc[12], loc[13], loc[14], g, 24)  # rw
-    _rot(r, loc[6], loc[7], loc[8], g, 27)  # R d_tt
-    _rot(r, loc[15], loc[16], loc[17], g, 30)  # R w_t
+    r0, r1, r2, r3, r4, r5, r6, r7, r8 = fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], fr[8]
+    rd0 = r0 * lc[0] + r1 * lc[1] + r2 * lc[2]
+    rd1 = r3 * lc[0] + r4 * lc[1] + r5 * lc[2]
+    rd2 = r6 * lc[0] + r7 * lc[1] + r8 * lc[2]
+    rt0 = r0 * lc[3] + r1 * lc[4] + r2 * lc[5]
+    rt1 = r3 * lc[3] + r4 * lc[4] + r5 * lc[5]
+    rt2 = r6 * lc[3] + r7 * lc[4] + r8 * lc[5]
+    ra0 = r0 * lc[6] + r1 * lc[7] + r2 * lc[8]
+    ra1 = r3 * lc[6] + r4 * lc[7] + r5 * lc[8]
+    ra2 = r6 * lc[6] + r7 * lc[7] + r8 * lc[8]
+    tg0 = r0 * lc[9] + r1 * lc[10] + r2 * lc[11]
+    tg1 = r3 * lc[9] + r4 * lc[10] + r5 * lc[11]
+    tg2 = r6 * lc[9] + r7 * lc[10] + r8 * lc[11]
+    rw0 = r0 * lc[12] + r1 * lc[13] + r2 * lc[14]
+    rw1 = r3 * lc[12] + r4 * lc[13] + r5 * lc[14]
+    rw2 = r6 * lc[12] + r7 * lc[13] + r8 * lc[14]
+    rz0 = r0 * lc[15] + r1 * lc[16] + r2 * lc[17]
+    rz1 = r3 * lc[15] + r4 * lc[16] + r5 * lc[17]
+    rz2 = r6 * lc[15] + r7 * lc[16] + r8 * lc[17]
     w0, w1, w2 = fr[18], fr[19], fr[20]
-    _cross_into(w0, w1, w2, g[18], g[19], g[20], g, 33)  # w x rd
-    for c in range(3):
-        g[c] = fr[9 + c] + g[18 + c]
-    # a = a0 + wt0 x rd + w0 x (w0 x rd) + 2 w0 x rdt + R d_tt (summed in this order)
     wt0, wt1, wt2 = fr[21], fr[22], fr[23]
-    wrd0, wrd1, wrd2 = g[33], g[34], g[35]
-    rd0, rd1, rd2 = g[18], g[19], g[20]
-    rt0, rt1, rt2 = g[21], g[22], g[23]
+    wrd0 = w1 * rd2 - w2 * rd1
+    wrd1 = w2 * rd0 - w0 * rd2
+    wrd2 = w0 * rd1 - w1 * rd0
     wrdt0 = w1 * rt2 - w2 * rt1
     wrdt1 = w2 * rt0 - w0 * rt2
     wrdt2 = w0 * rt1 - w1 * rt0
-    g[3] = (
-        fr[15]
-        + (wt1 * rd2 - wt2 * rd1)
-        + (w1 * wrd2 - w2 * wrd1)
-        + wrdt0
-        + wrdt0
-        + g[27]
+    # a = a0 + wt0 x rd + w0 x (w0 x rd) + 2 w0 x rdt + R d_tt (summed in this order)
+    a0 = fr[15] + (wt1 * rd2 - wt2 * rd1) + (w1 * wrd2 - w2 * wrd1) + wrdt0 + wrdt0 + ra0
+    a1 = fr[16] + (wt2 * rd0 - wt0 * rd2) + (w2 * wrd0 - w0 * wrd2) + wrdt1 + wrdt1 + ra1
+    a2 = fr[17] + (wt0 * rd1 - wt1 * rd0) + (w0 * wrd1 - w1 * wrd0) + wrdt2 + wrdt2 + ra2
+    return (
+        fr[9] + rd0,
+        fr[10] + rd1,
+        fr[11] + rd2,
+        a0,
+        a1,
+        a2,
+        w0 + rw0,
+        w1 + rw1,
+        w2 + rw2,
+        wt0 + (w1 * rw2 - w2 * rw1) + rz0,
+        wt1 + (w2 * rw0 - w0 * rw2) + rz1,
+        wt2 + (w0 * rw1 - w1 * rw0) + rz2,
+        tg0,
+        tg1,
+        tg2,
     )
-    g[4] = (
-        fr[16]
-        + (wt2 * rd0 - wt0 * rd2)
-        + (w2 * wrd0 - w0 * wrd2)
-        + wrdt1
-        + wrdt1
-        + g[28]
-    )
-    g[5] = (
-        fr[17]
-        + (wt0 * rd1 - wt1 * rd0)
-        + (w0 * wrd1 - w1 * wrd0)
-        + wrdt2
-        + wrdt2
-        + g[29]
-    )
-    rw0, rw1, rw2 = g[24], g[25], g[26]
-    g[6] = w0 + rw0
-    g[7] = w1 + rw1
-    g[8] = w2 + rw2
-    g[9] = wt0 + (w1 * rw2 - w2 * rw1) + g[30]
-    g[10] = wt1 + (w2 * rw0 - w0 * rw2) + g[31]
-    g[11] = wt2 + (w0 * rw1 - w1 * rw0) + g[32]
-    _rot(r, loc[9], loc[10], loc[11], g, 12)
-    if want_v:
-        g[15] = fr[12] + wrd0 + rt0
-        g[16] = fr[13] + wrd1 + rt1
-        g[17] = fr[14] + wrd2 + rt2
 
 
-def _advance(fr, loc, g, fnew):  # type: ignore[no-untyped-def]
-    """The frame at the segment end: ``fnew`` from ``fr``, ``loc`` (with E) and ``g``."""
+def _global_velocity(fr, lc):  # type: ignore[no-untyped-def]
+    """``v = v_i + w_i x R_i d + R_i d_t`` (3 values)."""
+    r0, r1, r2, r3, r4, r5, r6, r7, r8 = fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], fr[8]
+    rd0 = r0 * lc[0] + r1 * lc[1] + r2 * lc[2]
+    rd1 = r3 * lc[0] + r4 * lc[1] + r5 * lc[2]
+    rd2 = r6 * lc[0] + r7 * lc[1] + r8 * lc[2]
+    rt0 = r0 * lc[3] + r1 * lc[4] + r2 * lc[5]
+    rt1 = r3 * lc[3] + r4 * lc[4] + r5 * lc[5]
+    rt2 = r6 * lc[3] + r7 * lc[4] + r8 * lc[5]
+    w0, w1, w2 = fr[18], fr[19], fr[20]
+    return (
+        fr[12] + (w1 * rd2 - w2 * rd1) + rt0,
+        fr[13] + (w2 * rd0 - w0 * rd2) + rt1,
+        fr[14] + (w0 * rd1 - w1 * rd0) + rt2,
+    )
+
+
+def _rotate_frame(fr, lc, out):  # type: ignore[no-untyped-def]
+    """``out[0:9] = R_i E`` (row-major) with E from the values ``lc`` of :func:`_local`."""
+    e = _local_rotation(lc[18], lc[19], lc[20], lc[21], lc[22])
     for i in range(3):
         for j in range(3):
-            fnew[3 * i + j] = (
-                fr[3 * i] * loc[18 + j] + fr[3 * i + 1] * loc[21 + j] + fr[3 * i + 2] * loc[24 + j]
-            )
-    for c in range(3):
-        fnew[9 + c] = g[c]
-        fnew[12 + c] = g[15 + c]
-        fnew[15 + c] = g[3 + c]
-        fnew[18 + c] = g[6 + c]
-        fnew[21 + c] = g[9 + c]
+            out[3 * i + j] = fr[3 * i] * e[j] + fr[3 * i + 1] * e[3 + j] + fr[3 * i + 2] * e[6 + j]
 
 
-def _sample(
-    k,
-    gravity,
-    c_rot,
-    seg_len,
-    node_start,
-    node_sigma,
-    node_weight,
-    node_piece,
-    piece_node,
-    sec_seg,
-    sec_sigma,
-    sec_first,
-    sec_part,
-    sec_weight,
-    sec_body,
-    mass_beyond,
-    body_seg,
-    body_sigma,
-    body_mass,
-    body_inertia,
-    ws_vals,
-    ws_pieces,
-    ws_bodies,
-    ws_pos,
-    scratch,
-    fg,
-    fi,
-    mg,
-    mi,
-    tip_v,
-):  # type: ignore[no-untyped-def]
-    """Loads of one time sample: ``fg, fi, mg, mi`` ``(n_s, 3)`` and tip velocity ``(3,)``."""
+def _sample(k, lay, ws, fg, fi, mg, mi, tip_v, t):  # type: ignore[no-untyped-def]
+    """Loads of time sample ``t``: ``fg[t], fi[t], mg[t], mi[t]`` ``(n_s, 3)``, ``tip_v[t]``."""
+    (
+        gravity,
+        c_rot,
+        seg_len,
+        node_start,
+        node_sigma,
+        node_weight,
+        node_piece,
+        piece_node,
+        sec_seg,
+        sec_sigma,
+        sec_first,
+        sec_part,
+        sec_weight,
+        sec_body,
+        mass_beyond,
+        body_seg,
+        body_sigma,
+        body_mass,
+        body_inertia,
+    ) = lay
+    ws_vals, ws_pieces, ws_bodies, ws_pos, scratch = ws
     n_seg = seg_len.shape[0]
     n_pieces = piece_node.shape[0] - 1
     n_b = body_seg.shape[0]
     n_s = sec_seg.shape[0]
-    f = scratch[0:7]
-    loc = scratch[7:34]
-    g = scratch[34:70]
-    fr = scratch[70:94]
-    fnew = scratch[94:118]
-    tot = scratch[118:126]
-    bw = scratch[126:129]
-    bwt = scratch[129:132]
-    sw = scratch[132:135]
-    swt = scratch[135:138]
+    fr = scratch[0:24]
+    fnew = scratch[24:48]
+    tot = scratch[48:56]
+    rb = scratch[56:65]
     fr[:] = 0.0
     fr[0] = 1.0
     fr[4] = 1.0
@@ -319,82 +320,86 @@ def _sample(
     ws_pieces[:, :] = 0.0
     for i in range(n_seg):
         for j in range(node_start[i], node_start[i + 1]):
-            _local(k, i, node_sigma[j], False, f, loc)
-            _global(fr, loc, False, g)
-            p0, p1, p2 = g[0], g[1], g[2]
-            a0, a1, a2 = g[3], g[4], g[5]
-            om0, om1, om2 = g[6], g[7], g[8]
-            ot0, ot1, ot2 = g[9], g[10], g[11]
-            t0, t1, t2 = g[12], g[13], g[14]
+            lc = _local(k, i, node_sigma[j])
+            p0, p1, p2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2, t0, t1, t2 = _global(fr, lc)
             tw_t = t0 * ot0 + t1 * ot1 + t2 * ot2
             tw = t0 * om0 + t1 * om1 + t2 * om2
-            wt_0 = om1 * t2 - om2 * t1
-            wt_1 = om2 * t0 - om0 * t2
-            wt_2 = om0 * t1 - om1 * t0
-            v = ws_vals[j]
-            v[0] = a0
-            v[1] = a1
-            v[2] = a2
-            v[3] = (p1 * a2 - p2 * a1) + c_rot * (ot0 + t0 * tw_t + tw * wt_0)
-            v[4] = (p2 * a0 - p0 * a2) + c_rot * (ot1 + t1 * tw_t + tw * wt_1)
-            v[5] = (p0 * a1 - p1 * a0) + c_rot * (ot2 + t2 * tw_t + tw * wt_2)
-            v[6] = p1
-            v[7] = p2
+            v3 = (p1 * a2 - p2 * a1) + c_rot * (ot0 + t0 * tw_t + tw * (om1 * t2 - om2 * t1))
+            v4 = (p2 * a0 - p0 * a2) + c_rot * (ot1 + t1 * tw_t + tw * (om2 * t0 - om0 * t2))
+            v5 = (p0 * a1 - p1 * a0) + c_rot * (ot2 + t2 * tw_t + tw * (om0 * t1 - om1 * t0))
+            ws_vals[j, 0] = a0
+            ws_vals[j, 1] = a1
+            ws_vals[j, 2] = a2
+            ws_vals[j, 3] = v3
+            ws_vals[j, 4] = v4
+            ws_vals[j, 5] = v5
+            ws_vals[j, 6] = p1
+            ws_vals[j, 7] = p2
             w = node_weight[j]
-            s = ws_pieces[node_piece[j]]
-            for c in range(8):
-                s[c] += w * v[c]
+            pc = node_piece[j]
+            ws_pieces[pc, 0] += w * a0
+            ws_pieces[pc, 1] += w * a1
+            ws_pieces[pc, 2] += w * a2
+            ws_pieces[pc, 3] += w * v3
+            ws_pieces[pc, 4] += w * v4
+            ws_pieces[pc, 5] += w * v5
+            ws_pieces[pc, 6] += w * p1
+            ws_pieces[pc, 7] += w * p2
         for j in range(n_s):
             if sec_seg[j] == i:
-                _local(k, i, sec_sigma[j], False, f, loc)
-                _global(fr, loc, False, g)
-                ws_pos[j, 0] = g[0]
-                ws_pos[j, 1] = g[1]
-                ws_pos[j, 2] = g[2]
+                if i == 0 and sec_sigma[j] == 0.0:  # the base point
+                    ws_pos[j, 0] = 0.0
+                    ws_pos[j, 1] = 0.0
+                    ws_pos[j, 2] = 0.0
+                else:
+                    gl = _global(fr, _local(k, i, sec_sigma[j]))
+                    ws_pos[j, 0] = gl[0]
+                    ws_pos[j, 1] = gl[1]
+                    ws_pos[j, 2] = gl[2]
         for b in range(n_b):
             if body_seg[b] == i:
-                _local(k, i, body_sigma[b], True, f, loc)
-                _global(fr, loc, False, g)
-                # rotation R = R_i E, then h = R I R^T w_t + w x (R I R^T w)
-                for r in range(3):
-                    for c in range(3):
-                        fnew[3 * r + c] = (
-                            fr[3 * r] * loc[18 + c]
-                            + fr[3 * r + 1] * loc[21 + c]
-                            + fr[3 * r + 2] * loc[24 + c]
-                        )
+                lc = _local(k, i, body_sigma[b])
+                p0, p1, p2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2, _t0, _t1, _t2 = _global(fr, lc)
+                _rotate_frame(fr, lc, rb)  # R = R_i E; h = R I R^T w_t + w x (R I R^T w)
+                i0, i1, i2 = body_inertia[b, 0], body_inertia[b, 1], body_inertia[b, 2]
+                bw0 = i0 * (rb[0] * om0 + rb[3] * om1 + rb[6] * om2)
+                bw1 = i1 * (rb[1] * om0 + rb[4] * om1 + rb[7] * om2)
+                bw2 = i2 * (rb[2] * om0 + rb[5] * om1 + rb[8] * om2)
+                bz0 = i0 * (rb[0] * ot0 + rb[3] * ot1 + rb[6] * ot2)
+                bz1 = i1 * (rb[1] * ot0 + rb[4] * ot1 + rb[7] * ot2)
+                bz2 = i2 * (rb[2] * ot0 + rb[5] * ot1 + rb[8] * ot2)
+                sw0 = rb[0] * bw0 + rb[1] * bw1 + rb[2] * bw2
+                sw1 = rb[3] * bw0 + rb[4] * bw1 + rb[5] * bw2
+                sw2 = rb[6] * bw0 + rb[7] * bw1 + rb[8] * bw2
+                sz0 = rb[0] * bz0 + rb[1] * bz1 + rb[2] * bz2
+                sz1 = rb[3] * bz0 + rb[4] * bz1 + rb[5] * bz2
+                sz2 = rb[6] * bz0 + rb[7] * bz1 + rb[8] * bz2
                 m = body_mass[b]
-                q = ws_bodies[b]
-                for c in range(3):  # body-frame components R^T w, R^T w_t, scaled by I
-                    bw[c] = body_inertia[b, c] * (
-                        fnew[c] * g[6] + fnew[3 + c] * g[7] + fnew[6 + c] * g[8]
-                    )
-                    bwt[c] = body_inertia[b, c] * (
-                        fnew[c] * g[9] + fnew[3 + c] * g[10] + fnew[6 + c] * g[11]
-                    )
-                for r in range(3):
-                    sw[r] = fnew[3 * r] * bw[0] + fnew[3 * r + 1] * bw[1] + fnew[3 * r + 2] * bw[2]
-                    swt[r] = (
-                        fnew[3 * r] * bwt[0] + fnew[3 * r + 1] * bwt[1] + fnew[3 * r + 2] * bwt[2]
-                    )
                 qg = m * gravity
-                q[0] = qg  # gravity force m g x (components 1, 2 zero)
-                q[1] = m * g[3]
-                q[2] = m * g[4]
-                q[3] = m * g[5]
-                # p x (qg, 0, 0) = (0, p_z qg, -p_y qg)
-                q[4] = g[2] * qg
-                q[5] = -g[1] * qg
-                q[6] = (g[1] * q[3] - g[2] * q[2]) + swt[0] + (g[7] * sw[2] - g[8] * sw[1])
-                q[7] = (g[2] * q[1] - g[0] * q[3]) + swt[1] + (g[8] * sw[0] - g[6] * sw[2])
-                q[8] = (g[0] * q[2] - g[1] * q[1]) + swt[2] + (g[6] * sw[1] - g[7] * sw[0])
-        # the frame at the segment end (velocity too: the tip speed)
-        _local(k, i, seg_len[i], True, f, loc)
-        _global(fr, loc, True, g)
-        _advance(fr, loc, g, fnew)
+                q1, q2, q3 = m * a0, m * a1, m * a2
+                ws_bodies[b, 0] = qg  # gravity force m g x (components 1, 2 zero)
+                ws_bodies[b, 1] = q1
+                ws_bodies[b, 2] = q2
+                ws_bodies[b, 3] = q3
+                ws_bodies[b, 4] = p2 * qg  # p x (qg, 0, 0) = (0, p_z qg, -p_y qg)
+                ws_bodies[b, 5] = -p1 * qg
+                ws_bodies[b, 6] = (p1 * q3 - p2 * q2) + sz0 + (om1 * sw2 - om2 * sw1)
+                ws_bodies[b, 7] = (p2 * q1 - p0 * q3) + sz1 + (om2 * sw0 - om0 * sw2)
+                ws_bodies[b, 8] = (p0 * q2 - p1 * q1) + sz2 + (om0 * sw1 - om1 * sw0)
+        # the frame at the segment end (its velocity too: the tip speed)
+        lc = _local(k, i, seg_len[i])
+        gl = _global(fr, lc)
+        vel = _global_velocity(fr, lc)
+        _rotate_frame(fr, lc, fnew)
+        for c in range(3):
+            fnew[9 + c] = gl[c]
+            fnew[12 + c] = vel[c]
+            fnew[15 + c] = gl[3 + c]
+            fnew[18 + c] = gl[6 + c]
+            fnew[21 + c] = gl[9 + c]
         fr[:] = fnew
     for c in range(3):
-        tip_v[c] = fr[12 + c]
+        tip_v[t, c] = fr[12 + c]
     # integrals beyond every piece start, from the tip
     for p in range(n_pieces - 1, -1, -1):
         for c in range(8):
@@ -410,35 +415,34 @@ def _sample(
             n0 = piece_node[p]
             for q in range(piece_node[p + 1] - n0):
                 w = sec_weight[j, q]
-                v = ws_vals[n0 + q]
                 for c in range(8):
-                    tot[c] += w * v[c]
+                    tot[c] += w * ws_vals[n0 + q, c]
         ng0 = -gravity * mass_beyond[j]
         ni0, ni1, ni2 = -tot[0], -tot[1], -tot[2]
         bi0, bi1, bi2 = tot[3], tot[4], tot[5]
         bg1, bg2 = gravity * tot[7], -gravity * tot[6]
-        bg0 = 0.0
         fb = sec_body[j]
         if fb < n_b:
-            q = ws_bodies[fb]
-            ng0 = ng0 - q[0]
-            ni0, ni1, ni2 = ni0 - q[1], ni1 - q[2], ni2 - q[3]
-            bg1, bg2 = bg1 + q[4], bg2 + q[5]
-            bi0, bi1, bi2 = bi0 + q[6], bi1 + q[7], bi2 + q[8]
+            ng0 = ng0 - ws_bodies[fb, 0]
+            ni0, ni1, ni2 = ni0 - ws_bodies[fb, 1], ni1 - ws_bodies[fb, 2], ni2 - ws_bodies[fb, 3]
+            bg1, bg2 = bg1 + ws_bodies[fb, 4], bg2 + ws_bodies[fb, 5]
+            bi0 = bi0 + ws_bodies[fb, 6]
+            bi1 = bi1 + ws_bodies[fb, 7]
+            bi2 = bi2 + ws_bodies[fb, 8]
         x0, x1, x2 = ws_pos[j, 0], ws_pos[j, 1], ws_pos[j, 2]
-        # m = -big - p x n, with n_grv = (ng0, 0, 0)
-        fg[j, 0] = ng0 + 0.0
-        fg[j, 1] = 0.0
-        fg[j, 2] = 0.0
-        fi[j, 0] = ni0 + 0.0
-        fi[j, 1] = ni1 + 0.0
-        fi[j, 2] = ni2 + 0.0
-        mg[j, 0] = -bg0 + 0.0
-        mg[j, 1] = -bg1 - x2 * ng0 + 0.0
-        mg[j, 2] = -bg2 + x1 * ng0 + 0.0
-        mi[j, 0] = -bi0 - (x1 * ni2 - x2 * ni1) + 0.0
-        mi[j, 1] = -bi1 - (x2 * ni0 - x0 * ni2) + 0.0
-        mi[j, 2] = -bi2 - (x0 * ni1 - x1 * ni0) + 0.0
+        # m = -big - p x n, with n_grv = (ng0, 0, 0); + 0.0 turns negative zeros into zeros
+        fg[t, j, 0] = ng0 + 0.0
+        fg[t, j, 1] = 0.0
+        fg[t, j, 2] = 0.0
+        fi[t, j, 0] = ni0 + 0.0
+        fi[t, j, 1] = ni1 + 0.0
+        fi[t, j, 2] = ni2 + 0.0
+        mg[t, j, 0] = 0.0
+        mg[t, j, 1] = -bg1 - x2 * ng0 + 0.0
+        mg[t, j, 2] = -bg2 + x1 * ng0 + 0.0
+        mi[t, j, 0] = -bi0 - (x1 * ni2 - x2 * ni1) + 0.0
+        mi[t, j, 1] = -bi1 - (x2 * ni0 - x0 * ni2) + 0.0
+        mi[t, j, 2] = -bi2 - (x0 * ni1 - x1 * ni0) + 0.0
 
 
 def workspace(lay: tuple) -> tuple:
@@ -450,48 +454,52 @@ def workspace(lay: tuple) -> tuple:
         np.zeros((n_pieces + 1, 8)),
         np.zeros((n_b + 1, 9)),
         np.zeros((n_s, 3)),
-        np.zeros(138),
+        np.zeros(65),
     )
 
 
-def _loads_from_state(curv, rate, acc, lay, ws, fg, fi, mg, mi, tip_v):  # type: ignore[no-untyped-def]
-    """Loads at every sample of a curvature state ``(n_t, n_seg, 2)`` (any trajectory)."""
-    n_t, n_seg = curv.shape[0], curv.shape[1]
-    k = np.empty((3, n_seg, 2))
-    for t in range(n_t):
-        k[0] = curv[t]
-        k[1] = rate[t]
-        k[2] = acc[t]
-        ws[2][:, :] = 0.0
-        _sample(k, *lay, *ws, fg[t], fi[t], mg[t], mi[t], tip_v[t])
+def _run(waypoints, times, dur, wp, curv, rate, acc, lay, ws, fg, fi, mg, mi, tip_v):  # type: ignore[no-untyped-def]
+    """Loads at every sample.
 
-
-def _loads_from_waypoints(times, edges, dur, wp, lay, ws, fg, fi, mg, mi, tip_v):  # type: ignore[no-untyped-def]
-    """Loads of a waypoint trajectory (quintic blends evaluated here, as its ``evaluate``)."""
-    n_t = times.shape[0]
-    n_seg = wp.shape[0]
+    With ``waypoints`` the curvature state comes from the rest-to-rest quintics of a
+    waypoint trajectory (spans ``dur``, waypoints ``wp (n_seg, n_spans + 1, 2)``, as its
+    ``evaluate``) at ``times``; otherwise from ``curv, rate, acc (n_t, n_seg, 2)``.
+    """
+    n_t = times.shape[0] if waypoints else curv.shape[0]
+    n_seg = lay[2].shape[0]
     n_span = dur.shape[0]
+    edges = np.empty(n_span + 1)
+    edges[0] = 0.0
+    for j in range(n_span):
+        edges[j + 1] = edges[j] + dur[j]
     k = np.empty((3, n_seg, 2))
     for t in range(n_t):
-        tt = times[t]
-        # span = searchsorted(edges, t, side="right") - 1, clipped to [0, n_span - 1]
-        span = np.searchsorted(edges, tt, side="right") - 1
-        span = min(max(span, 0), n_span - 1)
-        tau = min(max((tt - edges[span]) / dur[span], 0.0), 1.0)
-        tau2 = tau * tau
-        h = tau2 * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
-        dh = 30.0 * tau2 * (1.0 + tau * (-2.0 + tau))
-        ddh = 60.0 * tau * (1.0 + tau * (-3.0 + 2.0 * tau))
-        inv_t = 1.0 / dur[span]
-        for i in range(n_seg):
-            for c in range(2):
-                q0 = wp[i, span, c]
-                dq = wp[i, span + 1, c] - q0
-                k[0, i, c] = q0 + dq * h
-                k[1, i, c] = dq * dh * inv_t
-                k[2, i, c] = dq * ddh * inv_t * inv_t
+        if waypoints:
+            tt = times[t]
+            # span = searchsorted(edges, t, side="right") - 1, clipped to [0, n_span - 1]
+            span = np.searchsorted(edges, tt, side="right") - 1
+            span = min(max(span, 0), n_span - 1)
+            tau = min(max((tt - edges[span]) / dur[span], 0.0), 1.0)
+            tau2 = tau * tau
+            h = tau2 * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
+            dh = 30.0 * tau2 * (1.0 + tau * (-2.0 + tau))
+            ddh = 60.0 * tau * (1.0 + tau * (-3.0 + 2.0 * tau))
+            inv_t = 1.0 / dur[span]
+            for i in range(n_seg):
+                for c in range(2):
+                    q0 = wp[i, span, c]
+                    dq = wp[i, span + 1, c] - q0
+                    k[0, i, c] = q0 + dq * h
+                    k[1, i, c] = dq * dh * inv_t
+                    k[2, i, c] = dq * ddh * inv_t * inv_t
+        else:
+            for i in range(n_seg):
+                for c in range(2):
+                    k[0, i, c] = curv[t, i, c]
+                    k[1, i, c] = rate[t, i, c]
+                    k[2, i, c] = acc[t, i, c]
         ws[2][:, :] = 0.0
-        _sample(k, *lay, *ws, fg[t], fi[t], mg[t], mi[t], tip_v[t])
+        _sample(k, lay, ws, fg, fi, mg, mi, tip_v, t)
 
 
 _COMPILED: dict[str, Callable[..., Any]] = {}
@@ -503,32 +511,31 @@ def compiled() -> bool:
 
 
 def kernels() -> dict[str, Callable[..., Any]]:
-    """``{"state": ..., "waypoints": ...}``: the loops, compiled on first use.
+    """``{"run": ...}``: the loop :func:`_run`, compiled on first use.
 
     Compilation takes a few seconds once per installation (numba's ``cache=True``
     keeps the machine code); later processes load it in a fraction of a second.
     """
     if _COMPILED:
         return _COMPILED
-    funcs: dict[str, Callable[..., Any]] = {
-        "state": _loads_from_state,
-        "waypoints": _loads_from_waypoints,
-    }
+    funcs: dict[str, Callable[..., Any]] = {"run": _run}
     if compiled():
         import numba
 
         jit = numba.njit(cache=True, fastmath=False, error_model="numpy")
+        inline = numba.njit(cache=True, fastmath=False, error_model="numpy", inline="always")
         g = globals()
         for name in (
+            "_series",
             "_angle_functions",
             "_local",
-            "_rot",
-            "_cross_into",
+            "_local_rotation",
             "_global",
-            "_advance",
+            "_global_velocity",
+            "_rotate_frame",
             "_sample",
         ):
-            g[name] = jit(g[name])
-        funcs = {"state": jit(_loads_from_state), "waypoints": jit(_loads_from_waypoints)}
+            g[name] = inline(g[name])
+        funcs = {"run": jit(_run)}
     _COMPILED.update(funcs)
     return _COMPILED
