@@ -24,8 +24,12 @@ SRC = ROOT / "src" / "tailload"
 #: Layers from the bottom up; a module may import its own layer and those before it.
 LAYERS = ("model", "actuated", "cases", "results", "plotting", "sweeps", "paper", "cli")
 #: What the numerical layers may import besides tailload itself.
-#: (``os`` in the rod model reads one environment switch: TAILLOAD_NO_NUMBA.)
-NUMERICAL_LAYERS = {"model": {"numpy", "scipy"}, "actuated": {"numpy", "scipy", "numba", "os"}}
+#: (``os`` in the rod model and the loading loop reads one environment switch:
+#: TAILLOAD_NO_NUMBA.)
+NUMERICAL_LAYERS = {
+    "model": {"numpy", "scipy", "numba", "os"},
+    "actuated": {"numpy", "scipy", "numba", "os"},
+}
 PURE_STDLIB = {"__future__", "dataclasses", "typing", "math", "collections", "functools"}
 #: Top-level modules of the package outside the layers.
 ROOT_MODULES = {"tailload", "tailload._moved"}

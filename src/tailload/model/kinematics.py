@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from tailload.model.special_functions import angle_functions
 from tailload.model.tail import Tail
-from tailload.model.trajectory import CurvatureState, Trajectory
+from tailload.model.trajectory import CurvatureState, Trajectory, WaypointTrajectory
 
 __all__ = ["Kinematics", "compute_kinematics", "FrameState", "propagate"]
 
@@ -417,7 +417,7 @@ def compute_kinematics(
 
 def check_trajectory(tail: Tail, trajectory: Trajectory) -> None:
     """Raise ValueError unless ``trajectory`` drives exactly the tail's segments."""
-    if not isinstance(trajectory, Trajectory):
+    if type(trajectory) is not WaypointTrajectory and not isinstance(trajectory, Trajectory):
         raise ValueError("trajectory: must provide n_segments, duration and evaluate(t)")
     if trajectory.n_segments != len(tail.segments):
         raise ValueError(

@@ -189,10 +189,10 @@ def _max_curvature(trajectory: Trajectory, t: Array, chunks: list[slice]) -> Arr
 
 def _check_times(tail: Tail, trajectory: Trajectory, t: ArrayLike) -> Array:
     check_trajectory(tail, trajectory)
-    t_arr = np.atleast_1d(np.asarray(t, dtype=float))
+    t_arr = np.ascontiguousarray(np.atleast_1d(np.asarray(t, dtype=float)))
     if t_arr.ndim != 1:
         raise ValueError(f"t: must be one-dimensional, got shape {t_arr.shape}")
-    if not np.all(np.isfinite(t_arr)):
+    if not np.isfinite(t_arr.sum()) and not np.all(np.isfinite(t_arr)):
         raise ValueError("t: must be finite (no NaN or infinity)")
     return t_arr
 
@@ -202,9 +202,8 @@ def _chunks(n: int, size: int) -> list[slice]:
 
 
 _BASE = np.zeros(1)
-_NO_STATE = np.zeros((0, 1, 2))
-_NO_DURATIONS = np.ones(1)
-_NO_WAYPOINTS = np.zeros((1, 2, 2))
+_DEFAULT_OPTIONS = QuadratureOptions()
+_NO_STATE = np.zeros((3, 0, 1, 2))
 
 
 @dataclass(frozen=True, slots=True)
@@ -216,6 +215,8 @@ class _Layout:
 
     arrays: tuple
     n_nodes: int
+    ints: NDArray[np.int64]
+    floats: Array
 
 
 def _pieces(tail: Tail, k_max: Array, options: QuadratureOptions) -> list[tuple]:
@@ -250,7 +251,7 @@ def _layout(tail: Tail, k_max: Array, s_arr: Array, options: QuadratureOptions) 
     of degree ``2 nodes - 1`` integrates the smooth integrand to round-off over any
     part of a piece, as the Gauss rule over the whole piece).
     """
-    from tailload.model.loading_kernel import partial_weights
+    from tailload.model.loading_kernel import pack, partial_weights
 
     pieces = _pieces(tail, k_max, options)
     n_p = len(pieces)
@@ -334,7 +335,54 @@ def _layout(tail: Tail, k_max: Array, s_arr: Array, options: QuadratureOptions) 
         body_mass,
         body_inertia,
     )
-    return _Layout(arrays=arrays, n_nodes=int(s_nodes.shape[0]))
+    ints, floats = pack(arrays)
+    return _Layout(arrays=arrays, n_nodes=int(s_nodes.shape[0]), ints=ints, floats=floats)
+
+
+@dataclass(frozen=True, slots=True)
+class _Prepared:
+    """The packed arrays of a call (layout, and a waypoint trajectory's spans)."""
+
+    ints: NDArray[np.int64]
+    floats: Array
+    waypoints: bool
+
+
+#: The last prepared calls, by the identity of tail, trajectory and options and the
+#: value of the sections (the objects are immutable; they are kept alive here, so their
+#: identities cannot be reused while they are remembered).
+_RECENT: list[tuple[Tail, Trajectory, QuadratureOptions, bytes, _Prepared]] = []
+
+
+def _prepare(
+    tail: Tail, trajectory: Trajectory, t_arr: Array, s_arr: Array, options: QuadratureOptions
+) -> _Prepared:
+    """The packed arrays of a call, from the last ones when tail, motion and sections recur."""
+    from tailload.model.loading_kernel import with_waypoints
+
+    waypoints = type(trajectory) is WaypointTrajectory
+    key = s_arr.tobytes()
+    if waypoints:
+        for r_tail, r_traj, r_opt, r_key, prep in _RECENT:
+            if r_tail is tail and r_traj is trajectory and r_opt is options and r_key == key:
+                return prep
+        k_max = np.asarray(trajectory.max_curvature(), dtype=float)  # type: ignore[attr-defined]
+    else:
+        k_max = _max_curvature(trajectory, t_arr, _chunks(t_arr.shape[0], options.chunk))
+    check_bend_angles(tail, k_max)
+    layout = _layout_cached(tail, np.ascontiguousarray(k_max).tobytes(), key, options)
+    if not waypoints:
+        return _Prepared(layout.ints, layout.floats, False)
+    ints, floats = with_waypoints(
+        layout.ints,
+        layout.floats,
+        np.asarray(trajectory.durations, dtype=float),  # type: ignore[attr-defined]
+        np.asarray(trajectory.waypoints, dtype=float),  # type: ignore[attr-defined]
+    )
+    prep = _Prepared(ints, floats, True)
+    _RECENT.insert(0, (tail, trajectory, options, key, prep))
+    del _RECENT[8:]
+    return prep
 
 
 def _loads(
@@ -344,48 +392,39 @@ def _loads(
     s_arr: Array,
     options: QuadratureOptions,
     progress: Callable[[int, int], None] | None,
-) -> tuple[Array, Array, Array, Array, Array]:
-    """``fg, fi, mg, mi`` ``(n_t, n_s, 3)`` and the tip velocity ``(n_t, 3)``, compiled loop."""
-    from tailload.model.loading_kernel import kernels, workspace
+) -> tuple[Array, Array]:
+    """Loads ``(n_t, 6, n_s, 3)`` and the tip velocity ``(n_t, 3)`` [m/s], compiled loop.
+
+    Along axis 1: gravity force, inertia force, gravity moment, inertia moment, total
+    force [N], total moment [N m].
+    """
+    from tailload.model.loading_kernel import kernels
 
     n_t, n_s = t_arr.shape[0], s_arr.shape[0]
-    chunks = _chunks(n_t, options.chunk) if progress is not None else [slice(0, n_t)]
-    waypoints = isinstance(trajectory, WaypointTrajectory)
-    k_max = (
-        trajectory.max_curvature()
-        if waypoints
-        else _max_curvature(trajectory, t_arr, _chunks(n_t, options.chunk))
-    )
-    check_bend_angles(tail, k_max)
-    lay = _layout_cached(tail, np.ascontiguousarray(k_max, float).tobytes(), s_arr.tobytes(), options)
-    ws = workspace(lay.arrays)
-    fg, fi, mg, mi = (np.empty((n_t, n_s, 3)) for _ in range(4))
+    prep = _prepare(tail, trajectory, t_arr, s_arr, options)
+    out = np.empty((n_t, 6, n_s, 3))
     tip = np.empty((n_t, 3))
     run = kernels()["run"]
-    if waypoints:
-        dur = np.asarray(trajectory.durations, dtype=float)
-        wp = np.ascontiguousarray(trajectory.waypoints)
-        no_state = _NO_STATE
-    else:
-        dur, wp = _NO_DURATIONS, _NO_WAYPOINTS
-    # overflow in a too-fast motion is reported below, by time, not as numpy warnings
-    with np.errstate(over="ignore", invalid="ignore"):
-        for sl in chunks:
-            out = (fg[sl], fi[sl], mg[sl], mi[sl], tip[sl])
-            if waypoints:
-                run(True, t_arr[sl], dur, wp, no_state, no_state, no_state, lay.arrays, ws, *out)
-            else:
-                state = trajectory.evaluate(t_arr[sl])
-                curv, rate, acc = (np.ascontiguousarray(a, float) for a in state)
-                run(False, t_arr[sl], dur, wp, curv, rate, acc, lay.arrays, ws, *out)
-            if progress is not None:
-                progress(sl.stop, n_t)
-    finite = np.isfinite(fi).all(axis=(1, 2)) & np.isfinite(mi).all(axis=(1, 2))
-    if not finite.all():
-        first = int(np.argmax(~finite))
-        trajectory.evaluate(t_arr[first : first + 1])  # names a span too short, if that is why
-        _check_finite_loads(t_arr, {"fi": fi, "mi": mi}, slice(0, n_t))
-    return fg, fi, mg, mi, tip
+    chunks = _chunks(n_t, options.chunk) if progress is not None else [slice(0, n_t)]
+    bad = -1
+    for sl in chunks:
+        if prep.waypoints:
+            first = run(t_arr[sl], _NO_STATE, prep.ints, prep.floats, out[sl], tip[sl])
+        else:
+            with np.errstate(over="ignore", invalid="ignore"):  # reported below, by time
+                state = np.array(trajectory.evaluate(t_arr[sl]), dtype=float)
+            first = run(t_arr[sl], state, prep.ints, prep.floats, out[sl], tip[sl])
+        if first >= 0 and bad < 0:
+            bad = sl.start + first
+        if progress is not None:
+            progress(sl.stop, n_t)
+    if bad >= 0:  # the compiled loop gives inf or nan, silently, for a motion too fast
+        trajectory.evaluate(t_arr[bad : bad + 1])  # names a span too short, if that is why
+        raise ValueError(
+            f"trajectory: the motion is too fast to represent: the inertial loads overflow at "
+            f"t = {t_arr[bad]:g} s (check the span durations and the curvature changes)"
+        )
+    return out, tip
 
 
 def internal_loading(
@@ -428,15 +467,11 @@ def internal_loading(
     integral, over the part of the piece beyond it, of the polynomial interpolating
     the integrand at that piece's nodes (``2 nodes`` of them in such a piece).
     """
-    options = options or QuadratureOptions()
+    options = options or _DEFAULT_OPTIONS
     t_arr = _check_times(tail, trajectory, t)
     s_arr = internal_arc_lengths(tail, s)
-    fg, fi, mg, mi, _ = _loads(tail, trajectory, t_arr, s_arr, options, progress)
-    gravity = Wrench(fg, mg)
-    inertia = Wrench(fi, mi)
-    return InternalLoading(
-        time=t_arr, s=s_arr, total=gravity + inertia, gravity=gravity, inertia=inertia
-    )
+    out, _ = _loads(tail, trajectory, t_arr, s_arr, options, progress)
+    return _internal(t_arr, s_arr, out)
 
 
 def internal_arc_lengths(tail: Tail, s: ArrayLike) -> Array:
@@ -461,16 +496,22 @@ def loading_pass(
     The velocity of the cross-section at ``s = L`` in the base frame, as
     :func:`tailload.compute_kinematics` gives it.
     """
-    options = options or QuadratureOptions()
+    options = options or _DEFAULT_OPTIONS
     t_arr = _check_times(tail, trajectory, t)
     s_arr = internal_arc_lengths(tail, s)
-    fg, fi, mg, mi, tip = _loads(tail, trajectory, t_arr, s_arr, options, None)
-    gravity = Wrench(fg, mg)
-    inertia = Wrench(fi, mi)
-    loads = InternalLoading(
-        time=t_arr, s=s_arr, total=gravity + inertia, gravity=gravity, inertia=inertia
+    out, tip = _loads(tail, trajectory, t_arr, s_arr, options, None)
+    return _internal(t_arr, s_arr, out), tip
+
+
+def _internal(t_arr: Array, s_arr: Array, out: Array) -> InternalLoading:
+    """The loads of :func:`_loads` as an :class:`InternalLoading` (views, no copies)."""
+    return InternalLoading(
+        time=t_arr,
+        s=s_arr,
+        total=Wrench(out[:, 4], out[:, 5]),
+        gravity=Wrench(out[:, 0], out[:, 2]),
+        inertia=Wrench(out[:, 1], out[:, 3]),
     )
-    return loads, tip
 
 
 def base_loading(
@@ -518,10 +559,12 @@ def base_loading(
     >>> np.round(load.total.force[0], 4), np.round(load.total.moment[0], 6)
     (array([-22.0725,   0.    ,   0.    ]), array([ 0.      , -5.518125,  0.      ]))
     """
-    options = options or QuadratureOptions()
+    options = options or _DEFAULT_OPTIONS
     t_arr = _check_times(tail, trajectory, t)
-    fg, fi, mg, mi, _ = _loads(tail, trajectory, t_arr, _BASE, options, progress)
-    shape = (t_arr.shape[0], 3)
-    gravity = Wrench(fg.reshape(shape), mg.reshape(shape))
-    inertia = Wrench(fi.reshape(shape), mi.reshape(shape))
-    return BaseLoading(time=t_arr, total=gravity + inertia, gravity=gravity, inertia=inertia)
+    out, _ = _loads(tail, trajectory, t_arr, _BASE, options, progress)
+    return BaseLoading(
+        time=t_arr,
+        total=Wrench(out[:, 4, 0], out[:, 5, 0]),
+        gravity=Wrench(out[:, 0, 0], out[:, 2, 0]),
+        inertia=Wrench(out[:, 1, 0], out[:, 3, 0]),
+    )

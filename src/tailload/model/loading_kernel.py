@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["kernels", "partial_weights", "compiled", "workspace"]
+__all__ = ["kernels", "partial_weights", "compiled", "pack", "with_waypoints"]
 
 Array = NDArray[np.float64]
 
@@ -281,8 +281,8 @@ def _rotate_frame(fr, lc, out):  # type: ignore[no-untyped-def]
             out[3 * i + j] = fr[3 * i] * e[j] + fr[3 * i + 1] * e[3 + j] + fr[3 * i + 2] * e[6 + j]
 
 
-def _sample(k, lay, ws, fg, fi, mg, mi, tip_v, t):  # type: ignore[no-untyped-def]
-    """Loads of time sample ``t``: ``fg[t], fi[t], mg[t], mi[t]`` ``(n_s, 3)``, ``tip_v[t]``."""
+def _sample(k, lay, ws, out, tip_v, t):  # type: ignore[no-untyped-def]
+    """Loads of time sample ``t`` into ``out[t]`` ``(4, n_s, 3)``: fg, fi, mg, mi; ``tip_v[t]``."""
     (
         gravity,
         c_rot,
@@ -431,43 +431,131 @@ def _sample(k, lay, ws, fg, fi, mg, mi, tip_v, t):  # type: ignore[no-untyped-de
             bi2 = bi2 + ws_bodies[fb, 8]
         x0, x1, x2 = ws_pos[j, 0], ws_pos[j, 1], ws_pos[j, 2]
         # m = -big - p x n, with n_grv = (ng0, 0, 0); + 0.0 turns negative zeros into zeros
-        fg[t, j, 0] = ng0 + 0.0
-        fg[t, j, 1] = 0.0
-        fg[t, j, 2] = 0.0
-        fi[t, j, 0] = ni0 + 0.0
-        fi[t, j, 1] = ni1 + 0.0
-        fi[t, j, 2] = ni2 + 0.0
-        mg[t, j, 0] = 0.0
-        mg[t, j, 1] = -bg1 - x2 * ng0 + 0.0
-        mg[t, j, 2] = -bg2 + x1 * ng0 + 0.0
-        mi[t, j, 0] = -bi0 - (x1 * ni2 - x2 * ni1) + 0.0
-        mi[t, j, 1] = -bi1 - (x2 * ni0 - x0 * ni2) + 0.0
-        mi[t, j, 2] = -bi2 - (x0 * ni1 - x1 * ni0) + 0.0
+        out[t, 0, j, 0] = ng0 + 0.0
+        out[t, 0, j, 1] = 0.0
+        out[t, 0, j, 2] = 0.0
+        out[t, 1, j, 0] = ni0 + 0.0
+        out[t, 1, j, 1] = ni1 + 0.0
+        out[t, 1, j, 2] = ni2 + 0.0
+        out[t, 2, j, 0] = 0.0
+        out[t, 2, j, 1] = -bg1 - x2 * ng0 + 0.0
+        out[t, 2, j, 2] = -bg2 + x1 * ng0 + 0.0
+        out[t, 3, j, 0] = -bi0 - (x1 * ni2 - x2 * ni1) + 0.0
+        out[t, 3, j, 1] = -bi1 - (x2 * ni0 - x0 * ni2) + 0.0
+        out[t, 3, j, 2] = -bi2 - (x0 * ni1 - x1 * ni0) + 0.0
+        for c in range(3):  # totals = gravity + inertia
+            out[t, 4, j, c] = out[t, 0, j, c] + out[t, 1, j, c]
+            out[t, 5, j, c] = out[t, 2, j, c] + out[t, 3, j, c]
 
 
-def workspace(lay: tuple) -> tuple:
-    """Scratch arrays of the loop for a layout ``lay`` (see the module notes)."""
-    n_nodes, n_pieces = lay[4].shape[0], lay[7].shape[0] - 1
-    n_b, n_s = lay[15].shape[0], lay[8].shape[0]
-    return (
+_HEAD = 7  # n_seg, n_nodes, n_pieces, n_s, n_b, n_max, n_span
+
+
+def with_waypoints(
+    ints: NDArray[np.int64], floats: Array, durations: Array, waypoints: Array
+) -> tuple[NDArray[np.int64], Array]:
+    """A packed layout with a waypoint trajectory's spans [s] and waypoints [1/m] appended."""
+    ints = ints.copy()
+    ints[6] = durations.shape[0]
+    return ints, np.concatenate([floats, durations, waypoints.ravel()])
+
+
+def pack(arrays: tuple) -> tuple[NDArray[np.int64], Array]:
+    """The layout tuple (see the module notes) as one integer and one float array.
+
+    Fewer arguments make the call of the compiled loop cheap (each array passed costs
+    a fraction of a microsecond); :func:`_unpack` takes them apart again.
+    """
+    (gravity, c_rot, seg_len, node_start, node_sigma, node_weight, node_piece, piece_node,
+     sec_seg, sec_sigma, sec_first, sec_part, sec_weight, sec_body, mass_beyond,
+     body_seg, body_sigma, body_mass, body_inertia) = arrays  # fmt: skip
+    head = [seg_len.shape[0], node_sigma.shape[0], piece_node.shape[0] - 1]
+    head += [sec_seg.shape[0], body_seg.shape[0], sec_weight.shape[1], 0]  # 0: no spans
+    ints = np.concatenate(
+        [head, node_start, node_piece, piece_node, sec_seg, sec_first, sec_part, sec_body, body_seg]
+    ).astype(np.int64)
+    floats = np.concatenate(
+        [
+            [gravity, c_rot],
+            seg_len,
+            node_sigma,
+            node_weight,
+            sec_sigma,
+            sec_weight.ravel(),
+            mass_beyond,
+            body_sigma,
+            body_mass,
+            body_inertia.ravel(),
+        ]
+    ).astype(np.float64)
+    return ints, floats
+
+
+def _unpack(ints, floats):  # type: ignore[no-untyped-def]
+    """The layout tuple from :func:`pack` (views, no copies)."""
+    n_seg, n_nodes, n_pieces, n_s, n_b, n_max = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5]
+    o = _HEAD
+    node_start = ints[o : o + n_seg + 1]
+    o += n_seg + 1
+    node_piece = ints[o : o + n_nodes]
+    o += n_nodes
+    piece_node = ints[o : o + n_pieces + 1]
+    o += n_pieces + 1
+    sec_seg = ints[o : o + n_s]
+    sec_first = ints[o + n_s : o + 2 * n_s]
+    sec_part = ints[o + 2 * n_s : o + 3 * n_s]
+    sec_body = ints[o + 3 * n_s : o + 4 * n_s]
+    o += 4 * n_s
+    body_seg = ints[o : o + n_b]
+    gravity, c_rot = floats[0], floats[1]
+    o = 2
+    seg_len = floats[o : o + n_seg]
+    o += n_seg
+    node_sigma = floats[o : o + n_nodes]
+    node_weight = floats[o + n_nodes : o + 2 * n_nodes]
+    o += 2 * n_nodes
+    sec_sigma = floats[o : o + n_s]
+    o += n_s
+    sec_weight = floats[o : o + n_s * n_max].reshape((n_s, n_max))
+    o += n_s * n_max
+    mass_beyond = floats[o : o + n_s]
+    o += n_s
+    body_sigma = floats[o : o + n_b]
+    body_mass = floats[o + n_b : o + 2 * n_b]
+    o += 2 * n_b
+    body_inertia = floats[o : o + 3 * n_b].reshape((n_b, 3))
+    o += 3 * n_b
+    n_span = ints[6]  # a waypoint trajectory's spans and waypoints follow, if any
+    dur = floats[o : o + n_span]
+    wp = floats[o + n_span : o + n_span + n_seg * (n_span + 1) * 2].reshape((n_seg, n_span + 1, 2))
+    lay = (gravity, c_rot, seg_len, node_start, node_sigma, node_weight, node_piece, piece_node,
+           sec_seg, sec_sigma, sec_first, sec_part, sec_weight, sec_body, mass_beyond,
+           body_seg, body_sigma, body_mass, body_inertia)  # fmt: skip
+    ws = (
         np.empty((max(n_nodes, 1), 8)),
         np.zeros((n_pieces + 1, 8)),
         np.zeros((n_b + 1, 9)),
         np.zeros((n_s, 3)),
         np.zeros(65),
     )
+    return lay, ws, dur, wp
 
 
-def _run(waypoints, times, dur, wp, curv, rate, acc, lay, ws, fg, fi, mg, mi, tip_v):  # type: ignore[no-untyped-def]
-    """Loads at every sample.
+def _run(times, state, ints, floats, out, tip_v):  # type: ignore[no-untyped-def]
+    """Loads at every sample into ``out (n_t, 6, n_s, 3)`` and the tip velocity ``tip_v``.
 
-    With ``waypoints`` the curvature state comes from the rest-to-rest quintics of a
-    waypoint trajectory (spans ``dur``, waypoints ``wp (n_seg, n_spans + 1, 2)``, as its
-    ``evaluate``) at ``times``; otherwise from ``curv, rate, acc (n_t, n_seg, 2)``.
+    ``out[:, 0:6]``: gravity force, inertia force, gravity moment, inertia moment, total
+    force, total moment. The layout comes packed (:func:`pack`, :func:`with_waypoints`).
+    With a waypoint trajectory packed in, the curvature state comes from its
+    rest-to-rest quintics (as its ``evaluate``) at ``times``; otherwise from ``state
+    (3, n_t, n_seg, 2)``: curvature, rate, acceleration. Returns the first sample whose
+    loads are not finite (a motion too fast to represent), or -1.
     """
-    n_t = times.shape[0] if waypoints else curv.shape[0]
-    n_seg = lay[2].shape[0]
+    lay, ws, dur, wp = _unpack(ints, floats)
     n_span = dur.shape[0]
+    waypoints = n_span > 0
+    n_t = times.shape[0] if waypoints else state.shape[1]
+    n_seg = ints[0]
     edges = np.empty(n_span + 1)
     edges[0] = 0.0
     for j in range(n_span):
@@ -495,11 +583,22 @@ def _run(waypoints, times, dur, wp, curv, rate, acc, lay, ws, fg, fi, mg, mi, ti
         else:
             for i in range(n_seg):
                 for c in range(2):
-                    k[0, i, c] = curv[t, i, c]
-                    k[1, i, c] = rate[t, i, c]
-                    k[2, i, c] = acc[t, i, c]
+                    k[0, i, c] = state[0, t, i, c]
+                    k[1, i, c] = state[1, t, i, c]
+                    k[2, i, c] = state[2, t, i, c]
         ws[2][:, :] = 0.0
-        _sample(k, lay, ws, fg, fi, mg, mi, tip_v, t)
+        _sample(k, lay, ws, out, tip_v, t)
+    bad = -1
+    for t in range(n_t):
+        total = 0.0
+        for q in range(6):
+            for j in range(out.shape[2]):
+                for c in range(3):
+                    total += out[t, q, j, c] * 0.0
+        if total != 0.0:  # nan: an inf or nan among the loads
+            bad = t
+            break
+    return bad
 
 
 _COMPILED: dict[str, Callable[..., Any]] = {}
@@ -534,6 +633,7 @@ def kernels() -> dict[str, Callable[..., Any]]:
             "_global_velocity",
             "_rotate_frame",
             "_sample",
+            "_unpack",
         ):
             g[name] = inline(g[name])
         funcs = {"run": jit(_run)}
