@@ -311,7 +311,6 @@ def _sample(k, lay, ws, out, tip_v, t):  # type: ignore[no-untyped-def]
     n_s = sec_seg.shape[0]
     fr = scratch[0:24]
     fnew = scratch[24:48]
-    tot = scratch[48:56]
     rb = scratch[56:65]
     fr[:] = 0.0
     fr[0] = 1.0
@@ -408,19 +407,26 @@ def _sample(k, lay, ws, out, tip_v, t):  # type: ignore[no-untyped-def]
         for c in range(9):
             ws_bodies[b, c] += ws_bodies[b + 1, c]
     for j in range(n_s):
-        for c in range(8):
-            tot[c] = ws_pieces[sec_first[j], c]
+        pf = sec_first[j]
+        s0, s1, s2, s3 = ws_pieces[pf, 0], ws_pieces[pf, 1], ws_pieces[pf, 2], ws_pieces[pf, 3]
+        s4, s5, s6, s7 = ws_pieces[pf, 4], ws_pieces[pf, 5], ws_pieces[pf, 6], ws_pieces[pf, 7]
         p = sec_part[j]
         if p >= 0:
             n0 = piece_node[p]
             for q in range(piece_node[p + 1] - n0):
                 w = sec_weight[j, q]
-                for c in range(8):
-                    tot[c] += w * ws_vals[n0 + q, c]
+                s0 += w * ws_vals[n0 + q, 0]
+                s1 += w * ws_vals[n0 + q, 1]
+                s2 += w * ws_vals[n0 + q, 2]
+                s3 += w * ws_vals[n0 + q, 3]
+                s4 += w * ws_vals[n0 + q, 4]
+                s5 += w * ws_vals[n0 + q, 5]
+                s6 += w * ws_vals[n0 + q, 6]
+                s7 += w * ws_vals[n0 + q, 7]
         ng0 = -gravity * mass_beyond[j]
-        ni0, ni1, ni2 = -tot[0], -tot[1], -tot[2]
-        bi0, bi1, bi2 = tot[3], tot[4], tot[5]
-        bg1, bg2 = gravity * tot[7], -gravity * tot[6]
+        ni0, ni1, ni2 = -s0, -s1, -s2
+        bi0, bi1, bi2 = s3, s4, s5
+        bg1, bg2 = gravity * s7, -gravity * s6
         fb = sec_body[j]
         if fb < n_b:
             ng0 = ng0 - ws_bodies[fb, 0]

@@ -20,8 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import simpson
 
-from tailload.model.kinematics import compute_kinematics
-from tailload.model.loading import QuadratureOptions, internal_loading
+from tailload.model.loading import QuadratureOptions, loading_pass
 
 __all__ = [
     "SERIES",
@@ -80,6 +79,12 @@ def series_statistics(time: ArrayLike, values: ArrayLike) -> dict[str, Array]:
     """
     t = np.asarray(time, dtype=float)
     v = np.asarray(values, dtype=float)
+    _check_series(t, v)
+    return _statistics(t, v)[0]
+
+
+def _check_series(t: Array, v: Array) -> None:
+    """Raise ValueError unless ``t`` is increasing with >= 2 samples, one per row of ``v``."""
     if t.ndim != 1 or t.shape[0] < 2:
         raise ValueError(f"time: must be one-dimensional with >= 2 samples, got shape {t.shape}")
     if v.shape[:1] != t.shape:
@@ -88,6 +93,16 @@ def series_statistics(time: ArrayLike, values: ArrayLike) -> dict[str, Array]:
         )
     if not np.all(np.diff(t) > 0):
         raise ValueError("time: must be strictly increasing")
+
+
+def _statistics(
+    t: Array, v: Array, extra: Array | None = None
+) -> tuple[dict[str, Array], float]:
+    """:func:`series_statistics` of checked arrays, and ``int extra dt`` in the same pass.
+
+    The time integrals of ``v``, ``v^2`` and ``extra`` (shape ``(n_t,)``) are one call of
+    Simpson's rule on the stacked columns (each column integrates as on its own).
+    """
     absv = np.abs(v)
     peak = absv.max(axis=0)
     peak_time = t[absv.argmax(axis=0)]
@@ -98,9 +113,13 @@ def series_statistics(time: ArrayLike, values: ArrayLike) -> dict[str, Array]:
     pct = np.full(rng.shape, np.nan)
     np.divide(100.0 * rng, v0, out=pct, where=meaningful)
     duration = t[-1] - t[0]
-    impulse = simpson(v, x=t, axis=0)
-    mean_square = np.maximum(simpson(v * v, x=t, axis=0) / duration, 0.0)
-    return {
+    flat = v.reshape(v.shape[0], -1)
+    columns = [flat, flat * flat] + ([] if extra is None else [extra.reshape(-1, 1)])
+    integrals = simpson(np.concatenate(columns, axis=1), x=t, axis=0)
+    n = flat.shape[1]
+    impulse = integrals[:n].reshape(v.shape[1:])
+    mean_square = np.maximum(integrals[n : 2 * n].reshape(v.shape[1:]) / duration, 0.0)
+    stats = {
         "peak": peak,
         "peak_time": peak_time,
         "min": vmin,
@@ -110,6 +129,7 @@ def series_statistics(time: ArrayLike, values: ArrayLike) -> dict[str, Array]:
         "rms": np.sqrt(mean_square),
         "impulse": np.asarray(impulse),
     }
+    return stats, (float(integrals[2 * n]) if extra is not None else 0.0)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -212,15 +232,17 @@ def case_metrics(
 
     Notes
     -----
-    One call of :func:`tailload.internal_loading` at the joints (``s = 0`` is the
-    base wrench, ``f = n(0)``, ``m = m(0)``) and one of
-    :func:`tailload.compute_kinematics` at ``s = L``; the tip path length is
-    ``int |v_tip| dt``.
+    One pass of the compiled loading loop (:func:`tailload.model.loading.loading_pass`)
+    gives the internal loads at the joints (``s = 0`` is the base wrench,
+    ``f = n(0)``, ``m = m(0)``) and the tip velocity; the tip path length is
+    ``int |v_tip| dt``; one call of Simpson's rule integrates every series, its square
+    and the tip speed.
     """
     tail, traj = case.tail, case.trajectory
     t = case.times()
     joints = np.asarray(tail.joints[:-1], dtype=float)
-    il = internal_loading(tail, traj, t, joints, options=options)
+    il, tip_velocity = loading_pass(tail, traj, t, joints, options=options)
+    # (n_t, 18) in SERIES order: total, gravity, inertia parts; force then moment
     base = np.concatenate(
         [
             il.total.force[:, 0],
@@ -231,8 +253,10 @@ def case_metrics(
             il.inertia.moment[:, 0],
         ],
         axis=1,
-    )  # (n_t, 18) in SERIES order
-    stats = series_statistics(t, base)
+    )
+    speed = np.linalg.norm(tip_velocity, axis=-1)
+    _check_series(t, base)
+    stats, tip_path = _statistics(t, base, speed)
     out = [np.stack([stats[k] for k in STATISTICS], axis=1).ravel()]  # series-major
     f_mag = np.linalg.norm(il.total.force, axis=-1)  # (n_t, n_joints)
     m_mag = np.linalg.norm(il.total.moment, axis=-1)
@@ -240,7 +264,5 @@ def case_metrics(
     idx = np.arange(joints.shape[0])
     joint_block = np.stack([joints, f_mag[jf, idx], t[jf], m_mag[jm, idx], t[jm]], axis=1)
     out.append(joint_block.ravel())
-    kin = compute_kinematics(tail, traj, t, [tail.length])
-    speed = np.linalg.norm(kin.velocity[:, 0], axis=-1)
-    out.append(np.array([simpson(speed, x=t)]))
+    out.append(np.array([tip_path]))
     return CaseMetrics(values=np.concatenate(out), time=t, series=base + 0.0 if series else None)
