@@ -533,7 +533,8 @@ def _unpack(ints, floats):  # type: ignore[no-untyped-def]
     o += 3 * n_b
     n_span = ints[6]  # a waypoint trajectory's spans and waypoints follow, if any
     dur = floats[o : o + n_span]
-    wp = floats[o + n_span : o + n_span + n_seg * (n_span + 1) * 2].reshape((n_seg, n_span + 1, 2))
+    n_wp = n_seg if n_span > 0 else 0
+    wp = floats[o + n_span : o + n_span + n_wp * (n_span + 1) * 2].reshape((n_wp, n_span + 1, 2))
     lay = (gravity, c_rot, seg_len, node_start, node_sigma, node_weight, node_piece, piece_node,
            sec_seg, sec_sigma, sec_first, sec_part, sec_weight, sec_body, mass_beyond,
            body_seg, body_sigma, body_mass, body_inertia)  # fmt: skip
