@@ -7,9 +7,10 @@ a labelled ``xarray.Dataset`` (imported lazily, only when asked for).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,6 +29,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "Solution",
+    "InternalStorage",
     "solve",
     "default_arc_lengths",
     "csv_series_variables",
@@ -121,6 +123,73 @@ def default_arc_lengths(case: Case, points: int = 101) -> NDArray[np.float64]:
     return np.unique(np.concatenate([grid, np.clip(extra, 0.0, tail.length)]))
 
 
+#: Internal-load bytes (float64, uncompressed) under which every time sample is kept.
+INTERNAL_BYTES = 100_000_000
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class InternalStorage:
+    """How the internal loads of a solution are computed and stored in NetCDF.
+
+    Parameters
+    ----------
+    time_stride : int or None
+        Keep every ``time_stride``-th time sample (the first one included) for the
+        internal loads, >= 1; the base series always keep every sample. ``None``
+        (default): 1 while the six internal arrays (float64) fit in ``max_bytes``, else
+        the smallest stride under which they do. ``1`` keeps everything.
+    max_bytes : int
+        Budget of the automatic stride [bytes], >= 1. Default 100,000,000.
+    dtype : {"float64", "float32"}
+        Storage type of the internal loads in the file (computed in float64).
+        Default ``"float64"``.
+    compression : int
+        zlib level 0..9 of the internal-load variables in the file (0: none, the
+        default; higher levels write smaller files, slowly).
+
+    Examples
+    --------
+    >>> InternalStorage().stride(50_001, 101)  # 6 x 50,001 x 101 x 3 x 8 B = 727 MB
+    8
+    >>> InternalStorage(time_stride=1).stride(50_001, 101)  # full float64 at every sample
+    1
+    """
+
+    time_stride: int | None = None
+    max_bytes: int = INTERNAL_BYTES
+    dtype: Literal["float64", "float32"] = "float64"
+    compression: int = 0
+
+    def __post_init__(self) -> None:
+        if self.time_stride is not None and (
+            not isinstance(self.time_stride, int) or self.time_stride < 1
+        ):
+            raise ValueError(f"time_stride: must be an integer >= 1, got {self.time_stride!r}")
+        if not isinstance(self.max_bytes, int) or self.max_bytes < 1:
+            raise ValueError(f"max_bytes: must be an integer >= 1, got {self.max_bytes!r}")
+        if self.dtype not in ("float64", "float32"):
+            raise ValueError(f"dtype: must be 'float64' or 'float32', got {self.dtype!r}")
+        if not isinstance(self.compression, int) or not 0 <= self.compression <= 9:
+            raise ValueError(f"compression: must be an integer 0..9, got {self.compression!r}")
+
+    def stride(self, n_t: int, n_s: int) -> int:
+        """The time stride for ``n_t`` samples and ``n_s`` arc lengths."""
+        if self.time_stride is not None:
+            return self.time_stride
+        full = internal_bytes(n_t, n_s)
+        return max(1, math.ceil(full / self.max_bytes))
+
+    def stored_bytes(self, n_t: int, n_s: int) -> int:
+        """Uncompressed bytes of the six internal-load arrays as stored."""
+        kept = len(range(0, n_t, self.stride(n_t, n_s)))
+        return internal_bytes(kept, n_s) // (2 if self.dtype == "float32" else 1)
+
+
+def internal_bytes(n_t: int, n_s: int) -> int:
+    """Bytes of the six float64 internal-load arrays ``(n_t, n_s, 3)``."""
+    return 6 * n_t * n_s * 3 * 8
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Solution:
     """The loading of one case.
@@ -132,12 +201,17 @@ class Solution:
     base : BaseLoading
         Base wrench series, arrays ``(n_t, 3)``.
     internal : InternalLoading or None
-        Internal loads ``(n_t, n_s, 3)`` when requested.
+        Internal loads ``(n_i, n_s, 3)`` when requested: at every time sample
+        (``n_i = n_t``), or at every ``storage.stride``-th one.
+    storage : InternalStorage or None
+        How the internal loads were sampled and are to be stored; ``None``: every
+        sample, float64, uncompressed.
     """
 
     case: Case
     base: BaseLoading
     internal: InternalLoading | None = None
+    storage: InternalStorage | None = None
 
     @property
     def time(self) -> NDArray[np.float64]:
@@ -188,20 +262,29 @@ class Solution:
                 moment_name="moment about the base point the tail exerts on the robot, {part}",
             )
         )
+        internal_names: list[str] = []
         if self.internal is not None:
             il = self.internal
             coords["s"] = ("s", il.s, {"units": "m", "long_name": "arc length from the base"})
-            iparts = {"": il.total, "_gravity": il.gravity, "_inertia": il.inertia}
-            data.update(
-                wrench_variables(
-                    "internal_",
-                    ("time", "s", "component"),
-                    {k: (w.force, w.moment) for k, w in iparts.items()},
-                    what,
-                    force_name="internal force n(s, t), {part}",
-                    moment_name="internal moment m(s, t), {part}",
+            every = il.time.shape == b.time.shape and bool(np.array_equal(il.time, b.time))
+            tdim = "time" if every else "internal_time"
+            if not every:
+                coords[tdim] = (
+                    tdim,
+                    il.time,
+                    {"units": "s", "long_name": "times of the internal loads (every stride-th)"},
                 )
+            iparts = {"": il.total, "_gravity": il.gravity, "_inertia": il.inertia}
+            internal = wrench_variables(
+                "internal_",
+                (tdim, "s", "component"),
+                {k: (w.force, w.moment) for k, w in iparts.items()},
+                what,
+                force_name="internal force n(s, t), {part}",
+                moment_name="internal moment m(s, t), {part}",
             )
+            internal_names = list(internal)
+            data.update(internal)
         # the CSV's columns as named series too, so both files read alike
         data.update(csv_series_variables(self.table()))
         ds = xr.Dataset(data_vars=data, coords=coords)
@@ -214,7 +297,40 @@ class Solution:
                 "references": "Rone & Ben-Tzvi, ASME IDETC 2014, DETC2014-34678, Eqs. 2-5",
             }
         )
+        if self.storage is not None and self.internal is not None:
+            st = self.storage
+            stride = self.internal_stride()
+            ds.attrs.update(
+                {
+                    "internal_time_stride": stride,
+                    "internal_dtype": st.dtype,
+                    "internal_compression": f"zlib level {st.compression}"
+                    if st.compression
+                    else "none",
+                    "internal_storage": (
+                        f"internal loads at every {stride}-th time sample "
+                        f"({self.internal.time.shape[0]} of {b.time.shape[0]}), stored as "
+                        f"{st.dtype}"
+                        + (f", zlib level {st.compression}" if st.compression else "")
+                        + "; computed in float64; the base series are float64 at every sample"
+                    ),
+                }
+            )
+            for name in internal_names:
+                encoding: dict[str, object] = {}
+                if st.dtype == "float32":
+                    encoding["dtype"] = "float32"
+                if st.compression:
+                    encoding.update(zlib=True, complevel=st.compression)
+                ds[name].encoding.update(encoding)
         return ds
+
+    def internal_stride(self) -> int:
+        """The time stride of the internal loads (1: every sample)."""
+        il, b = self.internal, self.base
+        if il is None or self.storage is None or np.array_equal(il.time, b.time):
+            return 1
+        return self.storage.stride(b.time.shape[0], il.s.shape[0])
 
 
 def solve(
@@ -224,6 +340,7 @@ def solve(
     arc_lengths: ArrayLike | None = None,
     options: QuadratureOptions | None = None,
     progress: Callable[[int, int], None] | None = None,
+    storage: InternalStorage | None = None,
 ) -> Solution:
     """Solve a case: its base wrench and, if asked, the internal loads.
 
@@ -240,6 +357,10 @@ def solve(
     progress : callable, optional
         Called as ``progress(done, total)`` while the work proceeds (base series
         first, then the internal loads; ``total`` counts both).
+    storage : InternalStorage, optional
+        Sampling and storage of the internal loads: they are computed at every
+        ``storage.stride(n_t, n_s)``-th time only (the first included). Default: at
+        every time, stored as float64 without compression.
 
     Returns
     -------
@@ -254,17 +375,26 @@ def solve(
     """
     t = case.times() if times is None else np.atleast_1d(np.asarray(times, dtype=float))
     n_t = t.shape[0]
-    parts = 1 if arc_lengths is None else 2
+    t_internal = t
+    if arc_lengths is not None and storage is not None:
+        n_s = np.atleast_1d(np.asarray(arc_lengths)).shape[0]
+        t_internal = t[:: storage.stride(n_t, n_s)]
+    total = n_t + (0 if arc_lengths is None else t_internal.shape[0])
 
     def report(offset: int) -> Callable[[int, int], None] | None:
         if progress is None:
             return None
-        return lambda done, _total: progress(offset + done, parts * n_t)
+        return lambda done, _total: progress(offset + done, total)
 
     base = base_loading(case.tail, case.trajectory, t, options=options, progress=report(0))
     internal = None
     if arc_lengths is not None:
         internal = internal_loading(
-            case.tail, case.trajectory, t, arc_lengths, options=options, progress=report(n_t)
+            case.tail,
+            case.trajectory,
+            t_internal,
+            arc_lengths,
+            options=options,
+            progress=report(n_t),
         )
-    return Solution(case=case, base=base, internal=internal)
+    return Solution(case=case, base=base, internal=internal, storage=storage)
