@@ -1,7 +1,15 @@
-"""Speed of the base loading against the paper's method and a Pinocchio chain (issue 2).
+"""Speed of the loading: against the numpy implementation, the paper's method and Pinocchio.
 
 Run ``python benchmarks/bench_base_loading.py`` (``--quick`` for a smoke run). It
-prints a markdown table and writes ``benchmarks/results/base_loading.json``.
+prints markdown tables and writes ``benchmarks/results/base_loading.json``.
+
+Beside the three methods below, in the same process: the previous, pure-numpy
+implementation (``tailload.model.loading_reference``) per sample and per call (one
+sample), on M4 and on a two-segment tail with a density jump; the internal loads at
+S = 11, 101 and 301 sections against the base loading (and against the numpy
+implementation); the start-up of a fresh process (compiling the loop with an empty
+numba cache, and loading it from the cache); ``tailload run`` on 50,001 samples to
+CSV and to NetCDF (default storage, and full float64 internal loads).
 
 Mode M4 of the paper (Table 1 tail: two segments of 0.25 m, 1.125 kg, r = 0.01 m;
 beta1 0 -> pi/(2 L1) -> 0, beta2 0 -> -pi/(4 L2) -> 0 over spans 2.5 s + 2.5 s),
@@ -41,10 +49,14 @@ import pinocchio as pin  # noqa: E402
 import scipy  # noqa: E402
 
 import tailload  # noqa: E402
-from peers.cases import m4  # noqa: E402
+from peers.cases import density_jump, m4  # noqa: E402
 from peers.ivp import base_loading_ivp  # noqa: E402
 from peers.pinocchio_chain import build_chain, chain_base_loading  # noqa: E402
-from tailload import base_loading  # noqa: E402
+from tailload import base_loading, internal_loading  # noqa: E402
+from tailload.model.loading_reference import (  # noqa: E402
+    base_loading_reference,
+    internal_loading_reference,
+)
 
 RESULTS = ROOT / "benchmarks" / "results" / "base_loading.json"
 
@@ -112,6 +124,193 @@ def _memory(n: int, traced: bool) -> dict:
     }
 
 
+def _interleaved(fns: dict, repeats: int) -> dict:
+    """Median wall time of each function, the functions run in turn ``repeats`` times."""
+    times: dict = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - start)
+    return {name: statistics.median(v) for name, v in times.items()}
+
+
+def _against_numpy(quick: bool) -> dict:
+    """Per-sample time and fixed cost, compiled loop vs numpy implementation, same process."""
+    out: dict = {}
+    n = 5_001 if quick else 50_001
+    for label, build in (("M4", m4), ("density_jump", density_jump)):
+        tail, traj = build()
+        t = np.linspace(0.0, traj.duration, n)
+        one = t[n // 3 : n // 3 + 1]
+        base_loading(tail, traj, t[:10])
+        base_loading_reference(tail, traj, t[:10])
+        per = _interleaved(
+            {
+                "new": lambda: base_loading(tail, traj, t),
+                "old": lambda: base_loading_reference(tail, traj, t),
+            },
+            3 if quick else 5,
+        )
+        calls = 200 if quick else 2_000
+        fixed = _interleaved(
+            {
+                "new": lambda: [base_loading(tail, traj, one) for _ in range(calls)],
+                "old": lambda: [base_loading_reference(tail, traj, one) for _ in range(calls // 10)],
+            },
+            3 if quick else 5,
+        )
+        a = base_loading(tail, traj, t)
+        b = base_loading_reference(tail, traj, t)
+        peak_f = float(np.linalg.norm(b.total.force, axis=1).max())
+        peak_m = float(np.linalg.norm(b.total.moment, axis=1).max())
+        dev = _deviation(
+            _stack(a.gravity.force, a.gravity.moment, a.inertia.force, a.inertia.moment),
+            _stack(b.gravity.force, b.gravity.moment, b.inertia.force, b.inertia.moment),
+            peak_f,
+            peak_m,
+        )
+        out[label] = {
+            "samples": n,
+            "us_per_sample": {"tailload": per["new"] / n * 1e6, "numpy": per["old"] / n * 1e6},
+            "speedup_per_sample": per["old"] / per["new"],
+            "us_per_call_one_sample": {
+                "tailload": fixed["new"] / calls * 1e6,
+                "numpy": fixed["old"] / (calls // 10) * 1e6,
+            },
+            "deviation_vs_numpy": dev,
+        }
+    return out
+
+
+def _internal_scaling(quick: bool) -> dict:
+    """Internal loads at S sections against the base loading (and the numpy path), M4."""
+    tail, traj = m4()
+    n = 1_001 if quick else 10_001
+    n_old = 201 if quick else 1_001
+    t = np.linspace(0.0, traj.duration, n)
+    t_old = np.linspace(0.0, traj.duration, n_old)
+    base_loading(tail, traj, t[:5])
+    out: dict = {"samples": n, "samples_numpy": n_old, "sections": {}}
+    for S in (11, 101, 301):
+        s = np.linspace(0.0, tail.length, S)
+        internal_loading(tail, traj, t[:5], s)
+        per = _interleaved(
+            {
+                "base": lambda: base_loading(tail, traj, t),
+                "internal": lambda: internal_loading(tail, traj, t, s),
+            },
+            3,
+        )
+        old = _interleaved({"old": lambda: internal_loading_reference(tail, traj, t_old, s)}, 1)
+        a = internal_loading(tail, traj, t_old, s)
+        b = internal_loading_reference(tail, traj, t_old, s)
+        peak_f = float(np.abs(b.total.force).max())
+        peak_m = float(np.abs(b.total.moment).max())
+        dev = _deviation(
+            _stack(a.gravity.force, a.gravity.moment, a.inertia.force, a.inertia.moment),
+            _stack(b.gravity.force, b.gravity.moment, b.inertia.force, b.inertia.moment),
+            peak_f,
+            peak_m,
+        )
+        out["sections"][str(S)] = {
+            "us_per_sample": per["internal"] / n * 1e6,
+            "times_base_loading": per["internal"] / per["base"],
+            "numpy_us_per_sample": old["old"] / n_old * 1e6,
+            "speedup_vs_numpy": (old["old"] / n_old) / (per["internal"] / n),
+            "deviation_vs_numpy": dev,
+        }
+    return out
+
+
+_START = """
+import time
+start = time.perf_counter()
+import numpy as np
+from tailload import base_loading
+from tailload.model.loading_kernel import kernels
+import sys
+sys.path.insert(0, {tests!r})
+from peers.cases import m4
+tail, traj = m4()
+base_loading(tail, traj, [1.0])
+print(time.perf_counter() - start)
+"""
+
+
+def _start_up() -> dict:
+    """Fresh-process time to import tailload and finish a first call: cold and cached cache."""
+    import tempfile
+
+    code = _START.format(tests=str(ROOT / "tests"))
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        runs = []
+        for _ in range(3):  # first: compiles and fills the cache; then: loads it
+            out = subprocess.run(
+                [sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True
+            )
+            runs.append(float(out.stdout.split()[-1]))
+    return {
+        "cold_compile_seconds": runs[0],
+        "cached_seconds": min(runs[1:]),
+        "note": "fresh process: imports, then one base_loading call; cold = empty numba "
+        "cache (compiles the loop), cached = the cache filled by the cold run",
+    }
+
+
+_RUN = """
+import os, sys, time, tomllib
+start = time.perf_counter()
+from pathlib import Path
+from tailload.cases.tail_case import parse_case
+from tailload.results.files import write_solution
+from tailload.results.solution import InternalStorage, default_arc_lengths, solve
+table = tomllib.loads(Path({case!r}).read_text())
+table["trajectory"]["samples"] = {samples}
+case = parse_case(table)
+out = Path({out!r})
+mode = {mode!r}
+if mode == "csv":
+    write_solution(solve(case), out)
+else:
+    storage = InternalStorage() if mode == "nc" else InternalStorage(time_stride=1)
+    write_solution(solve(case, arc_lengths=default_arc_lengths(case), storage=storage), out)
+print(time.perf_counter() - start, out.stat().st_size)
+"""
+
+
+def _run_files(quick: bool) -> dict:
+    """``tailload run`` of M4 at 50,001 samples to CSV and NetCDF, each in a fresh process.
+
+    The process does what ``tailload run CASE --out X`` does (parse, solve, write) with the
+    NetCDF storage given explicitly: the default (internal loads every 8th sample, float64)
+    and full float64 at every sample. Also the command itself, as installed.
+    """
+    import tempfile
+
+    samples = 5_001 if quick else 50_001
+    res: dict = {"samples": samples}
+    with tempfile.TemporaryDirectory() as tmp:
+        for mode, name in (("csv", "m4.csv"), ("nc", "m4.nc"), ("nc-full", "full.nc")):
+            code = _RUN.format(
+                case=str(ROOT / "examples" / "m4.toml"),
+                samples=samples,
+                out=str(Path(tmp) / name),
+                mode=mode,
+            )
+            best = None
+            for _ in range(1 if quick else 3):
+                out = subprocess.run(
+                    [sys.executable, "-c", code], check=True, capture_output=True, text=True
+                )
+                sec, size = out.stdout.split()
+                best = float(sec) if best is None else min(best, float(sec))
+            res[mode] = {"seconds": best, "bytes": int(size)}
+    res["nc_over_csv_time"] = res["nc"]["seconds"] / res["csv"]["seconds"]
+    return res
+
+
 def run(quick: bool = False) -> dict:
     """Time and compare the three methods; return the results as a dict."""
     tail, traj = m4()
@@ -171,6 +370,11 @@ def run(quick: bool = False) -> dict:
     mem_traced = _memory(n_mem, traced=True)
     mem_rss = _memory(n_mem, traced=False)
 
+    numpy_path = _against_numpy(quick)
+    internal = _internal_scaling(quick)
+    start_up = _start_up()
+    files = _run_files(quick)
+
     per = {
         "tailload": ours_time / n_main,
         "ivp": ivp_time / n_ivp,
@@ -193,6 +397,10 @@ def run(quick: bool = False) -> dict:
             "relative to the peak |f| and |m|",
         },
         "peaks": {"force_N": peak_f, "moment_Nm": peak_m},
+        "against_numpy_implementation": numpy_path,
+        "internal_loading": internal,
+        "start_up": start_up,
+        "run_files": files,
         "pinocchio": {
             "links_per_segment": links,
             "nv": int(chain.model.nv),
@@ -238,6 +446,43 @@ def table(res: dict) -> str:
         f"{res['speedup']['vs_pinocchio']:.1f}x | {acc['pinocchio_100']:.1e} "
         f"(Richardson 50/100: {acc['pinocchio_richardson_50_100']:.1e}) |",
     ]
+    rows += ["", "Against the previous, pure-numpy implementation (same process):", ""]
+    rows += [
+        "| case | numpy per sample | tailload per sample | faster by | one-sample call: numpy | tailload | deviation |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for label, r in res["against_numpy_implementation"].items():
+        rows.append(
+            f"| {label} | {r['us_per_sample']['numpy']:.2f} us | {r['us_per_sample']['tailload']:.2f} us | "
+            f"{r['speedup_per_sample']:.1f}x | {r['us_per_call_one_sample']['numpy']:.0f} us | "
+            f"{r['us_per_call_one_sample']['tailload']:.1f} us | {r['deviation_vs_numpy']:.1e} |"
+        )
+    il = res["internal_loading"]
+    rows += ["", f"Internal loads, M4, {il['samples']:,} samples (numpy: {il['samples_numpy']:,}):", ""]
+    rows += [
+        "| sections S | time per sample | x base loading | numpy per sample | faster by | deviation |",
+        "|---:|---:|---:|---:|---:|---:|",
+    ]
+    for S, r in il["sections"].items():
+        rows.append(
+            f"| {S} | {r['us_per_sample']:.1f} us | {r['times_base_loading']:.1f}x | "
+            f"{r['numpy_us_per_sample']:.0f} us | {r['speedup_vs_numpy']:.1f}x | "
+            f"{r['deviation_vs_numpy']:.1e} |"
+        )
+    su = res["start_up"]
+    rows.append("")
+    rows.append(
+        f"Start-up (fresh process, imports and a first call): {su['cold_compile_seconds']:.1f} s "
+        f"with an empty numba cache (compiles the loop), {su['cached_seconds']:.2f} s cached."
+    )
+    rf = res["run_files"]
+    rows.append(
+        f"`tailload run` of M4, {rf['samples']:,} samples, fresh process: CSV "
+        f"{rf['csv']['seconds']:.2f} s ({rf['csv']['bytes'] / 1e6:.0f} MB); NetCDF, default "
+        f"storage {rf['nc']['seconds']:.2f} s ({rf['nc']['bytes'] / 1e6:.0f} MB, "
+        f"{rf['nc_over_csv_time']:.1f}x CSV); full float64 internal loads "
+        f"{rf['nc-full']['seconds']:.2f} s ({rf['nc-full']['bytes'] / 1e6:.0f} MB)."
+    )
     mem = res["memory"]
     rows.append("")
     rows.append(

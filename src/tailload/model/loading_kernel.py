@@ -385,10 +385,14 @@ def _sample(k, lay, ws, out, tip_v, t):  # type: ignore[no-untyped-def]
                 ws_bodies[b, 6] = (p1 * q3 - p2 * q2) + sz0 + (om1 * sw2 - om2 * sw1)
                 ws_bodies[b, 7] = (p2 * q1 - p0 * q3) + sz1 + (om2 * sw0 - om0 * sw2)
                 ws_bodies[b, 8] = (p0 * q2 - p1 * q1) + sz2 + (om0 * sw1 - om1 * sw0)
-        # the frame at the segment end (its velocity too: the tip speed)
+        # the frame at the segment end; at the tip only its velocity (the tip speed)
         lc = _local(k, i, seg_len[i])
-        gl = _global(fr, lc)
         vel = _global_velocity(fr, lc)
+        if i == n_seg - 1:
+            for c in range(3):
+                tip_v[t, c] = vel[c]
+            break
+        gl = _global(fr, lc)
         _rotate_frame(fr, lc, fnew)
         for c in range(3):
             fnew[9 + c] = gl[c]
@@ -397,8 +401,6 @@ def _sample(k, lay, ws, out, tip_v, t):  # type: ignore[no-untyped-def]
             fnew[18 + c] = gl[6 + c]
             fnew[21 + c] = gl[9 + c]
         fr[:] = fnew
-    for c in range(3):
-        tip_v[t, c] = fr[12 + c]
     # integrals beyond every piece start, from the tip
     for p in range(n_pieces - 1, -1, -1):
         for c in range(8):
