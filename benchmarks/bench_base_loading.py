@@ -22,7 +22,10 @@ all in one process:
   (M4 is planar: one RY joint per link, nv = 200), two RNEA calls per sample
   (gravity, total), joint trajectories included, on 2,000 samples.
 
-Times are medians of repeats (wall clock, ``time.perf_counter``). Accuracy is the
+In-process times are medians of repeats of the process's CPU time
+(``time.process_time``: the work is single-threaded, and CPU time is what other jobs
+on a shared machine disturb least; ``--wall`` for wall-clock time); the fresh-process
+figures (start-up, ``tailload run``) are wall-clock. Accuracy is the
 largest deviation from tailload over the compared samples, relative to the peak
 force and moment magnitudes. Memory: peak traced allocation (``tracemalloc``) and
 peak resident-set growth (Linux ``VmHWM`` after a reset, minus ``VmRSS`` before) of ``base_loading`` on 1,000,000 samples, each in a fresh process.
@@ -94,12 +97,15 @@ print(peak, after - before, out, elapsed)
 """
 
 
+_clock = time.process_time
+
+
 def _median_time(fn, repeats: int) -> float:
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = _clock()
         fn()
-        times.append(time.perf_counter() - start)
+        times.append(_clock() - start)
     return statistics.median(times)
 
 
@@ -129,9 +135,9 @@ def _interleaved(fns: dict, repeats: int) -> dict:
     times: dict = {name: [] for name in fns}
     for _ in range(repeats):
         for name, fn in fns.items():
-            start = time.perf_counter()
+            start = _clock()
             fn()
-            times[name].append(time.perf_counter() - start)
+            times[name].append(_clock() - start)
     return {name: statistics.median(v) for name, v in times.items()}
 
 
@@ -147,16 +153,20 @@ def _against_numpy(quick: bool) -> dict:
         base_loading_reference(tail, traj, t[:10])
         per = _interleaved(
             {
-                "new": lambda: base_loading(tail, traj, t),
-                "old": lambda: base_loading_reference(tail, traj, t),
+                "new": lambda tail=tail, traj=traj, t=t: base_loading(tail, traj, t),
+                "old": lambda tail=tail, traj=traj, t=t: base_loading_reference(tail, traj, t),
             },
             3 if quick else 5,
         )
         calls = 200 if quick else 2_000
         fixed = _interleaved(
             {
-                "new": lambda: [base_loading(tail, traj, one) for _ in range(calls)],
-                "old": lambda: [base_loading_reference(tail, traj, one) for _ in range(calls // 10)],
+                "new": lambda tail=tail, traj=traj, one=one, calls=calls: [
+                    base_loading(tail, traj, one) for _ in range(calls)
+                ],
+                "old": lambda tail=tail, traj=traj, one=one, calls=calls: [
+                    base_loading_reference(tail, traj, one) for _ in range(calls // 10)
+                ],
             },
             3 if quick else 5,
         )
@@ -198,11 +208,11 @@ def _internal_scaling(quick: bool) -> dict:
         per = _interleaved(
             {
                 "base": lambda: base_loading(tail, traj, t),
-                "internal": lambda: internal_loading(tail, traj, t, s),
+                "internal": lambda s=s: internal_loading(tail, traj, t, s),
             },
             3,
         )
-        old = _interleaved({"old": lambda: internal_loading_reference(tail, traj, t_old, s)}, 1)
+        old = _interleaved({"old": lambda s=s: internal_loading_reference(tail, traj, t_old, s)}, 1)
         a = internal_loading(tail, traj, t_old, s)
         b = internal_loading_reference(tail, traj, t_old, s)
         peak_f = float(np.abs(b.total.force).max())
@@ -313,6 +323,7 @@ def _run_files(quick: bool) -> dict:
 
 def run(quick: bool = False) -> dict:
     """Time and compare the three methods; return the results as a dict."""
+    load0 = os.getloadavg()
     tail, traj = m4()
     n_main = 5_001 if quick else 50_001
     n_ivp = 20 if quick else 100
@@ -380,10 +391,16 @@ def run(quick: bool = False) -> dict:
         "ivp": ivp_time / n_ivp,
         "pinocchio": chain_time / n_chain,
     }
+    load1 = os.getloadavg()
     return {
+        "load_average_end": list(load1),
         "case": "M4 (paper Table 1 tail, two segments 0.25 m / 1.125 kg, r = 0.01 m, spans 2.5 + 2.5 s)",
         "samples": {"tailload": n_main, "ivp": n_ivp, "pinocchio": n_chain},
         "repeats": repeats,
+        "clock": "wall (time.perf_counter)"
+        if _clock is time.perf_counter
+        else "process CPU time (time.process_time)",
+        "load_average_start": list(load0),
         "seconds_per_sample": per,
         "speedup": {
             "vs_ivp": per["ivp"] / per["tailload"],
@@ -458,7 +475,11 @@ def table(res: dict) -> str:
             f"{r['us_per_call_one_sample']['tailload']:.1f} us | {r['deviation_vs_numpy']:.1e} |"
         )
     il = res["internal_loading"]
-    rows += ["", f"Internal loads, M4, {il['samples']:,} samples (numpy: {il['samples_numpy']:,}):", ""]
+    rows += [
+        "",
+        f"Internal loads, M4, {il['samples']:,} samples (numpy: {il['samples_numpy']:,}):",
+        "",
+    ]
     rows += [
         "| sections S | time per sample | x base loading | numpy per sample | faster by | deviation |",
         "|---:|---:|---:|---:|---:|---:|",
@@ -497,7 +518,11 @@ def table(res: dict) -> str:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small sample counts (smoke run)")
+    parser.add_argument("--wall", action="store_true", help="wall-clock instead of CPU time")
     args = parser.parse_args()
+    global _clock
+    if args.wall:
+        _clock = time.perf_counter
     res = run(quick=args.quick)
     print(table(res))
     if not args.quick:

@@ -25,11 +25,14 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
+from scipy.integrate import simpson
 
 from tailload.cases.tail_case import parse_case
+from tailload.model.kinematics import compute_kinematics
+from tailload.model.loading_reference import internal_loading_reference
 from tailload.sweeps.design import generate_design, parse_sweep, validate_design
 from tailload.sweeps.execution import default_workers, run_design
-from tailload.sweeps.metrics import case_metrics
+from tailload.sweeps.metrics import STATISTICS, case_metrics, series_statistics
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results" / "sweep.json"
@@ -79,6 +82,33 @@ def design_of(size: int, samples: int = 501):
         bend_derived=bend_derived,
     )
     return generate_design(parse_sweep(tomllib.loads(text)))
+
+
+def case_metrics_numpy(case) -> np.ndarray:
+    """The metrics as the previous implementation computed them (numpy loading, separate passes)."""
+    tail, traj = case.tail, case.trajectory
+    t = case.times()
+    joints = np.asarray(tail.joints[:-1], dtype=float)
+    il = internal_loading_reference(tail, traj, t, joints)
+    parts = (il.total, il.gravity, il.inertia)
+    base = np.concatenate([a for w in parts for a in (w.force[:, 0], w.moment[:, 0])], axis=1)
+    stats = series_statistics(t, base)
+    out = [np.stack([stats[k] for k in STATISTICS], axis=1).ravel()]
+    f_mag = np.linalg.norm(il.total.force, axis=-1)
+    m_mag = np.linalg.norm(il.total.moment, axis=-1)
+    jf, jm = f_mag.argmax(axis=0), m_mag.argmax(axis=0)
+    idx = np.arange(joints.shape[0])
+    out.append(np.stack([joints, f_mag[jf, idx], t[jf], m_mag[jm, idx], t[jm]], axis=1).ravel())
+    kin = compute_kinematics(tail, traj, t, [tail.length])
+    out.append(np.array([simpson(np.linalg.norm(kin.velocity[:, 0], axis=-1), x=t)]))
+    return np.concatenate(out)
+
+
+def cpu_timed(fn) -> float:
+    """CPU time of ``fn()`` in this process [s]."""
+    t0 = time.process_time()
+    fn()
+    return time.process_time() - t0
 
 
 def timed(fn, *args, **kwargs):
@@ -166,16 +196,32 @@ def main() -> None:
         },
     }
 
-    # engine alone, 50 representative cases, in this process
+    # engine alone, 50 representative cases, in this process (CPU time: single-threaded)
     d1 = design_of(50)
     cases = [parse_case(d1.table(i)) for i in range(50)]
     case_metrics(cases[0])
-    per = timed(lambda: [case_metrics(c) for c in cases])[0] / 50
+    case_metrics_numpy(cases[0])
+    new, old, parse = [], [], []
+    for _ in range(3):
+        new.append(cpu_timed(lambda: [case_metrics(c) for c in cases]) / 50)
+        old.append(cpu_timed(lambda: [case_metrics_numpy(c) for c in cases]) / 50)
+        parse.append(cpu_timed(lambda: [parse_case(d1.table(i)) for i in range(50)]) / 50)
+    per, per_old, per_parse = min(new), min(old), min(parse)
+    values = np.stack([case_metrics(c).values for c in cases])
+    ref = np.stack([case_metrics_numpy(c) for c in cases])
     print(
-        f"case_metrics alone (501 samples, all metrics): {per * 1e3:.2f} ms/case "
-        f"-> {1 / per:.0f} cases/s per core"
+        f"case_metrics alone (501 samples, all metrics): {per * 1e3:.3f} ms/case "
+        f"-> {1 / per:.0f} cases/s per core; previous implementation {per_old * 1e3:.2f} ms/case "
+        f"({per_old / per:.1f}x slower); parse_case {per_parse * 1e3:.3f} ms/case; "
+        f"engine + parse {1 / (per + per_parse):.0f} cases/s per core"
     )
     res["engine_ms_per_case"] = per * 1e3
+    res["engine_previous_ms_per_case"] = per_old * 1e3
+    res["engine_speedup_vs_previous"] = per_old / per
+    res["parse_case_ms_per_case"] = per_parse * 1e3
+    res["engine_plus_parse_cases_per_second_per_core"] = 1 / (per + per_parse)
+    res["engine_clock"] = "process CPU time, best of 3 x 50 cases"
+    res["nan_pattern_identical_to_previous"] = bool(np.array_equal(np.isnan(values), np.isnan(ref)))
 
     t_gen, design = timed(design_of, n)
     t_val, _ = timed(validate_design, design)

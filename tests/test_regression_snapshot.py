@@ -119,7 +119,7 @@ def test_other_quadrature_options_equal_numpy_reference(nodes):
 def test_sweep_metrics_equal_snapshot():
     """Every metric within 1e-13 of its scale; a peak time may move only between ties."""
     from tailload.cases.tail_case import parse_case
-    from tailload.sweeps.metrics import STATISTICS, metric_names, case_metrics
+    from tailload.sweeps.metrics import STATISTICS, case_metrics, metric_names
 
     design = sweep_design()
     ref_all = SNAPSHOT["sweep/values"]

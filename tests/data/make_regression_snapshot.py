@@ -35,7 +35,6 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests"))
 
 from peers.cases import CASES  # noqa: E402
-
 from tailload import Body, Segment, Tail, WaypointTrajectory  # noqa: E402
 from tailload.model.loading import base_loading, internal_loading  # noqa: E402
 
@@ -125,7 +124,9 @@ def times(traj: WaypointTrajectory, n: int = 161) -> np.ndarray:
 
 def stack(w) -> np.ndarray:
     """gravity force, gravity moment, inertia force, inertia moment along the last axis."""
-    return np.concatenate([w.gravity.force, w.gravity.moment, w.inertia.force, w.inertia.moment], -1)
+    return np.concatenate(
+        [w.gravity.force, w.gravity.moment, w.inertia.force, w.inertia.moment], -1
+    )
 
 
 def sweep_design():

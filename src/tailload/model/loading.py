@@ -228,7 +228,9 @@ def _pieces(tail: Tail, k_max: Array, options: QuadratureOptions) -> list[tuple]
     out = []
     for dp in tail.density_pieces():
         slope = (dp.rho_end - dp.rho_start) / (dp.end - dp.start)
-        n_sub = max(1, int(np.ceil(k_max[dp.segment] * (dp.end - dp.start) / options.max_piece_angle)))
+        n_sub = max(
+            1, int(np.ceil(k_max[dp.segment] * (dp.end - dp.start) / options.max_piece_angle))
+        )
         sub = np.linspace(dp.start, dp.end, n_sub + 1)
         for lo, hi in zip(sub[:-1], sub[1:]):
             out.append((float(lo), float(hi), dp.segment, dp.rho_start - slope * dp.start, slope))
@@ -236,9 +238,7 @@ def _pieces(tail: Tail, k_max: Array, options: QuadratureOptions) -> list[tuple]
 
 
 @functools.lru_cache(maxsize=64)
-def _layout_cached(
-    tail: Tail, k_max: bytes, s: bytes, options: QuadratureOptions
-) -> _Layout:
+def _layout_cached(tail: Tail, k_max: bytes, s: bytes, options: QuadratureOptions) -> _Layout:
     return _layout(tail, np.frombuffer(k_max), np.frombuffer(s), options)
 
 
@@ -366,7 +366,7 @@ def _prepare(
         for r_tail, r_traj, r_opt, r_key, prep in _RECENT:
             if r_tail is tail and r_traj is trajectory and r_opt is options and r_key == key:
                 return prep
-        k_max = np.asarray(trajectory.max_curvature(), dtype=float)  # type: ignore[attr-defined]
+        k_max = np.asarray(trajectory.max_curvature(), dtype=np.float64)  # type: ignore[attr-defined]
     else:
         k_max = _max_curvature(trajectory, t_arr, _chunks(t_arr.shape[0], options.chunk))
     check_bend_angles(tail, k_max)
@@ -376,8 +376,8 @@ def _prepare(
     ints, floats = with_waypoints(
         layout.ints,
         layout.floats,
-        np.asarray(trajectory.durations, dtype=float),  # type: ignore[attr-defined]
-        np.asarray(trajectory.waypoints, dtype=float),  # type: ignore[attr-defined]
+        np.asarray(trajectory.durations, dtype=np.float64),  # type: ignore[attr-defined]
+        np.asarray(trajectory.waypoints, dtype=np.float64),  # type: ignore[attr-defined]
     )
     prep = _Prepared(ints, floats, True)
     _RECENT.insert(0, (tail, trajectory, options, key, prep))

@@ -55,7 +55,7 @@ _COEF = np.array(
 )
 
 
-def _series(r, x, x2, x4, x8):  # type: ignore[no-untyped-def]
+def _series(r, x, x2, x4, x8):
     """``sum_{n=0}^{11} c[n] x^n``, ``c = _COEF[r]``, by Estrin's scheme (short chains)."""
     c = _COEF
     b0 = c[r, 0] + c[r, 1] * x
@@ -109,7 +109,7 @@ def partial_weights(n: int, u: Array) -> Array:
     return 0.5 * w[None, :] * inner
 
 
-def _angle_functions(x):  # type: ignore[no-untyped-def]
+def _angle_functions(x):
     """``F_0 .. F_6`` at ``x = theta^2`` (the scheme of tailload.model.special_functions)."""
     if x < _SERIES_LIMIT:
         x2 = x * x
@@ -134,7 +134,7 @@ def _angle_functions(x):  # type: ignore[no-untyped-def]
     return f0, f1, f2, f3, f4, f5, f6
 
 
-def _local(k, seg, sg):  # type: ignore[no-untyped-def]
+def _local(k, seg, sg):
     """Segment-local kinematics (tailload.model.kinematics._local) at local arc length ``sg``.
 
     ``k`` is the curvature state of the sample, ``(3, n_seg, 2)``: curvature, rate,
@@ -194,19 +194,29 @@ def _local(k, seg, sg):  # type: ignore[no-untyped-def]
     )
 
 
-def _local_rotation(A, B, f0, a, b):  # type: ignore[no-untyped-def]
+def _local_rotation(A, B, f0, a, b):
     """Rows of the local rotation ``E = I + F_1 H + F_2 H^2``, row-major (9 values)."""
     ab = B * a * b
     return (1.0 - B * b * b, ab, A * b, ab, 1.0 - B * a * a, -A * a, -A * b, A * a, f0)
 
 
-def _global(fr, lc):  # type: ignore[no-untyped-def]
+def _global(fr, lc):
     """Base-frame p, p_tt, w, w_t, tangent (3 each) from the start frame ``fr`` and ``lc``.
 
     ``fr``: R (0:9 row-major), p (9:12), v (12:15), a (15:18), w (18:21), w_t (21:24);
     ``lc``: the values of :func:`_local`.
     """
-    r0, r1, r2, r3, r4, r5, r6, r7, r8 = fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], fr[8]
+    r0, r1, r2, r3, r4, r5, r6, r7, r8 = (
+        fr[0],
+        fr[1],
+        fr[2],
+        fr[3],
+        fr[4],
+        fr[5],
+        fr[6],
+        fr[7],
+        fr[8],
+    )
     rd0 = r0 * lc[0] + r1 * lc[1] + r2 * lc[2]
     rd1 = r3 * lc[0] + r4 * lc[1] + r5 * lc[2]
     rd2 = r6 * lc[0] + r7 * lc[1] + r8 * lc[2]
@@ -256,9 +266,19 @@ def _global(fr, lc):  # type: ignore[no-untyped-def]
     )
 
 
-def _global_velocity(fr, lc):  # type: ignore[no-untyped-def]
+def _global_velocity(fr, lc):
     """``v = v_i + w_i x R_i d + R_i d_t`` (3 values)."""
-    r0, r1, r2, r3, r4, r5, r6, r7, r8 = fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], fr[8]
+    r0, r1, r2, r3, r4, r5, r6, r7, r8 = (
+        fr[0],
+        fr[1],
+        fr[2],
+        fr[3],
+        fr[4],
+        fr[5],
+        fr[6],
+        fr[7],
+        fr[8],
+    )
     rd0 = r0 * lc[0] + r1 * lc[1] + r2 * lc[2]
     rd1 = r3 * lc[0] + r4 * lc[1] + r5 * lc[2]
     rd2 = r6 * lc[0] + r7 * lc[1] + r8 * lc[2]
@@ -273,7 +293,7 @@ def _global_velocity(fr, lc):  # type: ignore[no-untyped-def]
     )
 
 
-def _rotate_frame(fr, lc, out):  # type: ignore[no-untyped-def]
+def _rotate_frame(fr, lc, out):
     """``out[0:9] = R_i E`` (row-major) with E from the values ``lc`` of :func:`_local`."""
     e = _local_rotation(lc[18], lc[19], lc[20], lc[21], lc[22])
     for i in range(3):
@@ -281,7 +301,7 @@ def _rotate_frame(fr, lc, out):  # type: ignore[no-untyped-def]
             out[3 * i + j] = fr[3 * i] * e[j] + fr[3 * i + 1] * e[3 + j] + fr[3 * i + 2] * e[6 + j]
 
 
-def _sample(k, lay, ws, out, tip_v, t):  # type: ignore[no-untyped-def]
+def _sample(k, lay, ws, out, tip_v, t):
     """Loads of time sample ``t`` into ``out[t]`` ``(4, n_s, 3)``: fg, fi, mg, mi; ``tip_v[t]``."""
     (
         gravity,
@@ -358,7 +378,9 @@ def _sample(k, lay, ws, out, tip_v, t):  # type: ignore[no-untyped-def]
         for b in range(n_b):
             if body_seg[b] == i:
                 lc = _local(k, i, body_sigma[b])
-                p0, p1, p2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2, _t0, _t1, _t2 = _global(fr, lc)
+                p0, p1, p2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2, _t0, _t1, _t2 = _global(
+                    fr, lc
+                )
                 _rotate_frame(fr, lc, rb)  # R = R_i E; h = R I R^T w_t + w x (R I R^T w)
                 i0, i1, i2 = body_inertia[b, 0], body_inertia[b, 1], body_inertia[b, 2]
                 bw0 = i0 * (rb[0] * om0 + rb[3] * om1 + rb[6] * om2)
@@ -499,7 +521,7 @@ def pack(arrays: tuple) -> tuple[NDArray[np.int64], Array]:
     return ints, floats
 
 
-def _unpack(ints, floats):  # type: ignore[no-untyped-def]
+def _unpack(ints, floats):
     """The layout tuple from :func:`pack` (views, no copies)."""
     n_seg, n_nodes, n_pieces, n_s, n_b, n_max = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5]
     o = _HEAD
@@ -550,7 +572,7 @@ def _unpack(ints, floats):  # type: ignore[no-untyped-def]
     return lay, ws, dur, wp
 
 
-def _run(times, state, ints, floats, out, tip_v):  # type: ignore[no-untyped-def]
+def _run(times, state, ints, floats, out, tip_v):
     """Loads at every sample into ``out (n_t, 6, n_s, 3)`` and the tip velocity ``tip_v``.
 
     ``out[:, 0:6]``: gravity force, inertia force, gravity moment, inertia moment, total

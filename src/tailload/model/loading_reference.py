@@ -43,7 +43,6 @@ from tailload.model.kinematics import (
     NodeState,
     _cross,
     _vcross,
-    check_trajectory,
     propagate,
     propagate_nodes,
 )

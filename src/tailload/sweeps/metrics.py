@@ -95,9 +95,7 @@ def _check_series(t: Array, v: Array) -> None:
         raise ValueError("time: must be strictly increasing")
 
 
-def _statistics(
-    t: Array, v: Array, extra: Array | None = None
-) -> tuple[dict[str, Array], float]:
+def _statistics(t: Array, v: Array, extra: Array | None = None) -> tuple[dict[str, Array], float]:
     """:func:`series_statistics` of checked arrays, and ``int extra dt`` in the same pass.
 
     The time integrals of ``v``, ``v^2`` and ``extra`` (shape ``(n_t,)``) are one call of
