@@ -221,7 +221,7 @@ def test_base_loading_equals_internal_loading_at_zero():
     t = np.linspace(0, 1.2, 9)
     a = base_loading(tail, traj, t)
     b = internal_loading(tail, traj, t, [0.0, 0.4])
-    # the extra cut at s = 0.4 changes the quadrature pieces: equal to round-off
+    # the section at s = 0.4 doubles the nodes of the piece holding it: equal to round-off
     np.testing.assert_allclose(a.total.force, b.total.force[:, 0], rtol=0, atol=1e-13)
     np.testing.assert_allclose(a.total.moment, b.total.moment[:, 0], rtol=0, atol=1e-13)
 
@@ -347,3 +347,62 @@ def test_motion_too_fast_to_represent_is_named():
     traj = WaypointTrajectory.from_beta(durations=[1e-200, 1.0], beta=[[0.0, 3.0, 0.0]])
     with pytest.raises(ValueError, match=r"trajectory: the motion is too fast .* t = 5e-201 s"):
         base_loading(tail, traj, [0.0, 0.5e-200])  # tau = 1/2: finite rate, zero acceleration
+
+
+@pytest.mark.parametrize("n", [2, 5, 8, 16])
+def test_partial_weights_integrate_polynomials_exactly(n):
+    """int_u^1 of the interpolating polynomial through n Gauss nodes: exact to degree n - 1."""
+    from tailload.model.loading_kernel import partial_weights
+
+    x, _ = np.polynomial.legendre.leggauss(n)
+    u = np.array([-1.0, -0.7, -0.123, 0.0, 0.4, 0.99, 1.0])
+    w = partial_weights(n, u)
+    for k in range(n):
+        exact = (1.0 - u ** (k + 1)) / (k + 1)
+        np.testing.assert_allclose(w @ x**k, exact, rtol=0, atol=2e-15)
+    # u = -1: the Gauss weights; u = 1: nothing
+    np.testing.assert_allclose(w[0], np.polynomial.legendre.leggauss(n)[1], rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(w[-1], 0.0)
+
+
+def test_sections_inside_pieces_converge_to_a_fine_quadrature():
+    """Partial pieces (interpolatory weights) agree with a much finer Gauss quadrature."""
+    tail, traj = _general_case()
+    t = np.linspace(0, 1.2, 13)
+    s = np.linspace(0.003, 0.497, 29)  # none on a piece edge
+    fine = QuadratureOptions(nodes=20, max_piece_angle=0.3)
+    ref = internal_loading(tail, traj, t, s, options=fine)
+    got = internal_loading(tail, traj, t, s)
+    fs, ms = _peak_scale(ref)
+    assert np.abs(got.total.force - ref.total.force).max() < 1e-14 * fs
+    assert np.abs(got.total.moment - ref.total.moment).max() < 1e-14 * ms
+
+
+def test_uncompiled_loop_gives_the_same_loads():
+    """TAILLOAD_NO_NUMBA=1 runs the loop as plain Python: the same numbers."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import json, numpy as np\n"
+        "from tailload import Body, Segment, Tail, WaypointTrajectory, internal_loading\n"
+        "tail = Tail(segments=(Segment(length=0.3, mass=1.2), "
+        "Segment(length=0.2, mass=0.5, density=(1.0, 0.3))), "
+        "bodies=(Body(s=0.1, mass=0.05, inertia=(1e-4, 2e-4, 3e-4)),))\n"
+        "traj = WaypointTrajectory.from_beta(durations=[0.5], beta=[[0, 9], [0, -7]], "
+        "gamma=[[0, 2], [0, 4]])\n"
+        "il = internal_loading(tail, traj, [0.1, 0.27, 0.4], [0.0, 0.1, 0.2, 0.33])\n"
+        "print(json.dumps([il.total.force.tolist(), il.total.moment.tolist()]))\n"
+    )
+    runs = []
+    for flag in ("1", ""):
+        env = dict(os.environ, TAILLOAD_NO_NUMBA=flag)
+        out = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        )
+        runs.append(np.array(json.loads(out.stdout)))
+    plain, compiled = runs
+    scale = np.abs(compiled).max()
+    np.testing.assert_allclose(plain, compiled, rtol=0, atol=1e-15 * scale)
