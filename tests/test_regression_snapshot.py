@@ -117,7 +117,12 @@ def test_other_quadrature_options_equal_numpy_reference(nodes):
 
 
 def test_sweep_metrics_equal_snapshot():
-    """Every metric within 1e-13 of its scale; a peak time may move only between ties."""
+    """Every metric within 1e-13 of its scale; a peak time may move only between ties.
+
+    The scale of a statistic of a force or moment component is the peak of that force or
+    moment (a component that stays at round-off level, such as ``mz`` of a nearly planar
+    motion, is compared at the scale of the vector); impulses also carry the duration.
+    """
     from tailload.cases.tail_case import parse_case
     from tailload.sweeps.metrics import STATISTICS, case_metrics, metric_names
 
@@ -156,8 +161,11 @@ def test_sweep_metrics_equal_snapshot():
             stat = STATISTICS[j % n_stat]
             v = series[:, col]
             peak = np.abs(v).max()
+            # the scale of a component: the peak of its vector (force or moment, same part)
+            vec = series[:, 3 * (col // 3) : 3 * (col // 3) + 3]
+            size = np.abs(vec).max()
             if stat == "peak_time":
-                assert abs(v[np.searchsorted(t, b)]) >= peak - 1e-13 * peak, (i, name)
+                assert abs(v[np.searchsorted(t, b)]) >= peak - 1e-13 * size, (i, name)
                 continue
-            scale = {"impulse": peak * duration, "range_pct": abs(b)}.get(stat, peak)
+            scale = {"impulse": size * duration, "range_pct": abs(b)}.get(stat, size)
             assert abs(a - b) <= 1e-13 * max(scale, 1e-300), (i, name, a, b)

@@ -13,7 +13,8 @@ of sections and independent of where they lie.
 
 The functions are plain Python; :func:`kernels` compiles them with numba
 (``cache=True``: the machine code is kept in ``__pycache__`` and reloaded by later
-processes) on first use. With the environment variable ``TAILLOAD_NO_NUMBA=1`` they
+processes) on first use, allowing fused multiply-adds (results then differ from the
+uncompiled loop and from :mod:`tailload.model.loading_reference` by round-off only). With the environment variable ``TAILLOAD_NO_NUMBA=1`` they
 run uncompiled (slow; for debugging only).
 
 Layout arrays (built once per tail, curvature bound and section set by
@@ -652,8 +653,8 @@ def kernels() -> dict[str, Callable[..., Any]]:
     if compiled():
         import numba
 
-        jit = numba.njit(cache=True, fastmath=False, error_model="numpy")
-        inline = numba.njit(cache=True, fastmath=False, error_model="numpy", inline="always")
+        jit = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
+        inline = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
         g = globals()
         for name in (
             "_series",
