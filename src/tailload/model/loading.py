@@ -9,17 +9,22 @@ integrates in closed form to
 
 (``MODEL.md``, "Loading"), so no differential equation is solved: the integrals
 are evaluated by Gauss-Legendre quadrature on pieces of arc length where the
-integrand is analytic (between joints, blend edges and requested arc lengths),
-each piece subdivided so that it bends by at most ``max_piece_angle``; the error
-falls exponentially with the node count (asserted in the tests). Discrete bodies
-add jumps ``-m_b (p_tt + g x)`` to ``n`` and ``-(J_b w_t + w x J_b w)`` to ``m``.
+integrand is analytic (between joints and blend edges), each piece subdivided so
+that it bends by at most ``max_piece_angle``; the error falls exponentially with the
+node count (asserted in the tests). A requested arc length inside a piece takes the
+exact integral, over the rest of the piece, of the polynomial interpolating the
+integrand at that piece's nodes (twice as many there), so the cost is linear in the
+number of arc lengths. Discrete bodies add jumps ``-m_b (p_tt + g x)`` to ``n`` and
+``-(J_b w_t + w x J_b w)`` to ``m``.
 
 The gravitational part (Eq. 4) keeps only ``g``; the inertial part (Eq. 5) only
 the time derivatives; the total is their sum. Reported internal loads at ``s`` are
 those the proximal side carries across the section, bodies at ``s`` included, so
 ``n(0), m(0)`` is the base wrench: ``f = n(0)``, ``m = m(0)`` on the robot.
 
-Memory is bounded by working through time in chunks (``QuadratureOptions``).
+Every time sample is one pass of a compiled loop (:mod:`tailload.model.loading_kernel`:
+kinematics, integrands and sums, no temporary arrays); the plain-numpy implementation
+this replaced is kept in :mod:`tailload.model.loading_reference` as an independent check.
 """
 
 from __future__ import annotations
@@ -89,12 +94,14 @@ class QuadratureOptions:
     max_piece_angle : float
         Largest bending angle [rad] of one quadrature piece, > 0. Default 1.6.
     nodes : int
-        Gauss-Legendre nodes per piece, >= 2. Default 8: the error is at round-off
-        level (below 1e-14 of the peak loads, even for segments bent by 3 pi;
-        ``tests/test_loading.py`` asserts the exponential convergence).
+        Gauss-Legendre nodes per piece, >= 2 (twice as many in a piece holding a
+        requested arc length of :func:`internal_loading`). Default 8: the error is at
+        round-off level (below 1e-14 of the peak loads, even for segments bent by
+        3 pi; ``tests/test_loading.py`` asserts the exponential convergence).
     chunk : int
-        Time samples processed at once (bounds memory, keeps the work in cache),
-        >= 1. Default 1024.
+        Time samples between progress reports, and evaluated at once from a
+        trajectory other than :class:`~tailload.model.trajectory.WaypointTrajectory`
+        (bounds memory), >= 1. Default 1024.
     """
 
     max_piece_angle: float = 1.6
@@ -405,7 +412,9 @@ def _loads(
     out = np.empty((n_t, 6, n_s, 3))
     tip = np.empty((n_t, 3))
     run = kernels()["run"]
-    chunks = _chunks(n_t, options.chunk) if progress is not None else [slice(0, n_t)]
+    # a waypoint trajectory is evaluated inside the loop; any other one chunk by chunk
+    every = progress is not None or not prep.waypoints
+    chunks = _chunks(n_t, options.chunk) if every else [slice(0, n_t)]
     bad = -1
     for sl in chunks:
         if prep.waypoints:
