@@ -107,7 +107,7 @@ def _raw():
         ),
         (
             lambda r: r["actuation"]["segments"][0].update(count=2),
-            r"actuation\.segments\[0\]\.count: must be >= 3",
+            r"actuation\.segments\[0\]\.count: must be an integer >= 3",
         ),
         (
             lambda r: r["actuation"]["segments"][0].update(count=3.5),

@@ -124,8 +124,13 @@ BAD = [  # (text in BASE, its replacement, the message expected)
     ("samples = 501", "samples = 20000001", "trajectory.samples: must be <= 20,000,000"),
     (
         "beta = [0.0, 3.14159, 0.0]",
+        "beta = [0.0, 1e4, 0.0]",
+        r"trajectory.segments\[0\]: bends segment 0 by 2.5e\+03 rad",
+    ),
+    (
+        "beta = [0.0, 3.14159, 0.0]",
         "beta = [0.0, 1e308, 0.0]",
-        r"trajectory.segments\[0\]: bends segment 0 by 2.5e\+307 rad",
+        r"trajectory.segments\[0\].beta\[1\]: must be between -1e\+100 and 1e\+100",
     ),
     (
         "inertia = [1e-5, 1e-5, 2e-5]",
@@ -180,7 +185,7 @@ def test_actuated_tables_are_validated_and_accepted(tmp_path):
 
 
 def test_blend_rule_applies_where_the_density_jumps(tmp_path):
-    """MODEL.md: w below half the shorter neighbour; no blend (and no rule) where continuous."""
+    """docs/conventions.md: w below half the shorter neighbour; no blend (and no rule) where continuous."""
     wide = BASE.replace("blend = 0.01", "blend = 0.2")
     assert load_case(write(tmp_path, wide)).tail.blend == 0.2  # uniform: nothing to blend
     jump = wide.replace("mass = 1.125\n[[tail.bodies]]", "mass = 2.0\n[[tail.bodies]]")
