@@ -299,10 +299,15 @@ def _layout(tail: Tail, k_max: Array, s_arr: Array, options: QuadratureOptions) 
     node_start = np.searchsorted(seg_of_node, np.arange(n_seg + 1), side="left").astype(np.intp)
     n_max = max(2 * options.nodes if split else options.nodes, 1)
     sec_weight = np.zeros((n_s, n_max))
-    mass_beyond = np.empty(n_s)
-    beyond = np.concatenate([np.cumsum(weights[::-1])[::-1], [0.0]])
+    # the mass of the pieces beyond each section, summed node by node from the base in each
+    # segment, then segment by segment (the order of the numpy implementation: the same
+    # rounding, so a tail at rest gives the same gravity force to the last bit)
+    mass_beyond = np.zeros(n_s)
+    for i in range(n_seg):
+        nodes_i = slice(node_start[i], node_start[i + 1])
+        beyond = piece_of_node[nodes_i, None] >= sec_first[None, :]
+        mass_beyond = mass_beyond + np.where(beyond, weights[nodes_i, None], 0.0).sum(axis=0)
     for j in range(n_s):
-        mass_beyond[j] = beyond[piece_node[sec_first[j]]]
         p = sec_part[j]
         if p >= 0:
             lo, hi, _seg, rho0, slope = pieces[p]
