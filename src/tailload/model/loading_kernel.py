@@ -1,0 +1,673 @@
+"""Compiled loop of the loading integrals: kinematics, integrands and sums in one pass.
+
+:func:`tailload.model.loading.internal_loading` spends its time here. For every time
+sample the loop walks the segments from the base, computes at each quadrature node the
+closed-form kinematics of :mod:`tailload.model.kinematics` (same formulas, same entire
+functions :mod:`tailload.model.special_functions`, evaluated one number at a time), forms
+the integrands of :mod:`tailload.model.loading` and adds them, weighted, into per-piece
+sums; a reverse cumulative sum from the tip then gives the integral beyond every piece
+start. A requested section inside a piece adds the exact integral, from the section to
+the piece end, of the polynomial interpolating the integrand at the piece's nodes
+(weights precomputed by :func:`partial_weights`), so the cost is linear in the number
+of sections and independent of where they lie.
+
+The functions are plain Python; :func:`kernels` compiles them with numba
+(``cache=True``: the machine code is kept in ``__pycache__`` and reloaded by later
+processes) on first use, allowing fused multiply-adds (results then differ from the
+uncompiled loop and from :mod:`tailload.model.loading_reference` by round-off only). With the environment variable ``TAILLOAD_NO_NUMBA=1`` they
+run uncompiled (slow; for debugging only).
+
+Layout arrays (built once per tail, curvature bound and section set by
+:func:`tailload.model.loading._layout`):
+
+- ``seg_len (n_seg,)``, ``node_start (n_seg + 1,)``: nodes of segment ``i`` are
+  ``node_start[i]:node_start[i + 1]``, each with local arc length ``node_sigma``,
+  weight ``node_weight`` (Gauss weight x rhoA [kg]) and piece ``node_piece``;
+- ``piece_node (n_pieces + 1,)``: first node of every piece;
+- sections: segment ``sec_seg``, local arc length ``sec_sigma``, first piece wholly
+  beyond ``sec_first``, partial piece ``sec_part`` (``-1``: none) with weights
+  ``sec_weight (n_s, n_max)``, first body at or beyond ``sec_body``;
+- bodies sorted by arc length: segment, local arc length, mass [kg], principal
+  inertia ``(n_b, 3)`` [kg m^2].
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["kernels", "partial_weights", "compiled", "pack", "with_waypoints"]
+
+Array = NDArray[np.float64]
+
+_SERIES_LIMIT = 4.0  # as tailload.model.special_functions
+_SERIES_TERMS = 16
+_INV_FACT = tuple(1.0 / math.factorial(m) for m in range(7))
+#: Terms of the power series kept here: ``4^12 / 29! < 1e-21 F_6(4)``, below round-off
+_KERNEL_TERMS = 12
+#: Power-series coefficients ``(-1)^n / (2n + m)!`` of F_5 and F_6 (rows), n = 0 .. 11
+_COEF = np.array(
+    [[(-1.0) ** n / math.factorial(2 * n + m) for n in range(_KERNEL_TERMS)] for m in (5, 6)]
+)
+
+
+def _series(r, x, x2, x4, x8):
+    """``sum_{n=0}^{11} c[n] x^n``, ``c = _COEF[r]``, by Estrin's scheme (short chains)."""
+    c = _COEF
+    b0 = c[r, 0] + c[r, 1] * x
+    b1 = c[r, 2] + c[r, 3] * x
+    b2 = c[r, 4] + c[r, 5] * x
+    b3 = c[r, 6] + c[r, 7] * x
+    b4 = c[r, 8] + c[r, 9] * x
+    b5 = c[r, 10] + c[r, 11] * x
+    d0 = b0 + b1 * x2
+    d1 = b2 + b3 * x2
+    d2 = b4 + b5 * x2
+    return (d0 + d1 * x4) + d2 * x8
+
+
+def partial_weights(n: int, u: Array) -> Array:
+    """Weights ``W[k, j] = int_{u_k}^{1} l_j(v) dv`` of the Gauss-Legendre Lagrange basis.
+
+    Parameters
+    ----------
+    n : int
+        Number of Gauss-Legendre nodes on ``[-1, 1]``.
+    u : ndarray, shape (n_u,)
+        Lower limits in ``[-1, 1]``.
+
+    Returns
+    -------
+    ndarray, shape (n_u, n)
+        ``sum_j W[k, j] f(x_j)`` is the integral from ``u_k`` to 1 of the degree
+        ``n - 1`` polynomial through ``(x_j, f(x_j))``.
+
+    Notes
+    -----
+    With the discrete orthogonality of the Legendre polynomials at the nodes,
+    ``l_j(v) = w_j sum_k (2k + 1)/2 P_k(x_j) P_k(v)``, and
+    ``int_u^1 P_k = (P_{k-1}(u) - P_{k+1}(u)) / (2k + 1)`` for ``k >= 1``
+    (``1 - u`` for ``k = 0``), so
+    ``W_j(u) = w_j [(1 - u) + sum_{k>=1} P_k(x_j) (P_{k-1}(u) - P_{k+1}(u))] / 2``.
+    """
+    x, w = np.polynomial.legendre.leggauss(n)
+    u = np.asarray(u, dtype=float)
+    # Legendre values P_0 .. P_n at u and P_0 .. P_{n-1} at the nodes (three-term recurrence)
+    pu = np.empty((n + 1, u.shape[0]))
+    px = np.empty((n, n))
+    pu[0], px[0] = 1.0, 1.0
+    pu[1], px[1] = u, x
+    for k in range(1, n):
+        pu[k + 1] = ((2 * k + 1) * u * pu[k] - k * pu[k - 1]) / (k + 1)
+        if k + 1 < n:
+            px[k + 1] = ((2 * k + 1) * x * px[k] - k * px[k - 1]) / (k + 1)
+    inner = (1.0 - u)[:, None] + np.einsum("kj,ku->uj", px[1:], pu[:-2] - pu[2:])
+    return 0.5 * w[None, :] * inner
+
+
+def _angle_functions(x):
+    """``F_0 .. F_6`` at ``x = theta^2`` (the scheme of tailload.model.special_functions)."""
+    if x < _SERIES_LIMIT:
+        x2 = x * x
+        x4 = x2 * x2
+        x8 = x4 * x4
+        f5 = _series(0, x, x2, x4, x8)
+        f6 = _series(1, x, x2, x4, x8)
+        f4 = _INV_FACT[4] - x * f6
+        f3 = _INV_FACT[3] - x * f5
+        f2 = _INV_FACT[2] - x * f4
+        f1 = 1.0 - x * f3
+        f0 = 1.0 - x * f2
+    else:
+        theta = math.sqrt(x)
+        f0 = math.cos(theta)
+        f1 = math.sin(theta) / theta
+        f2 = (1.0 - f0) / x
+        f3 = (1.0 - f1) / x
+        f4 = (_INV_FACT[2] - f2) / x
+        f5 = (_INV_FACT[3] - f3) / x
+        f6 = (_INV_FACT[4] - f4) / x
+    return f0, f1, f2, f3, f4, f5, f6
+
+
+def _local(k, seg, sg):
+    """Segment-local kinematics (tailload.model.kinematics._local) at local arc length ``sg``.
+
+    ``k`` is the curvature state of the sample, ``(3, n_seg, 2)``: curvature, rate,
+    acceleration. Returns d, d_t, d_tt, the tangent, w_loc, w_loc,t (3 values each),
+    then ``A = F_1``, ``B = F_2``, ``F_0``, ``a``, ``b`` for :func:`_local_rotation`.
+    """
+    beta, gamma = k[0, seg, 0], k[0, seg, 1]
+    beta_t, gamma_t = k[1, seg, 0], k[1, seg, 1]
+    beta_tt, gamma_tt = k[2, seg, 0], k[2, seg, 1]
+    a, b = -gamma * sg, beta * sg
+    a_t, b_t = -gamma_t * sg, beta_t * sg
+    a_tt, b_tt = -gamma_tt * sg, beta_tt * sg
+    x = a * a + b * b
+    e = a * a_t + b * b_t
+    e_t = a_t * a_t + b_t * b_t + a * a_tt + b * b_tt
+    x_t, x_tt = 2.0 * e, 2.0 * e_t
+    f0, f1, f2, f3, f4, f5, f6 = _angle_functions(x)
+    f1_x = 0.5 * (f3 - f2)
+    f2_x = 0.5 * (2.0 * f4 - f3)
+    f3_x = 0.5 * (3.0 * f5 - f4)
+    f1_xx = 0.25 * (f3 - 3.0 * f4 + 3.0 * f5)
+    f2_xx = 0.25 * (f4 - 5.0 * f5 + 8.0 * f6)
+    A, B, C = f1, f2, f3
+    A_t, B_t, C_t = f1_x * x_t, f2_x * x_t, f3_x * x_t
+    A_tt = f1_xx * x_t * x_t + f1_x * x_tt
+    B_tt = f2_xx * x_t * x_t + f2_x * x_tt
+    c = a * b_t - b * a_t
+    c_t = a * b_tt - b * a_tt
+    gx = a * e - a_t * x
+    gy = b * e - b_t * x
+    gx_t = a_t * e + a * e_t - a_tt * x - a_t * x_t
+    gy_t = b_t * e + b * e_t - b_tt * x - b_t * x_t
+    return (
+        sg * (B * b),
+        sg * (-B * a),
+        sg * A,
+        sg * (B_t * b + B * b_t),
+        -sg * (B_t * a + B * a_t),
+        sg * A_t,
+        sg * (B_tt * b + 2.0 * B_t * b_t + B * b_tt),
+        -sg * (B_tt * a + 2.0 * B_t * a_t + B * a_tt),
+        sg * A_tt,
+        A * b,
+        -A * a,
+        f0,
+        a_t + C * gx,
+        b_t + C * gy,
+        B * c,
+        a_tt + C_t * gx + C * gx_t,
+        b_tt + C_t * gy + C * gy_t,
+        B_t * c + B * c_t,
+        A,
+        B,
+        f0,
+        a,
+        b,
+    )
+
+
+def _local_rotation(A, B, f0, a, b):
+    """Rows of the local rotation ``E = I + F_1 H + F_2 H^2``, row-major (9 values)."""
+    ab = B * a * b
+    return (1.0 - B * b * b, ab, A * b, ab, 1.0 - B * a * a, -A * a, -A * b, A * a, f0)
+
+
+def _global(fr, lc):
+    """Base-frame p, p_tt, w, w_t, tangent (3 each) from the start frame ``fr`` and ``lc``.
+
+    ``fr``: R (0:9 row-major), p (9:12), v (12:15), a (15:18), w (18:21), w_t (21:24);
+    ``lc``: the values of :func:`_local`.
+    """
+    r0, r1, r2, r3, r4, r5, r6, r7, r8 = (
+        fr[0],
+        fr[1],
+        fr[2],
+        fr[3],
+        fr[4],
+        fr[5],
+        fr[6],
+        fr[7],
+        fr[8],
+    )
+    rd0 = r0 * lc[0] + r1 * lc[1] + r2 * lc[2]
+    rd1 = r3 * lc[0] + r4 * lc[1] + r5 * lc[2]
+    rd2 = r6 * lc[0] + r7 * lc[1] + r8 * lc[2]
+    rt0 = r0 * lc[3] + r1 * lc[4] + r2 * lc[5]
+    rt1 = r3 * lc[3] + r4 * lc[4] + r5 * lc[5]
+    rt2 = r6 * lc[3] + r7 * lc[4] + r8 * lc[5]
+    ra0 = r0 * lc[6] + r1 * lc[7] + r2 * lc[8]
+    ra1 = r3 * lc[6] + r4 * lc[7] + r5 * lc[8]
+    ra2 = r6 * lc[6] + r7 * lc[7] + r8 * lc[8]
+    tg0 = r0 * lc[9] + r1 * lc[10] + r2 * lc[11]
+    tg1 = r3 * lc[9] + r4 * lc[10] + r5 * lc[11]
+    tg2 = r6 * lc[9] + r7 * lc[10] + r8 * lc[11]
+    rw0 = r0 * lc[12] + r1 * lc[13] + r2 * lc[14]
+    rw1 = r3 * lc[12] + r4 * lc[13] + r5 * lc[14]
+    rw2 = r6 * lc[12] + r7 * lc[13] + r8 * lc[14]
+    rz0 = r0 * lc[15] + r1 * lc[16] + r2 * lc[17]
+    rz1 = r3 * lc[15] + r4 * lc[16] + r5 * lc[17]
+    rz2 = r6 * lc[15] + r7 * lc[16] + r8 * lc[17]
+    w0, w1, w2 = fr[18], fr[19], fr[20]
+    wt0, wt1, wt2 = fr[21], fr[22], fr[23]
+    wrd0 = w1 * rd2 - w2 * rd1
+    wrd1 = w2 * rd0 - w0 * rd2
+    wrd2 = w0 * rd1 - w1 * rd0
+    wrdt0 = w1 * rt2 - w2 * rt1
+    wrdt1 = w2 * rt0 - w0 * rt2
+    wrdt2 = w0 * rt1 - w1 * rt0
+    # a = a0 + wt0 x rd + w0 x (w0 x rd) + 2 w0 x rdt + R d_tt (summed in this order)
+    a0 = fr[15] + (wt1 * rd2 - wt2 * rd1) + (w1 * wrd2 - w2 * wrd1) + wrdt0 + wrdt0 + ra0
+    a1 = fr[16] + (wt2 * rd0 - wt0 * rd2) + (w2 * wrd0 - w0 * wrd2) + wrdt1 + wrdt1 + ra1
+    a2 = fr[17] + (wt0 * rd1 - wt1 * rd0) + (w0 * wrd1 - w1 * wrd0) + wrdt2 + wrdt2 + ra2
+    return (
+        fr[9] + rd0,
+        fr[10] + rd1,
+        fr[11] + rd2,
+        a0,
+        a1,
+        a2,
+        w0 + rw0,
+        w1 + rw1,
+        w2 + rw2,
+        wt0 + (w1 * rw2 - w2 * rw1) + rz0,
+        wt1 + (w2 * rw0 - w0 * rw2) + rz1,
+        wt2 + (w0 * rw1 - w1 * rw0) + rz2,
+        tg0,
+        tg1,
+        tg2,
+    )
+
+
+def _global_velocity(fr, lc):
+    """``v = v_i + w_i x R_i d + R_i d_t`` (3 values)."""
+    r0, r1, r2, r3, r4, r5, r6, r7, r8 = (
+        fr[0],
+        fr[1],
+        fr[2],
+        fr[3],
+        fr[4],
+        fr[5],
+        fr[6],
+        fr[7],
+        fr[8],
+    )
+    rd0 = r0 * lc[0] + r1 * lc[1] + r2 * lc[2]
+    rd1 = r3 * lc[0] + r4 * lc[1] + r5 * lc[2]
+    rd2 = r6 * lc[0] + r7 * lc[1] + r8 * lc[2]
+    rt0 = r0 * lc[3] + r1 * lc[4] + r2 * lc[5]
+    rt1 = r3 * lc[3] + r4 * lc[4] + r5 * lc[5]
+    rt2 = r6 * lc[3] + r7 * lc[4] + r8 * lc[5]
+    w0, w1, w2 = fr[18], fr[19], fr[20]
+    return (
+        fr[12] + (w1 * rd2 - w2 * rd1) + rt0,
+        fr[13] + (w2 * rd0 - w0 * rd2) + rt1,
+        fr[14] + (w0 * rd1 - w1 * rd0) + rt2,
+    )
+
+
+def _rotate_frame(fr, lc, out):
+    """``out[0:9] = R_i E`` (row-major) with E from the values ``lc`` of :func:`_local`."""
+    e = _local_rotation(lc[18], lc[19], lc[20], lc[21], lc[22])
+    for i in range(3):
+        for j in range(3):
+            out[3 * i + j] = fr[3 * i] * e[j] + fr[3 * i + 1] * e[3 + j] + fr[3 * i + 2] * e[6 + j]
+
+
+def _sample(k, lay, ws, out, tip_v, t):
+    """Loads of time sample ``t`` into ``out[t]`` ``(4, n_s, 3)``: fg, fi, mg, mi; ``tip_v[t]``."""
+    (
+        gravity,
+        c_rot,
+        seg_len,
+        node_start,
+        node_sigma,
+        node_weight,
+        node_piece,
+        piece_node,
+        sec_seg,
+        sec_sigma,
+        sec_first,
+        sec_part,
+        sec_weight,
+        sec_body,
+        mass_beyond,
+        body_seg,
+        body_sigma,
+        body_mass,
+        body_inertia,
+    ) = lay
+    ws_vals, ws_pieces, ws_bodies, ws_pos, scratch = ws
+    n_seg = seg_len.shape[0]
+    n_pieces = piece_node.shape[0] - 1
+    n_b = body_seg.shape[0]
+    n_s = sec_seg.shape[0]
+    fr = scratch[0:24]
+    fnew = scratch[24:48]
+    rb = scratch[56:65]
+    fr[:] = 0.0
+    fr[0] = 1.0
+    fr[4] = 1.0
+    fr[8] = 1.0
+    ws_pieces[:, :] = 0.0
+    for i in range(n_seg):
+        for j in range(node_start[i], node_start[i + 1]):
+            lc = _local(k, i, node_sigma[j])
+            p0, p1, p2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2, t0, t1, t2 = _global(fr, lc)
+            tw_t = t0 * ot0 + t1 * ot1 + t2 * ot2
+            tw = t0 * om0 + t1 * om1 + t2 * om2
+            v3 = (p1 * a2 - p2 * a1) + c_rot * (ot0 + t0 * tw_t + tw * (om1 * t2 - om2 * t1))
+            v4 = (p2 * a0 - p0 * a2) + c_rot * (ot1 + t1 * tw_t + tw * (om2 * t0 - om0 * t2))
+            v5 = (p0 * a1 - p1 * a0) + c_rot * (ot2 + t2 * tw_t + tw * (om0 * t1 - om1 * t0))
+            ws_vals[j, 0] = a0
+            ws_vals[j, 1] = a1
+            ws_vals[j, 2] = a2
+            ws_vals[j, 3] = v3
+            ws_vals[j, 4] = v4
+            ws_vals[j, 5] = v5
+            ws_vals[j, 6] = p1
+            ws_vals[j, 7] = p2
+            w = node_weight[j]
+            pc = node_piece[j]
+            ws_pieces[pc, 0] += w * a0
+            ws_pieces[pc, 1] += w * a1
+            ws_pieces[pc, 2] += w * a2
+            ws_pieces[pc, 3] += w * v3
+            ws_pieces[pc, 4] += w * v4
+            ws_pieces[pc, 5] += w * v5
+            ws_pieces[pc, 6] += w * p1
+            ws_pieces[pc, 7] += w * p2
+        for j in range(n_s):
+            if sec_seg[j] == i:
+                if i == 0 and sec_sigma[j] == 0.0:  # the base point
+                    ws_pos[j, 0] = 0.0
+                    ws_pos[j, 1] = 0.0
+                    ws_pos[j, 2] = 0.0
+                else:
+                    gl = _global(fr, _local(k, i, sec_sigma[j]))
+                    ws_pos[j, 0] = gl[0]
+                    ws_pos[j, 1] = gl[1]
+                    ws_pos[j, 2] = gl[2]
+        for b in range(n_b):
+            if body_seg[b] == i:
+                lc = _local(k, i, body_sigma[b])
+                p0, p1, p2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2, _t0, _t1, _t2 = _global(
+                    fr, lc
+                )
+                _rotate_frame(fr, lc, rb)  # R = R_i E; h = R I R^T w_t + w x (R I R^T w)
+                i0, i1, i2 = body_inertia[b, 0], body_inertia[b, 1], body_inertia[b, 2]
+                bw0 = i0 * (rb[0] * om0 + rb[3] * om1 + rb[6] * om2)
+                bw1 = i1 * (rb[1] * om0 + rb[4] * om1 + rb[7] * om2)
+                bw2 = i2 * (rb[2] * om0 + rb[5] * om1 + rb[8] * om2)
+                bz0 = i0 * (rb[0] * ot0 + rb[3] * ot1 + rb[6] * ot2)
+                bz1 = i1 * (rb[1] * ot0 + rb[4] * ot1 + rb[7] * ot2)
+                bz2 = i2 * (rb[2] * ot0 + rb[5] * ot1 + rb[8] * ot2)
+                sw0 = rb[0] * bw0 + rb[1] * bw1 + rb[2] * bw2
+                sw1 = rb[3] * bw0 + rb[4] * bw1 + rb[5] * bw2
+                sw2 = rb[6] * bw0 + rb[7] * bw1 + rb[8] * bw2
+                sz0 = rb[0] * bz0 + rb[1] * bz1 + rb[2] * bz2
+                sz1 = rb[3] * bz0 + rb[4] * bz1 + rb[5] * bz2
+                sz2 = rb[6] * bz0 + rb[7] * bz1 + rb[8] * bz2
+                m = body_mass[b]
+                qg = m * gravity
+                q1, q2, q3 = m * a0, m * a1, m * a2
+                ws_bodies[b, 0] = qg  # gravity force m g x (components 1, 2 zero)
+                ws_bodies[b, 1] = q1
+                ws_bodies[b, 2] = q2
+                ws_bodies[b, 3] = q3
+                ws_bodies[b, 4] = p2 * qg  # p x (qg, 0, 0) = (0, p_z qg, -p_y qg)
+                ws_bodies[b, 5] = -p1 * qg
+                ws_bodies[b, 6] = (p1 * q3 - p2 * q2) + sz0 + (om1 * sw2 - om2 * sw1)
+                ws_bodies[b, 7] = (p2 * q1 - p0 * q3) + sz1 + (om2 * sw0 - om0 * sw2)
+                ws_bodies[b, 8] = (p0 * q2 - p1 * q1) + sz2 + (om0 * sw1 - om1 * sw0)
+        # the frame at the segment end; at the tip only its velocity (the tip speed)
+        lc = _local(k, i, seg_len[i])
+        vel = _global_velocity(fr, lc)
+        if i == n_seg - 1:
+            for c in range(3):
+                tip_v[t, c] = vel[c]
+            break
+        gl = _global(fr, lc)
+        _rotate_frame(fr, lc, fnew)
+        for c in range(3):
+            fnew[9 + c] = gl[c]
+            fnew[12 + c] = vel[c]
+            fnew[15 + c] = gl[3 + c]
+            fnew[18 + c] = gl[6 + c]
+            fnew[21 + c] = gl[9 + c]
+        fr[:] = fnew
+    # integrals beyond every piece start, from the tip
+    for p in range(n_pieces - 1, -1, -1):
+        for c in range(8):
+            ws_pieces[p, c] += ws_pieces[p + 1, c]
+    for b in range(n_b - 2, -1, -1):
+        for c in range(9):
+            ws_bodies[b, c] += ws_bodies[b + 1, c]
+    for j in range(n_s):
+        pf = sec_first[j]
+        s0, s1, s2, s3 = ws_pieces[pf, 0], ws_pieces[pf, 1], ws_pieces[pf, 2], ws_pieces[pf, 3]
+        s4, s5, s6, s7 = ws_pieces[pf, 4], ws_pieces[pf, 5], ws_pieces[pf, 6], ws_pieces[pf, 7]
+        p = sec_part[j]
+        if p >= 0:
+            n0 = piece_node[p]
+            for q in range(piece_node[p + 1] - n0):
+                w = sec_weight[j, q]
+                s0 += w * ws_vals[n0 + q, 0]
+                s1 += w * ws_vals[n0 + q, 1]
+                s2 += w * ws_vals[n0 + q, 2]
+                s3 += w * ws_vals[n0 + q, 3]
+                s4 += w * ws_vals[n0 + q, 4]
+                s5 += w * ws_vals[n0 + q, 5]
+                s6 += w * ws_vals[n0 + q, 6]
+                s7 += w * ws_vals[n0 + q, 7]
+        ng0 = -gravity * mass_beyond[j]
+        ni0, ni1, ni2 = -s0, -s1, -s2
+        bi0, bi1, bi2 = s3, s4, s5
+        bg1, bg2 = gravity * s7, -gravity * s6
+        fb = sec_body[j]
+        if fb < n_b:
+            ng0 = ng0 - ws_bodies[fb, 0]
+            ni0, ni1, ni2 = ni0 - ws_bodies[fb, 1], ni1 - ws_bodies[fb, 2], ni2 - ws_bodies[fb, 3]
+            bg1, bg2 = bg1 + ws_bodies[fb, 4], bg2 + ws_bodies[fb, 5]
+            bi0 = bi0 + ws_bodies[fb, 6]
+            bi1 = bi1 + ws_bodies[fb, 7]
+            bi2 = bi2 + ws_bodies[fb, 8]
+        x0, x1, x2 = ws_pos[j, 0], ws_pos[j, 1], ws_pos[j, 2]
+        # m = -big - p x n, with n_grv = (ng0, 0, 0); + 0.0 turns negative zeros into zeros
+        out[t, 0, j, 0] = ng0 + 0.0
+        out[t, 0, j, 1] = 0.0
+        out[t, 0, j, 2] = 0.0
+        out[t, 1, j, 0] = ni0 + 0.0
+        out[t, 1, j, 1] = ni1 + 0.0
+        out[t, 1, j, 2] = ni2 + 0.0
+        out[t, 2, j, 0] = 0.0
+        out[t, 2, j, 1] = -bg1 - x2 * ng0 + 0.0
+        out[t, 2, j, 2] = -bg2 + x1 * ng0 + 0.0
+        out[t, 3, j, 0] = -bi0 - (x1 * ni2 - x2 * ni1) + 0.0
+        out[t, 3, j, 1] = -bi1 - (x2 * ni0 - x0 * ni2) + 0.0
+        out[t, 3, j, 2] = -bi2 - (x0 * ni1 - x1 * ni0) + 0.0
+        for c in range(3):  # totals = gravity + inertia
+            out[t, 4, j, c] = out[t, 0, j, c] + out[t, 1, j, c]
+            out[t, 5, j, c] = out[t, 2, j, c] + out[t, 3, j, c]
+
+
+_HEAD = 7  # n_seg, n_nodes, n_pieces, n_s, n_b, n_max, n_span
+
+
+def with_waypoints(
+    ints: NDArray[np.int64], floats: Array, durations: Array, waypoints: Array
+) -> tuple[NDArray[np.int64], Array]:
+    """A packed layout with a waypoint trajectory's spans [s] and waypoints [1/m] appended."""
+    ints = ints.copy()
+    ints[6] = durations.shape[0]
+    return ints, np.concatenate([floats, durations, waypoints.ravel()])
+
+
+def pack(arrays: tuple) -> tuple[NDArray[np.int64], Array]:
+    """The layout tuple (see the module notes) as one integer and one float array.
+
+    Fewer arguments make the call of the compiled loop cheap (each array passed costs
+    a fraction of a microsecond); :func:`_unpack` takes them apart again.
+    """
+    (gravity, c_rot, seg_len, node_start, node_sigma, node_weight, node_piece, piece_node,
+     sec_seg, sec_sigma, sec_first, sec_part, sec_weight, sec_body, mass_beyond,
+     body_seg, body_sigma, body_mass, body_inertia) = arrays  # fmt: skip
+    head = [seg_len.shape[0], node_sigma.shape[0], piece_node.shape[0] - 1]
+    head += [sec_seg.shape[0], body_seg.shape[0], sec_weight.shape[1], 0]  # 0: no spans
+    ints = np.concatenate(
+        [head, node_start, node_piece, piece_node, sec_seg, sec_first, sec_part, sec_body, body_seg]
+    ).astype(np.int64)
+    floats = np.concatenate(
+        [
+            [gravity, c_rot],
+            seg_len,
+            node_sigma,
+            node_weight,
+            sec_sigma,
+            sec_weight.ravel(),
+            mass_beyond,
+            body_sigma,
+            body_mass,
+            body_inertia.ravel(),
+        ]
+    ).astype(np.float64)
+    return ints, floats
+
+
+def _unpack(ints, floats):
+    """The layout tuple from :func:`pack` (views, no copies)."""
+    n_seg, n_nodes, n_pieces, n_s, n_b, n_max = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5]
+    o = _HEAD
+    node_start = ints[o : o + n_seg + 1]
+    o += n_seg + 1
+    node_piece = ints[o : o + n_nodes]
+    o += n_nodes
+    piece_node = ints[o : o + n_pieces + 1]
+    o += n_pieces + 1
+    sec_seg = ints[o : o + n_s]
+    sec_first = ints[o + n_s : o + 2 * n_s]
+    sec_part = ints[o + 2 * n_s : o + 3 * n_s]
+    sec_body = ints[o + 3 * n_s : o + 4 * n_s]
+    o += 4 * n_s
+    body_seg = ints[o : o + n_b]
+    gravity, c_rot = floats[0], floats[1]
+    o = 2
+    seg_len = floats[o : o + n_seg]
+    o += n_seg
+    node_sigma = floats[o : o + n_nodes]
+    node_weight = floats[o + n_nodes : o + 2 * n_nodes]
+    o += 2 * n_nodes
+    sec_sigma = floats[o : o + n_s]
+    o += n_s
+    sec_weight = floats[o : o + n_s * n_max].reshape((n_s, n_max))
+    o += n_s * n_max
+    mass_beyond = floats[o : o + n_s]
+    o += n_s
+    body_sigma = floats[o : o + n_b]
+    body_mass = floats[o + n_b : o + 2 * n_b]
+    o += 2 * n_b
+    body_inertia = floats[o : o + 3 * n_b].reshape((n_b, 3))
+    o += 3 * n_b
+    n_span = ints[6]  # a waypoint trajectory's spans and waypoints follow, if any
+    dur = floats[o : o + n_span]
+    n_wp = n_seg if n_span > 0 else 0
+    wp = floats[o + n_span : o + n_span + n_wp * (n_span + 1) * 2].reshape((n_wp, n_span + 1, 2))
+    lay = (gravity, c_rot, seg_len, node_start, node_sigma, node_weight, node_piece, piece_node,
+           sec_seg, sec_sigma, sec_first, sec_part, sec_weight, sec_body, mass_beyond,
+           body_seg, body_sigma, body_mass, body_inertia)  # fmt: skip
+    ws = (
+        np.empty((max(n_nodes, 1), 8)),
+        np.zeros((n_pieces + 1, 8)),
+        np.zeros((n_b + 1, 9)),
+        np.zeros((n_s, 3)),
+        np.zeros(65),
+    )
+    return lay, ws, dur, wp
+
+
+def _run(times, state, ints, floats, out, tip_v):
+    """Loads at every sample into ``out (n_t, 6, n_s, 3)`` and the tip velocity ``tip_v``.
+
+    ``out[:, 0:6]``: gravity force, inertia force, gravity moment, inertia moment, total
+    force, total moment. The layout comes packed (:func:`pack`, :func:`with_waypoints`).
+    With a waypoint trajectory packed in, the curvature state comes from its
+    rest-to-rest quintics (as its ``evaluate``) at ``times``; otherwise from ``state
+    (3, n_t, n_seg, 2)``: curvature, rate, acceleration. Returns the first sample whose
+    loads are not finite (a motion too fast to represent), or -1.
+    """
+    lay, ws, dur, wp = _unpack(ints, floats)
+    n_span = dur.shape[0]
+    waypoints = n_span > 0
+    n_t = times.shape[0] if waypoints else state.shape[1]
+    n_seg = ints[0]
+    edges = np.empty(n_span + 1)
+    edges[0] = 0.0
+    for j in range(n_span):
+        edges[j + 1] = edges[j] + dur[j]
+    k = np.empty((3, n_seg, 2))
+    for t in range(n_t):
+        if waypoints:
+            tt = times[t]
+            # span = searchsorted(edges, t, side="right") - 1, clipped to [0, n_span - 1]
+            span = np.searchsorted(edges, tt, side="right") - 1
+            span = min(max(span, 0), n_span - 1)
+            tau = min(max((tt - edges[span]) / dur[span], 0.0), 1.0)
+            tau2 = tau * tau
+            h = tau2 * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
+            dh = 30.0 * tau2 * (1.0 + tau * (-2.0 + tau))
+            ddh = 60.0 * tau * (1.0 + tau * (-3.0 + 2.0 * tau))
+            inv_t = 1.0 / dur[span]
+            for i in range(n_seg):
+                for c in range(2):
+                    q0 = wp[i, span, c]
+                    dq = wp[i, span + 1, c] - q0
+                    k[0, i, c] = q0 + dq * h
+                    k[1, i, c] = dq * dh * inv_t
+                    k[2, i, c] = dq * ddh * inv_t * inv_t
+        else:
+            for i in range(n_seg):
+                for c in range(2):
+                    k[0, i, c] = state[0, t, i, c]
+                    k[1, i, c] = state[1, t, i, c]
+                    k[2, i, c] = state[2, t, i, c]
+        ws[2][:, :] = 0.0
+        _sample(k, lay, ws, out, tip_v, t)
+    bad = -1
+    for t in range(n_t):
+        total = 0.0
+        for q in range(6):
+            for j in range(out.shape[2]):
+                for c in range(3):
+                    total += out[t, q, j, c] * 0.0
+        if total != 0.0:  # nan: an inf or nan among the loads
+            bad = t
+            break
+    return bad
+
+
+_COMPILED: dict[str, Callable[..., Any]] = {}
+
+
+def compiled() -> bool:
+    """Whether the loop runs compiled (numba available and ``TAILLOAD_NO_NUMBA`` unset)."""
+    return not os.environ.get("TAILLOAD_NO_NUMBA")
+
+
+def kernels() -> dict[str, Callable[..., Any]]:
+    """``{"run": ...}``: the loop :func:`_run`, compiled on first use.
+
+    Compilation takes a few seconds once per installation (numba's ``cache=True``
+    keeps the machine code); later processes load it in a fraction of a second.
+    """
+    if _COMPILED:
+        return _COMPILED
+    funcs: dict[str, Callable[..., Any]] = {"run": _run}
+    if compiled():
+        import numba
+
+        jit = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
+        inline = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+        g = globals()
+        for name in (
+            "_series",
+            "_angle_functions",
+            "_local",
+            "_local_rotation",
+            "_global",
+            "_global_velocity",
+            "_rotate_frame",
+            "_sample",
+            "_unpack",
+        ):
+            g[name] = inline(g[name])
+        funcs = {"run": jit(_run)}
+    _COMPILED.update(funcs)
+    return _COMPILED
