@@ -173,3 +173,72 @@ def test_no_command_prints_usage_and_commands(capsys):
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr.startswith("usage: tailload") and "Traceback" not in proc.stderr
     assert all(f"\n    {name}" in proc.stderr for name in names)
+
+
+def _long_case(tmp_path, samples):
+    text = EXAMPLE.read_text().replace("samples = 501", f"samples = {samples}")
+    assert f"samples = {samples}" in text
+    path = tmp_path / "long.toml"
+    path.write_text(text)
+    return path
+
+
+def test_run_netcdf_keeps_internal_loads_within_the_budget(tmp_path):
+    """Long runs keep every k-th internal-load sample (the file says so); base series stay whole."""
+    import xarray as xr
+
+    from tailload.results.solution import INTERNAL_BYTES, internal_bytes
+
+    samples = 20_001  # 6 x 20,001 x 101 x 3 x 8 B = 291 MB in full: stride 3 under 100 MB
+    case = _long_case(tmp_path, samples)
+    out, full = tmp_path / "auto.nc", tmp_path / "full.nc"
+    assert main_cli(["run", str(case), "--out", str(out)]) == 0
+    assert main_cli(["run", str(case), "--out", str(full), "--full-internal"]) == 0
+    stride = -(-internal_bytes(samples, 101) // INTERNAL_BYTES)
+    assert stride == 3
+    with xr.open_dataset(out) as ds, xr.open_dataset(full) as whole:
+        assert ds.attrs["internal_time_stride"] == stride
+        assert "every 3rd time sample" in ds.attrs["internal_storage"]
+        assert ds.sizes["time"] == samples and ds.sizes["internal_time"] == len(
+            range(0, samples, 3)
+        )
+        assert whole.attrs["internal_time_stride"] == 1
+        for name in CSV_COLUMNS[1:]:
+            np.testing.assert_array_equal(ds[name], whole[name])
+        # the kept samples are exactly those of the full run
+        kept = whole["internal_force"].isel(time=slice(None, None, stride)).values
+        np.testing.assert_array_equal(ds["internal_force"].values, kept)
+
+
+def test_run_netcdf_float32_and_compression(tmp_path):
+    import xarray as xr
+
+    out = tmp_path / "small.nc"
+    argv = ["run", str(EXAMPLE), "--out", str(out), "--s-points", "11"]
+    assert main_cli([*argv, "--internal-dtype", "float32", "--internal-compression", "4"]) == 0
+    ref = tmp_path / "ref.nc"
+    assert main_cli(["run", str(EXAMPLE), "--out", str(ref), "--s-points", "11"]) == 0
+    with xr.open_dataset(out) as ds, xr.open_dataset(ref) as full:
+        assert ds.attrs["internal_dtype"] == "float32"
+        assert "zlib level 4" in ds.attrs["internal_storage"]
+        assert ds["internal_moment"].encoding["dtype"] == np.float32
+        np.testing.assert_allclose(
+            ds["internal_moment"], full["internal_moment"], rtol=1e-6, atol=1e-6
+        )
+        np.testing.assert_array_equal(ds["my"], full["my"])  # base series float64 as ever
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--internal-stride", "0"], "--internal-stride: must be between 1"),
+        (["--internal-stride", "99999999999"], "--internal-stride: must be between 1"),
+        (["--full-internal", "--internal-stride", "4"], "--full-internal: cannot be combined"),
+        (["--internal-compression", "10"], "--internal-compression: must be between 0 and 9"),
+    ],
+)
+def test_run_storage_options_are_checked(tmp_path, capsys, extra, message):
+    out = tmp_path / "x.nc"
+    assert main_cli(["run", str(EXAMPLE), "--out", str(out), *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1 and not out.exists()

@@ -15,7 +15,13 @@ import pytest
 from tailload import internal_loading
 from tailload.cases.tail_case import parse_case
 from tailload.results.files import write_solution
-from tailload.results.solution import InternalStorage, default_arc_lengths, internal_bytes, solve
+from tailload.results.solution import (
+    InternalStorage,
+    _ordinal,
+    default_arc_lengths,
+    internal_bytes,
+    solve,
+)
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "m4.toml"
 
@@ -93,7 +99,7 @@ def test_strided_internal_loads_are_those_at_their_times(tmp_path, storage):
         np.testing.assert_array_equal(ds["internal_time"], t[::stride])
         assert ds.attrs["internal_time_stride"] == stride
         assert ds.attrs["internal_dtype"] == storage.dtype
-        assert f"every {stride}-th time sample" in ds.attrs["internal_storage"]
+        assert f"every {_ordinal(stride)} time sample" in ds.attrs["internal_storage"]
         assert ds["internal_moment"].encoding["dtype"] == np.dtype(storage.dtype)
         # base series: float64 at every sample, identical to the unstrided solution
         full = solve(case)

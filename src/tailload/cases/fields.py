@@ -64,6 +64,7 @@ COUNT_LIMITS: dict[str, tuple[int, int]] = {
     "--nodes": (3, 10_001),
     "--workers": (1, 1_024),
     "--chunk": (1, 10_000_000),
+    "--internal-stride": (1, 20_000_000),
 }
 
 

@@ -5,9 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from tailload.cli.options import interruptible
 from tailload.cli.progress import progress_bar
+
+if TYPE_CHECKING:
+    from tailload.results.solution import InternalStorage
 
 __all__ = [
     "PROGRESS_THRESHOLD",
@@ -48,6 +52,37 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=101,
         help="arc-length grid points for internal loads in .nc output (joints and bodies added); default 101",
     )
+    store = parser.add_argument_group(
+        "internal loads in .nc output",
+        "By default the internal loads n(s, t), m(s, t) are kept at every k-th time sample, "
+        "the smallest k under which their six float64 arrays fit in 100 MB (k = 1 for cases "
+        "of a few thousand samples); the base series are always float64 at every sample. "
+        "The file's attributes say what was stored.",
+    )
+    store.add_argument(
+        "--full-internal",
+        action="store_true",
+        help="internal loads at every time sample (same as --internal-stride 1)",
+    )
+    store.add_argument(
+        "--internal-stride",
+        type=int,
+        metavar="K",
+        help="internal loads at every K-th time sample (the first included)",
+    )
+    store.add_argument(
+        "--internal-dtype",
+        choices=("float64", "float32"),
+        default="float64",
+        help="storage type of the internal loads (computed in float64); default float64",
+    )
+    store.add_argument(
+        "--internal-compression",
+        type=int,
+        default=0,
+        metavar="LEVEL",
+        help="zlib level 0-9 of the internal-load variables; default 0 (none)",
+    )
 
 
 @interruptible
@@ -56,23 +91,49 @@ def main(args: argparse.Namespace) -> int:
     from tailload.cases.tail_case import load_case
     from tailload.cli.options import check_count_option
     from tailload.results.files import OUTPUT_SUFFIXES, check_output, write_solution
-    from tailload.results.solution import default_arc_lengths, solve
+    from tailload.results.solution import (
+        default_arc_lengths,
+        internal_bytes,
+        solve,
+    )
 
     check_output(args.out, "--out", OUTPUT_SUFFIXES)
     suffix = args.out.suffix.lower()
     check_count_option(args.s_points, "--s-points")
+    storage = _storage(args)
     case = load_case(args.case)
     arc = default_arc_lengths(case, args.s_points) if suffix == ".nc" else None
     if arc is not None:
-        size = 6 * 3 * 8 * case.samples * arc.shape[0]  # six (time, s, 3) float64 arrays
+        stride = storage.stride(case.samples, arc.shape[0])
+        kept = len(range(0, case.samples, stride))
+        size = internal_bytes(kept, arc.shape[0])  # computed in float64 whatever is stored
         if size > NETCDF_LIMIT:
             raise ValueError(
-                f"--s-points: internal loads of {case.samples} samples x {arc.shape[0]} arc "
+                f"--s-points: internal loads of {kept} samples x {arc.shape[0]} arc "
                 f"lengths would take {size / 1e9:.1f} GB (limit {NETCDF_LIMIT / 1e9:.0f} GB); "
-                "use fewer --s-points, fewer samples, or .csv for the base series only"
+                "use fewer --s-points, a larger --internal-stride, fewer samples, or .csv "
+                "for the base series only"
             )
     with progress_bar(f"{case.name}", enabled=case.samples >= PROGRESS_THRESHOLD) as update:
-        solution = solve(case, arc_lengths=arc, progress=update)
+        solution = solve(case, arc_lengths=arc, progress=update, storage=storage)
     write_solution(solution, args.out)
     print(f"{case.name}: {case.samples} samples -> {args.out}", file=sys.stderr)
     return 0
+
+
+def _storage(args: argparse.Namespace) -> InternalStorage:
+    """The internal-load storage the options ask for (named errors for bad values)."""
+    from tailload.cli.options import check_count_option
+    from tailload.results.solution import InternalStorage
+
+    if args.full_internal and args.internal_stride not in (None, 1):
+        raise ValueError("--full-internal: cannot be combined with --internal-stride > 1")
+    stride = 1 if args.full_internal else args.internal_stride
+    check_count_option(stride, "--internal-stride")
+    if not 0 <= args.internal_compression <= 9:
+        raise ValueError(
+            f"--internal-compression: must be between 0 and 9, got {args.internal_compression}"
+        )
+    return InternalStorage(
+        time_stride=stride, dtype=args.internal_dtype, compression=args.internal_compression
+    )

@@ -185,6 +185,12 @@ class InternalStorage:
         return internal_bytes(kept, n_s) // (2 if self.dtype == "float32" else 1)
 
 
+def _ordinal(n: int) -> str:
+    """``1st``, ``2nd``, ``3rd``, ``8th``, ``11th``, ``21st`` ..."""
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
+
+
 def internal_bytes(n_t: int, n_s: int) -> int:
     """Bytes of the six float64 internal-load arrays ``(n_t, n_s, 3)``."""
     return 6 * n_t * n_s * 3 * 8
@@ -308,7 +314,7 @@ class Solution:
                     if st.compression
                     else "none",
                     "internal_storage": (
-                        f"internal loads at every {stride}-th time sample "
+                        f"internal loads at every {_ordinal(stride)} time sample "
                         f"({self.internal.time.shape[0]} of {b.time.shape[0]}), stored as "
                         f"{st.dtype}"
                         + (f", zlib level {st.compression}" if st.compression else "")
