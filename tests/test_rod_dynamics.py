@@ -31,10 +31,15 @@ def test_bdf_alpha_coefficients():
         bdf_alpha_coefficients(dt, 0.1)
 
 
+#: Bending periods of the free vibration (f1 = 2.61 Hz).
+PERIODS = 20
+
+
 @pytest.fixture(scope="module")
 def free_vibration():
     # A weightless steel cantilever bent by a cable, released smoothly over 50 ms,
-    # then vibrating freely with no damping (trapezoidal rule, alpha = -1/2).
+    # then vibrating freely for 20 periods with no damping, at the least numerical
+    # damping a simulation takes (alpha = -0.49; the trapezoidal rule is refused).
     mat = Material(core_radius=0.0025, **STEEL)
     tail = Tail(segments=(Segment(length=0.5, mass=2.25),), gravity=0.0, radius=0.0025)
     rod = RodModel(tail=tail, material=mat, actuation=ONE_CABLE, nodes=41)
@@ -43,16 +48,31 @@ def free_vibration():
     def release(t):
         return np.array([100.0 * (1.0 - smooth_step(t, 0.05)), 0.0, 0.0])
 
-    sol = rod.simulate(duration=2.0, time_step=0.005, alpha=-0.5, forces=release, initial=initial)
+    sol = rod.simulate(duration=8.0, time_step=0.005, alpha=-0.49, forces=release, initial=initial)
     return rod, mat, sol
 
 
-def test_free_vibration_conserves_energy(free_vibration):
+def test_free_vibration_keeps_its_energy_bounded(free_vibration):
+    # Over 20 periods the energy never grows (to 1e-9) and loses under 5 % (measured 3.9 %,
+    # 0.2 % per period; undamped alpha = -0.5 grew 358x here and is refused); it decays
+    # steadily: each 2 s loses less than 1.5 % (measured 1.1 % in the first, 0.8 % in the last).
     rod, _, sol = free_vibration
     e = rod.energies(sol)
     total = (e["kinetic"] + e["elastic"])[sol.time > 0.06]
-    assert np.ptp(total) < 5e-4 * total[0]  # measured 1.3e-4 over 2 s (5 periods)
+    assert total.max() <= total[0] * (1 + 1e-9)
+    assert total[-1] > 0.95 * total[0]
+    t = sol.time[sol.time > 0.06]
+    marks = np.searchsorted(t, [0.06, 2.0, 4.0, 6.0, 7.99])
+    loss = 1 - total[marks[1:]] / total[marks[:-1]]
+    assert np.all(loss > 0) and np.all(loss < 0.015)
     assert e["kinetic"].max() > 0.5 * total[0]  # it really moves
+
+
+def test_the_trapezoidal_rule_is_refused(free_vibration):
+    rod, _, _ = free_vibration
+    for alpha in (-0.5, -0.495):
+        with pytest.raises(ValueError, match=r"simulation\.alpha: must be >= -0\.49"):
+            rod.simulate(duration=0.01, time_step=0.005, alpha=alpha)
 
 
 def test_first_bending_frequency_matches_beam_theory(free_vibration):
@@ -117,7 +137,7 @@ def test_base_force_is_the_momentum_rate_plus_the_weight(two_segment_motion):
     # Newton: f(t) = -dP/dt - M g x, with P the tail's linear momentum.
     rod, sol = two_segment_motion
     g = rod._grid
-    wq = np.repeat(0.5 * g["h"], 2)
+    wq = rod.point_weight  # the shooting's quadrature (RK4 weights of the four stages)
     momentum = np.einsum("e,tec->tc", wq * g["rho_a"], sol.point_velocity)
     momentum += np.einsum("j,tjc->tc", g["mass_n"], sol.velocity)
     dt = sol.time[1] - sol.time[0]
@@ -137,11 +157,13 @@ def test_base_moment_is_the_angular_momentum_rate_plus_the_weight_moment(two_seg
     # Euler: m(t) = -dH/dt - sum p x (dm g x), H = int (p x rhoA p_t + R rhoJ w) ds + bodies.
     rod, sol = two_segment_motion
     g = rod._grid
-    wq = np.repeat(0.5 * g["h"], 2)
-    # evaluation-point positions: the interval ends (the second one from Heun's predictor,
-    # here replaced by the node; the difference is O(h^2))
-    p_e = np.repeat(sol.position, 2, axis=1)[:, 1:-1]
-    r_e = np.repeat(sol.rotation, 2, axis=1)[:, 1:-1]
+    wq = rod.point_weight
+    # evaluation-point positions and frames interpolated linearly between the nodes
+    # (the stages' own values differ by O(h^2))
+    lo = np.repeat(np.arange(rod.s.size - 1), 4)
+    frac = ((rod.point_s - rod.s[lo]) / np.diff(rod.s)[lo])[None, :, None]
+    p_e = (1 - frac) * sol.position[:, lo] + frac * sol.position[:, lo + 1]
+    r_e = (1 - frac[..., None]) * sol.rotation[:, lo] + frac[..., None] * sol.rotation[:, lo + 1]
     lin = np.cross(p_e, sol.point_velocity) * (wq * g["rho_a"])[None, :, None]
     spin = np.einsum("teij,tej->tei", r_e, sol.point_angular_velocity * g["rho_j"][None])
     h_mom = np.einsum("e,tec->tc", np.ones_like(wq), lin) + np.einsum("e,tec->tc", wq, spin)

@@ -53,16 +53,17 @@ def test_cantilever_tip_sag_matches_euler_bernoulli():
     assert -tangent[0] == pytest.approx(q * 0.5**3 / (6 * mat.bending_stiffness), rel=1e-3)
 
 
-def test_space_discretisation_is_second_order():
+def test_space_discretisation_is_fourth_order():
+    # A large, nonlinear sag (11 % of L): the tip converges like h^4 (RKMK4 in arc length).
     tail = Tail.uniform(length=0.5, mass=2.25)
-    mat = Material(core_radius=0.0025, **STEEL)  # a large sag (11 % of L): nonlinear
+    mat = Material(core_radius=0.0025, **STEEL)
     tips = [
         RodModel(tail=tail, material=mat, nodes=n).statics().state.position[-1]
-        for n in (11, 21, 41, 81)
+        for n in (6, 11, 21, 161)
     ]
     err = [np.linalg.norm(t - tips[-1]) for t in tips[:-1]]
     order = np.log2(err[0] / err[1]), np.log2(err[1] / err[2])
-    assert min(order) > 1.8
+    assert min(order) > 3.7 and max(order) < 4.5
 
 
 @pytest.mark.parametrize("kind", ["rod", "cable"])
@@ -82,8 +83,8 @@ def test_weightless_core_under_one_tendon_bends_to_F_r_over_EI(kind):
     ell = 0.5 * (1.0 - force / mat.axial_stiffness)  # deformed length
     kl = kappa * 0.5  # bending angle (per reference length)
     tip = np.array([1 - math.cos(kl), 0.0, math.sin(kl)]) / kappa * ell / 0.5
-    # positions: Heun's O(h^2) error in p_s = R v (rotations are exact exponentials)
-    np.testing.assert_allclose(st.position[-1], tip, atol=3e-5)
+    # positions: RKMK4's O(h^4) error (measured 1.1e-11 m at 31 nodes)
+    np.testing.assert_allclose(st.position[-1], tip, atol=1e-10)
     # the tail's base wrench is zero: tendon pull and core push cancel
     np.testing.assert_allclose(st.base_force, 0.0, atol=1e-8)
     np.testing.assert_allclose(st.base_moment, 0.0, atol=1e-8)
@@ -119,7 +120,7 @@ def test_required_actuation_of_a_static_pose_reproduces_it():
     rod = RodModel(tail=tail, material=mat, actuation=act, nodes=41)
     st = rod.statics(forces=req.force[0]).state
     kin = compute_kinematics(tail, traj, [0.0], rod.s)
-    beta = np.where(np.repeat(rod.s[1:], 2) <= 0.25, math.pi, 2 * math.pi)
+    beta = np.where(np.repeat(rod.s[1:], 4) <= 0.25, math.pi, 2 * math.pi)
     np.testing.assert_allclose(st.curvature[:, 1], beta, rtol=1e-9)
     np.testing.assert_allclose(st.curvature[:, [0, 2]], 0.0, atol=1e-9)
     # positions differ by the core's axial compression under ~4 kN of cable pull
@@ -157,8 +158,10 @@ def test_static_base_wrench_equals_base_loading_on_the_same_shape():
     st = rod.statics().state
     assert -st.position[-1, 0] > 0.1  # really bent
     h = np.diff(rod.s)
-    u = 0.5 * (st.curvature[0::2] + st.curvature[1::2])
-    stretch = 0.5 * (st.strain[0::2, 2] + st.strain[1::2, 2])
+    # interval means by Simpson's rule on the four stages of each interval
+    wts = np.array([1.0, 2.0, 2.0, 1.0]) / 6.0
+    u = np.einsum("k,jkc->jc", wts, st.curvature.reshape(-1, 4, 3))
+    stretch = np.einsum("k,jk->j", wts, st.strain[:, 2].reshape(-1, 4))
     segs = tuple(Segment(length=hj * sj, mass=2.25 * hj / 0.5) for hj, sj in zip(h, stretch))
     piecewise = Tail(segments=segs, radius=tail.radius, gravity=9.81, blend=0.0)
     beta_gamma = np.stack([u[:, 1] / stretch, -u[:, 0] / stretch], axis=-1)
@@ -189,7 +192,7 @@ def test_constitutive_law_holds_at_every_section(shear_modulus, coupling):
     assert abs(st.curvature[:, 2]).max() > 1e-4  # twisted
     kse, kbt = mat.stiffness_shear_extension(), mat.stiffness_bending_torsion()
     for j in range(rod.s.size - 1):  # node j and the evaluation point at its distal side
-        u, v = st.curvature[2 * j], st.strain[2 * j]
+        u, v = st.curvature[4 * j], st.strain[4 * j]
         r = np.column_stack([rod.actuator_set.position, np.zeros(4)])
         q = v + np.cross(u, r)
         t = q / np.linalg.norm(q, axis=1)[:, None] * tau[:, None]
@@ -210,7 +213,7 @@ def test_constitutive_law_holds_at_every_section(shear_modulus, coupling):
 def test_any_static_equilibrium_loads_the_robot_with_the_weight_only(tensions, mass_split):
     # Property: actuators are internal, so whatever they pull, the static base force is
     # the weight (-M g x) and the base moment the weight's moment about the base,
-    # -sum p x m g x, over the forward shape (trapezoid masses: O(h^2)).
+    # -sum p x m g x, over the forward shape (lumped node masses: O(h^2)).
     mat = Material(core_radius=0.002, **STEEL)
     tail = Tail(
         segments=(

@@ -42,8 +42,11 @@ integrator is the fourth-order Runge-Kutta-Munthe-Kaas method (classical RK4 on
 ``p``, ``n``, ``m``, ``w``; RK4 in the Lie algebra of SO(3) for the rotation, every
 rotation an exact exponential; :mod:`tailload.actuated.rod_kernels`); the history
 variables live at its four stages in every interval (start, middle twice, end).
-Statics is the same problem with ``c0 = 0`` and no history. ``alpha = -0.5`` on an
-undamped core is refused (:data:`UNDAMPED_TRAPEZOIDAL`).
+Statics is the same problem with ``c0 = 0`` and no history. A simulation refuses
+``alpha < -0.49`` (:data:`TRAPEZOIDAL_REFUSED`). Short steps make plain shooting
+ill-conditioned; the rod is then shot in segments (:meth:`RodModel.shooting_segments`),
+and a step that Newton's method does not solve is reached from longer ones
+(``tailload.actuated.rod_stepping.solve_step_by_continuation``).
 
 Layout: :mod:`tailload.actuated.rod_grid` lays the nodes and the data of every
 evaluation point, :mod:`tailload.actuated.rod_kernels` integrates one shot,
@@ -90,19 +93,23 @@ Array = NDArray[np.float64]
 #: What to try when the shooting does not converge (named by the case-file keys).
 CONVERGENCE_HINT = (
     "try a stiffer core (material.youngs_modulus), a smaller or larger "
-    "simulation.time_step, more simulation.nodes, or simulation.alpha nearer -0.5 "
+    "simulation.time_step, more simulation.nodes, or simulation.alpha nearer -0.49 "
     "(less numerical damping) or 0 (more), and inputs within what the core can bend to"
 )
 
 #: Largest scaled tip residual accepted from the statics (and, dynamics, at a round-off floor).
 STATIC_ACCEPT = 1e-6
 
-#: Why ``alpha = -0.5`` is refused on an undamped core.
-UNDAMPED_TRAPEZOIDAL = (
-    "simulation.alpha: -0.5 (the trapezoidal rule) needs a damped core (material.damping > 0): "
-    "undamped, it leaves the rod's fast shear and extension modes without any dissipation "
-    "and the shooting's round-off makes them grow; use alpha > -0.5 (e.g. -0.45, which "
-    "damps the first bending mode by well under 1 % per period at 5 ms steps)"
+#: Least BDF-alpha parameter a simulation accepts (``bdf_alpha_coefficients`` takes -0.5).
+ALPHA_MIN = -0.49
+
+#: Why a smaller ``alpha`` (the trapezoidal rule, -0.5, and next to it) is refused.
+TRAPEZOIDAL_REFUSED = (
+    "simulation.alpha: must be >= -0.49 for a simulation, got {alpha:g}: at -0.5 (the "
+    "trapezoidal rule) the rod's fastest (shear and extension) modes keep an amplification "
+    "of -1 per step, without dissipation, and the scheme's coupling makes them grow (a "
+    "released cantilever's energy: x358 in 20 bending periods undamped, x96 with 1e-6 s of "
+    "damping); -0.49 damps them and keeps 96 % of the energy over those 20 periods"
 )
 
 #: Largest growth exponent ``lambda L`` of one shooting segment (``RodModel.shooting_segments``).
@@ -660,8 +667,8 @@ class RodModel:
         time_step : float
             Time step [s], ``0 < time_step <= duration``, at most 10,000,000 steps.
         alpha : float
-            BDF-alpha parameter, ``-0.5 <= alpha <= 0``; ``-0.5`` (the trapezoidal
-            rule) only on a damped core (``material.damping > 0``).
+            BDF-alpha parameter, ``-0.49 <= alpha <= 0`` (:data:`ALPHA_MIN`; the
+            trapezoidal rule, -0.5, is refused: :data:`TRAPEZOIDAL_REFUSED`).
         forces : callable, optional
             ``forces(t) -> (n_a,)`` tensions [N] (force control).
         displacements : callable, optional
@@ -684,14 +691,14 @@ class RodModel:
         ------
         ValueError
             A time step that does not fit ``duration`` (:func:`time_grid`), or
-            ``alpha = -0.5`` on an undamped core.
+            ``alpha < -0.49``.
         ConvergenceError
             When the shooting finds no solution of a step (or of the initial statics).
         """
         times = time_grid(duration, time_step)
         bdf_alpha_coefficients(time_step, alpha)  # checks alpha and the step
-        if alpha == -0.5 and self.material.damping == 0.0:
-            raise ValueError(UNDAMPED_TRAPEZOIDAL)
+        if alpha < ALPHA_MIN:
+            raise ValueError(TRAPEZOIDAL_REFUSED.format(alpha=alpha))
         control, target_at = self._drive(forces, displacements)
         if initial is None:
             start = target_at(0.0)

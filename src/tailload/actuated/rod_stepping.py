@@ -217,15 +217,10 @@ def record(i, work, hist_n, c0, tau, ends, results):  # pragma: no cover - jitte
     ang[i] = out_w
     force[i] = out_n
     moment[i] = out_m
-    n_int = out_p.shape[0] - 1
-    for j in range(n_int):
-        for side in range(2):
-            e = 4 * j + 3 * side  # the interval's first and last stage: its two ends
-            for c in range(3):
-                pvel[i, 2 * j + side, c] = out_e[1, e, c]
-                curv[i, 2 * j + side, c] = out_e[2, e, c]
-                strain[i, 2 * j + side, c] = out_e[3, e, c]
-                pang[i, 2 * j + side, c] = out_e[4, e, c]
+    pvel[i] = out_e[1]
+    curv[i] = out_e[2]
+    strain[i] = out_e[3]
+    pang[i] = out_e[4]
     for k in range(tau.shape[0]):
         act_f[i, k] = tau[k]
         act_d[i, k] = ends[k] - out_len[k]
