@@ -1,143 +1,242 @@
-"""Real-time factor of the forward Cosserat model (``tailload.actuated.rod``).
+"""Real-time factor of the forward Cosserat model, now and in a previous implementation.
 
-The paper's two-segment tail (Table 1: L = 0.5 m, 2.25 kg, r = 0.01 m), actuated:
-a spring-steel core of 2 mm radius (E = 200 GPa), three rods on segment 1 and three
-cables on segment 2 at 8 mm, driven by the required actuation of a mode of Table 2
-(2.5 s out, 2.5 s back), 51 nodes, time step 5 ms, alpha = -0.2 (the defaults of
-``tailload simulate``). Real-time factor = simulated seconds per wall second.
+The paper's two-segment tail (Table 1: L = 0.5 m, 2.25 kg, r = 0.01 m), actuated as in
+``examples/actuated_m1.toml``: a spring-steel core of 2 mm radius (E = 200 GPa), three
+rods on segment 1 and three cables on segment 2 at 8 mm, driven (position control) by
+the required actuation of mode M1 (2.5 s out, 2.5 s back), 51 nodes, time step 5 ms,
+alpha = -0.2. Real-time factor = simulated seconds per second.
 
-Run: ``python benchmarks/bench_forward.py`` (add ``--quick`` for M1 only,
-``--profile`` for a cProfile summary, ``--pyelastica`` for the side-by-side timing).
+Timed, each in a fresh process, for the current source tree and for a previous commit
+(``--baseline``, default the commit of the stored snapshot ``tests/data/forward_snapshot_heun.npz``:
+the second-order Heun shooting with the Newton loop in Python), extracted with
+``git archive`` into a temporary directory (no stash, no checkout):
+
+- in-process: ``close_loop`` of the case (required actuation + forward simulation +
+  prescribed loads) and ``RodModel.simulate`` alone, wall-clock and CPU time, best of
+  ``--repeat``, after a warm-up run (numba compilation or cache load);
+- CLI: ``tailload simulate examples/actuated_m1.toml --out x.nc``, wall time with a warm
+  numba cache, best of ``--repeat`` (includes Python start-up, imports, cache load,
+  required actuation, NetCDF writing);
+- the shots per step, the time per shot and the tip path's difference between the two.
+
+``--pyelastica`` adds the side-by-side cantilever of ``tests/test_pyelastica.py``
+(0.45 s after gravity comes on; tailload 51 nodes, dt 2 ms; PyElastica 50 elements,
+dt 2 us). Writes ``benchmarks/results/forward.json`` (not with ``--quick``).
+
+Run: ``python benchmarks/bench_forward.py [--repeat 3] [--baseline COMMIT] [--pyelastica]``.
 """
 
 from __future__ import annotations
 
 import argparse
-import cProfile
+import json
 import os
-import pstats
+import shutil
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
-from tailload.cases.actuated_case import SimulationSettings
-from tailload.paper.closed_loop import paper_actuated_case
+ROOT = Path(__file__).resolve().parents[1]
+CASE = ROOT / "examples" / "actuated_m1.toml"
+SNAPSHOT = ROOT / "tests" / "data" / "forward_snapshot_heun.npz"
+
+#: Run in a fresh process with the source tree to time on ``PYTHONPATH``.
+IN_PROCESS = r"""
+import json, sys, time
+import numpy as np
+from tailload.cases.actuated_case import load_actuated_case
 from tailload.results.closed_loop import close_loop
+from tailload.actuated.rod import RodModel
+case, repeat = sys.argv[1], int(sys.argv[2])
+a = load_actuated_case(case)
+t0 = time.perf_counter()
+close_loop(a)
+warm = time.perf_counter() - t0
+best = {"close_loop_wall": 1e9, "close_loop_cpu": 1e9, "simulate_wall": 1e9, "simulate_cpu": 1e9}
+orig = RodModel.simulate
+spent = {}
+def timed(self, **kw):
+    w, c = time.perf_counter(), time.process_time()
+    out = orig(self, **kw)
+    spent["wall"], spent["cpu"] = time.perf_counter() - w, time.process_time() - c
+    return out
+RodModel.simulate = timed
+for _ in range(repeat):
+    w, c = time.perf_counter(), time.process_time()
+    result = close_loop(a)
+    best["close_loop_wall"] = min(best["close_loop_wall"], time.perf_counter() - w)
+    best["close_loop_cpu"] = min(best["close_loop_cpu"], time.process_time() - c)
+    best["simulate_wall"] = min(best["simulate_wall"], spent["wall"])
+    best["simulate_cpu"] = min(best["simulate_cpu"], spent["cpu"])
+fw = result.forward
+best.update(
+    warm_up=warm,
+    simulated=float(fw.time[-1]),
+    steps=int(fw.time.size - 1),
+    shots_per_step=float(fw.iterations[1:].mean()),
+    nodes=int(fw.s.size),
+)
+np.save(sys.argv[3], fw.tip_position)
+print(json.dumps(best))
+"""
 
 
-def run(mode: str, **settings: object) -> dict[str, float]:
-    actuated = paper_actuated_case(mode, settings=SimulationSettings(**settings))
-    start = time.perf_counter()
-    result = close_loop(actuated)
-    wall = time.perf_counter() - start
-    fw = result.forward
-    simulated = float(fw.time[-1])
-    calls = float(fw.iterations[1:].mean())
-    summary = result.summary()
-    return {
-        "wall": wall,
-        "rtf": simulated / wall,
-        "calls": calls,
-        "us_per_call": 1e6 * wall / (calls * (fw.time.size - 1)),
-        "tip_rms_mm": 1e3 * summary["tip_rms"],
-        "moment_rms": summary["moment_rms"],
-    }
+def baseline_tree(commit: str, into: Path) -> Path:
+    """The ``src`` tree of ``commit``, extracted with ``git archive`` (the worktree untouched)."""
+    archive = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", commit, "src"], capture_output=True, check=True
+    ).stdout
+    subprocess.run(["tar", "-x", "-C", str(into)], input=archive, check=True)
+    return into / "src"
 
 
-def table(rows: list[tuple[str, dict[str, float]]]) -> None:
-    print(
-        "| case | wall [s] | real-time factor | shots/step | us/shot | tip RMS [mm] | m RMS [N m] |"
-    )
-    print("|---|---|---|---|---|---|---|")
-    for name, r in rows:
-        print(
-            f"| {name} | {r['wall']:.2f} | {r['rtf']:.2f} | {r['calls']:.1f} | "
-            f"{r['us_per_call']:.0f} | {r['tip_rms_mm']:.2f} | {r['moment_rms']:.3f} |"
-        )
+def snapshot_commit() -> str:
+    note = str(np.load(SNAPSHOT)["note"])
+    return note.split("commit ")[1].split()[0]
 
 
-def pure_python_shot_time() -> float:
-    """Seconds per shot without numba (a subprocess with TAILLOAD_NO_NUMBA=1)."""
-    code = (
-        "import time\n"
-        "from tailload.results.closed_loop import paper_actuated_case\n"
-        "from tailload.actuated.rod import RodModel\n"
-        "a = paper_actuated_case('M1')\n"
-        "rod = RodModel(tail=a.case.tail, material=a.material, actuation=a.actuation, nodes=51)\n"
-        "import numpy as np\n"
-        "ws = rod._workspace(); he = np.zeros((5, ws['e'].shape[1], 3)); hn = np.zeros((3, rod.s.size, 3))\n"
-        "x = np.zeros(6); x[0] = -22.0725; x[4] = -5.5\n"
-        "tau = np.array([10.0, 5.0, 5.0, 100.0, 0.0, 100.0])\n"
-        "t0 = time.perf_counter()\n"
-        "for _ in range(20): rod._shoot(x, tau, 300.0, he, hn, ws)\n"
-        "print((time.perf_counter() - t0) / 20)\n"
-    )
-    env = dict(os.environ, TAILLOAD_NO_NUMBA="1")
+def environment(src: Path) -> dict[str, str]:
+    return dict(os.environ, PYTHONPATH=str(src), MPLBACKEND="Agg")
+
+
+def in_process(src: Path, repeat: int, tmp: Path) -> tuple[dict[str, float], np.ndarray]:
+    tip_file = tmp / f"tip_{abs(hash(str(src)))}.npy"
     out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
+        [sys.executable, "-c", IN_PROCESS, str(CASE), str(repeat), str(tip_file)],
+        capture_output=True,
+        text=True,
+        env=environment(src),
+        check=True,
     )
-    return float(out.stdout.strip())
+    return json.loads(out.stdout.strip().splitlines()[-1]), np.load(tip_file)
+
+
+def cli(src: Path, repeat: int, tmp: Path) -> dict[str, float]:
+    """Wall time of ``tailload simulate`` (warm numba cache): best and all runs."""
+    exe = shutil.which("tailload")
+    command = (
+        [exe] if exe else [sys.executable, "-c", "from tailload.cli import main_cli; main_cli()"]
+    )
+    out = tmp / "x.nc"
+    runs = []
+    for k in range(repeat + 1):  # the first run warms the cache
+        start = time.perf_counter()
+        subprocess.run(
+            [*command, "simulate", str(CASE), "--out", str(out)],
+            env=environment(src),
+            check=True,
+            capture_output=True,
+        )
+        if k:
+            runs.append(time.perf_counter() - start)
+        out.unlink()
+    return {"cli_wall": min(runs), "cli_runs": runs}
+
+
+def pyelastica_side_by_side() -> dict[str, float]:
+    sys.path.insert(0, str(ROOT / "tests"))
+    import test_pyelastica as peer  # the same case as the side-by-side test
+    from tailload import Segment, Tail
+    from tailload.actuated.rod import RodModel
+
+    pe = peer.run_pyelastica(50)
+    tail = Tail(segments=(Segment(length=0.5, mass=2.25),), radius=0.0025)
+    straight = Tail(segments=tail.segments, radius=0.0025, gravity=0.0)
+    rod = RodModel(tail=tail, material=peer.MAT, nodes=51)
+    initial = RodModel(tail=straight, material=peer.MAT, nodes=51).statics()
+    rod.simulate(duration=0.01, time_step=0.002, alpha=-0.3, initial=initial)  # warm
+    start = time.perf_counter()
+    rod.simulate(duration=peer.DURATION, time_step=0.002, alpha=-0.3, initial=initial)
+    ours = time.perf_counter() - start
+    return {
+        "duration": peer.DURATION,
+        "tailload_wall": ours,
+        "tailload_rtf": peer.DURATION / ours,
+        "pyelastica_wall": pe["wall"],
+        "pyelastica_rtf": peer.DURATION / pe["wall"],
+    }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--profile", action="store_true")
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--baseline", default=None, help="commit to compare with")
     parser.add_argument("--pyelastica", action="store_true")
+    parser.add_argument("--quick", action="store_true", help="one repeat, writes nothing")
     args = parser.parse_args()
-
-    start = time.perf_counter()
-    run("M1", time_step=0.05)  # compile (numba caches to disk; first use ~10 s)
-    print(f"warm-up (compile or load the numba cache): {time.perf_counter() - start:.1f} s\n")
-
-    rows = [("M1, position control", run("M1"))]
-    if not args.quick:
-        rows.append(("M1, force control", run("M1", control="force")))
-        for mode in ("M2", "M3", "M4"):
-            rows.append((f"{mode}, position control", run(mode)))
-        for nodes in (26, 101):
-            rows.append((f"M1, {nodes} nodes", run("M1", nodes=nodes)))
-        for dt in (0.0025, 0.01):
-            rows.append((f"M1, dt = {dt * 1e3:g} ms", run("M1", time_step=dt)))
-        rows.append(("M1, alpha = 0 (BDF2)", run("M1", alpha=0.0)))
-    table(rows)
-
-    shot = pure_python_shot_time()
-    print(
-        f"\npure Python (TAILLOAD_NO_NUMBA=1): {1e3 * shot:.1f} ms per shot "
-        f"(vs {rows[0][1]['us_per_call']:.0f} us compiled)"
-    )
-
-    if args.profile:
-        prof = cProfile.Profile()
-        prof.enable()
-        run("M1")
-        prof.disable()
-        pstats.Stats(prof).sort_stats("tottime").print_stats(8)
-
+    repeat = 1 if args.quick else args.repeat
+    commit = args.baseline or snapshot_commit()
+    load_start = os.getloadavg()
+    rows: dict[str, dict[str, float]] = {}
+    tips = {}
+    with tempfile.TemporaryDirectory() as name:
+        tmp = Path(name)
+        trees = {"previous": baseline_tree(commit, tmp), "current": ROOT / "src"}
+        for label, src in trees.items():
+            rows[label], tips[label] = in_process(src, repeat, tmp)
+            rows[label].update(cli(src, repeat, tmp))
+    for r in rows.values():
+        sim = r["simulated"]
+        for key in (
+            "close_loop_wall",
+            "close_loop_cpu",
+            "simulate_wall",
+            "simulate_cpu",
+            "cli_wall",
+        ):
+            r[key.replace("_wall", "_rtf").replace("_cpu", "_rtf_cpu")] = sim / r[key]
+        r["us_per_shot_cpu"] = 1e6 * r["simulate_cpu"] / (r["shots_per_step"] * r["steps"])
+    prev, cur = rows["previous"], rows["current"]
+    print(f"Case {CASE.relative_to(ROOT)}: {cur['simulated']:g} s simulated, {cur['steps']} steps")
+    print(f"previous = commit {commit[:10]}; load average at start {load_start[0]:.2f}\n")
+    print("| measure | previous | current | ratio |")
+    print("|---|---:|---:|---:|")
+    for key, label in (
+        ("simulate_rtf", "real-time factor, RodModel.simulate (wall)"),
+        ("simulate_rtf_cpu", "real-time factor, RodModel.simulate (CPU)"),
+        ("close_loop_rtf", "real-time factor, close_loop in-process (wall)"),
+        ("close_loop_rtf_cpu", "real-time factor, close_loop in-process (CPU)"),
+        ("cli_rtf", "real-time factor, tailload simulate CLI (wall)"),
+        ("shots_per_step", "shots per step"),
+        ("us_per_shot_cpu", "us per shot (CPU, simulate / shots)"),
+        ("warm_up", "first run in the process [s]"),
+    ):
+        print(f"| {label} | {prev[key]:.3g} | {cur[key]:.3g} | {cur[key] / prev[key]:.2f} |")
+    tip_change = float(np.abs(tips["current"] - tips["previous"]).max())
+    print(f"\ntip path, current - previous: {tip_change:.3g} m (max)")
+    result = {
+        "benchmark": "benchmarks/bench_forward.py",
+        "case": str(CASE.relative_to(ROOT)),
+        "baseline_commit": commit,
+        "repeat": repeat,
+        "machine": {
+            "cores": os.cpu_count(),
+            "python": sys.version.split()[0],
+            "load_average_start": list(load_start),
+            "load_average_end": list(os.getloadavg()),
+        },
+        "previous": prev,
+        "current": cur,
+        "ratio": {k: cur[k] / prev[k] for k in cur if isinstance(cur[k], float)},
+        "tip_change_m": tip_change,
+    }
     if args.pyelastica:
-        sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
-        import test_pyelastica as peer  # the same case as the side-by-side test
-
-        pe = peer.run_pyelastica(50)
-        from tailload import Segment, Tail
-        from tailload.actuated.rod import RodModel
-
-        tail = Tail(segments=(Segment(length=0.5, mass=2.25),), radius=0.0025)
-        straight = Tail(segments=tail.segments, radius=0.0025, gravity=0.0)
-        rod = RodModel(tail=tail, material=peer.MAT, nodes=51)
-        initial = RodModel(tail=straight, material=peer.MAT, nodes=51).statics()
-        t0 = time.perf_counter()
-        rod.simulate(duration=peer.DURATION, time_step=0.002, alpha=-0.3, initial=initial)
-        ours = time.perf_counter() - t0
+        pe = pyelastica_side_by_side()
+        result["pyelastica"] = pe
         print(
-            f"\ngravity-step cantilever, {peer.DURATION} s: tailload (51 nodes, dt 2 ms) {ours:.2f} s "
-            f"(real-time factor {peer.DURATION / ours:.2f}); PyElastica (50 elements, dt 2 us) "
-            f"{pe['wall']:.2f} s (real-time factor {peer.DURATION / pe['wall']:.3f})"
+            f"\ngravity-step cantilever, {pe['duration']} s: tailload (51 nodes, dt 2 ms) "
+            f"{pe['tailload_wall']:.2f} s (real-time factor {pe['tailload_rtf']:.2f}); "
+            f"PyElastica (50 elements, dt 2 us) {pe['pyelastica_wall']:.2f} s (real-time "
+            f"factor {pe['pyelastica_rtf']:.3f}); tailload is {pe['pyelastica_wall'] / pe['tailload_wall']:.0f}x faster"
         )
-    np.set_printoptions()
+    if not args.quick:
+        out = ROOT / "benchmarks" / "results" / "forward.json"
+        out.write_text(json.dumps(result, indent=1) + "\n")
+        print(f"\nwrote {out.relative_to(ROOT)}")
 
 
 if __name__ == "__main__":

@@ -101,7 +101,7 @@ def test_paper_tail_steps_from_1_to_10_ms(paper_tail_runs):
     ref = paper_tail_runs[0.001].forward
     swing = np.ptp(ref.tip_position, axis=0).max()
     gaps = []
-    for dt, result in paper_tail_runs.items():
+    for result in paper_tail_runs.values():
         fw = result.forward
         assert fw.time[-1] == pytest.approx(0.5)
         assert np.all(np.isfinite(fw.base_force)) and np.all(np.isfinite(fw.position))

@@ -198,7 +198,7 @@ def _check_memory(rod: RodModel, steps: int) -> None:
     import os
 
     n_nodes = rod.s.size
-    n_e = 2 * (n_nodes - 1)
+    n_e = rod.point_s.size  # four evaluation points per interval
     # per step: position, velocity, rotation (9), angular velocity, n, m and their
     # gravity parts (node arrays), four evaluation-point arrays, two actuator arrays
     per_step = 8 * (n_nodes * (3 * 7 + 9) + 4 * 3 * n_e + 2 * rod.n_actuators)
