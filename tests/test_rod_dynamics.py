@@ -77,8 +77,8 @@ def test_the_trapezoidal_rule_is_refused(free_vibration):
 
 def test_first_bending_frequency_matches_beam_theory(free_vibration):
     # f1 = 1.875^2 sqrt(EI / (rhoA L^4)) / (2 pi) (Euler-Bernoulli cantilever; e.g.
-    # Meirovitch, Fundamentals of Vibrations, Sec. 8.6). The trapezoidal rule's
-    # period error is (w dt)^2 / 12 = 5.6e-4; the grid's O(h^2) ~ 1e-3.
+    # Meirovitch, Fundamentals of Vibrations, Sec. 8.6). BDF-alpha's period error is about
+    # (w dt)^2 / 12 = 5.6e-4, the grid's O(h^4) negligible; measured 1.3e-4 (Heun: 2.7e-3).
     _, mat, sol = free_vibration
     f1 = 1.875104**2 * math.sqrt(mat.bending_stiffness / (4.5 * 0.5**4)) / (2 * math.pi)
     keep = sol.time > 0.06
@@ -88,7 +88,7 @@ def test_first_bending_frequency_matches_beam_theory(free_vibration):
     up = np.flatnonzero((xm[:-1] < 0) & (xm[1:] >= 0))
     crossings = t[up] - xm[up] / (xm[up + 1] - xm[up]) * (t[1] - t[0])
     period = np.mean(np.diff(crossings))
-    assert 1 / period == pytest.approx(f1, rel=4e-3)
+    assert 1 / period == pytest.approx(f1, rel=1e-3)
 
 
 def test_slow_actuation_is_quasi_static():

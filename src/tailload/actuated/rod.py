@@ -445,7 +445,7 @@ class RodModel:
             np.zeros(6),
         )
 
-    def _solver_data(self) -> tuple[Array, Array, Array, Array, Array]:
+    def _solver_data(self) -> tuple[NDArray[np.bool_], Array, Array, Array, Array]:
         """``cable`` (bool), ``ends`` [m], ``k_len`` (scaled tension per length [1/m]),
         ``scales`` (force [N], length [m]) and ``scale_x`` of the shooting unknowns."""
         f_scale = self._force_scale()
@@ -801,26 +801,17 @@ class RodModel:
 
     def _start(
         self, st0: RodState, control: str, target0: Array, n_interior: int
-    ) -> tuple[tuple[Array, ...], tuple[Array, ...]]:
+    ) -> tuple[tuple[Array, ...], tuple[NDArray[np.generic], ...]]:
         """Work arrays holding the initial state and the memory of the steps (at rest)."""
         n_nodes, n_e = self.s.size, self.point_s.size
         if st0.points.shape != (5, n_e, 3) or st0.position.shape != (n_nodes, 3):
             raise ValueError("initial: must be a state of a rod with the same grid")
         work = self._work()
-        for arr, value in zip(
-            work[:7],
-            (
-                st0.position,
-                st0.rotation,
-                st0.internal_force,
-                st0.internal_moment,
-                0.0,
-                st0.points,
-                st0.actuator_length,
-            ),
-            strict=True,
-        ):
-            arr[...] = value
+        work[0][...] = st0.position
+        work[1][...] = st0.rotation
+        work[2][...] = st0.internal_force
+        work[3][...] = st0.internal_moment
+        work[6][...] = st0.actuator_length
         y_e = st0.points.copy()  # (p, p_t, u, v, w) at the evaluation points, at rest
         y_e[1] = 0.0
         y_e[4] = 0.0

@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 import numpy as np
 
@@ -52,7 +52,8 @@ def _compiler(inline: bool = False) -> tuple[Callable[[F], F], bool]:
         import numba
     except ImportError:  # pragma: no cover - numba is optional
         return _as_python, False
-    return numba.njit(cache=True, inline="always" if inline else "never"), True
+    compile_ = numba.njit(cache=True, inline="always" if inline else "never")
+    return cast(Callable[[F], F], compile_), True
 
 
 #: Compile a kernel function (numba's ``njit``, cached on disk) or leave it as Python;
