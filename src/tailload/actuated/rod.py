@@ -113,7 +113,7 @@ TRAPEZOIDAL_REFUSED = (
 )
 
 #: Largest growth exponent ``lambda L`` of one shooting segment (``RodModel.shooting_segments``).
-SEGMENT_GROWTH = 12.0
+SEGMENT_GROWTH = 17.0
 
 #: Most time steps one simulation may take.
 MAX_STEPS = 10_000_000
