@@ -3,15 +3,15 @@ cantilever of the tail's size and mass, straight and at rest when gravity comes 
 
 PyElastica integrates the discrete Cosserat rod explicitly (position Verlet,
 dt = 2 us); its clamped end makes it first-order in the element size (its first
-period here is 3.8 % shorter than ours with 25 elements and 1.8 % with 50), so
+period here is 3.8 % shorter than ours with 25 elements and 1.9 % with 50), so
 the tip path and the period are compared with the Richardson extrapolation
 2 x(50) - x(25). The base reaction of PyElastica is taken from its momentum
 balance (f = -dP/dt - M g x, m = -dH/dt - sum p x m g x) on states saved every
 0.2 ms, smoothed over 4 ms, and compared with its 50-element run.
 Tolerances (measured in brackets): tip path within 4 % of its 0.107 m swing
-(2.1 %; 8.2 % against the unextrapolated 50-element run); period within 1 %
-(0.18 %); base moment RMS within 6 % of its 10.5 N m swing (4.2 %), base force
-RMS within 12 % of its 36.7 N swing (8.1 %: the higher bending modes that a
+(2.0 %; 8.1 % against the unextrapolated 50-element run); period within 1 %
+(0.11 %); base moment RMS within 6 % of its 10.5 N m swing (4.1 %), base force
+RMS within 12 % of its 36.7 N swing (7.6 %: the higher bending modes that a
 sudden load excites carry most of the force's ripple, and PyElastica resolves
 them less accurately and does not damp them, while alpha = -0.3 damps them a
 little).
