@@ -160,7 +160,8 @@ def test_base_moment_is_the_angular_momentum_rate_plus_the_weight_moment(two_seg
     wq = rod.point_weight
     # evaluation-point positions and frames interpolated linearly between the nodes
     # (the stages' own values differ by O(h^2))
-    lo = np.repeat(np.arange(rod.s.size - 1), 4)
+    lo = np.searchsorted(rod.s, rod.point_s, side="right") - 1
+    lo = np.minimum(lo, rod.s.size - 2)
     frac = ((rod.point_s - rod.s[lo]) / np.diff(rod.s)[lo])[None, :, None]
     p_e = (1 - frac) * sol.position[:, lo] + frac * sol.position[:, lo + 1]
     r_e = (1 - frac[..., None]) * sol.rotation[:, lo] + frac[..., None] * sol.rotation[:, lo + 1]

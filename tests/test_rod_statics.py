@@ -54,7 +54,8 @@ def test_cantilever_tip_sag_matches_euler_bernoulli():
 
 
 def test_space_discretisation_is_fourth_order():
-    # A large, nonlinear sag (11 % of L): the tip converges like h^4 (RKMK4 in arc length).
+    # A large, nonlinear sag (11 % of L): the tip converges like h^4 (RKMK4 in arc length;
+    # 6, 11, 21 nodes: 5, 10, 20 intervals, in steps of two with one single step at 6 nodes).
     tail = Tail.uniform(length=0.5, mass=2.25)
     mat = Material(core_radius=0.0025, **STEEL)
     tips = [
@@ -83,8 +84,8 @@ def test_weightless_core_under_one_tendon_bends_to_F_r_over_EI(kind):
     ell = 0.5 * (1.0 - force / mat.axial_stiffness)  # deformed length
     kl = kappa * 0.5  # bending angle (per reference length)
     tip = np.array([1 - math.cos(kl), 0.0, math.sin(kl)]) / kappa * ell / 0.5
-    # positions: RKMK4's O(h^4) error (measured 1.1e-11 m at 31 nodes)
-    np.testing.assert_allclose(st.position[-1], tip, atol=1e-10)
+    # positions: RKMK4's O(h^4) error (measured 1.8e-10 m at 31 nodes)
+    np.testing.assert_allclose(st.position[-1], tip, atol=1e-9)
     # the tail's base wrench is zero: tendon pull and core push cancel
     np.testing.assert_allclose(st.base_force, 0.0, atol=1e-8)
     np.testing.assert_allclose(st.base_moment, 0.0, atol=1e-8)
@@ -120,7 +121,8 @@ def test_required_actuation_of_a_static_pose_reproduces_it():
     rod = RodModel(tail=tail, material=mat, actuation=act, nodes=41)
     st = rod.statics(forces=req.force[0]).state
     kin = compute_kinematics(tail, traj, [0.0], rod.s)
-    beta = np.where(np.repeat(rod.s[1:], 4) <= 0.25, math.pi, 2 * math.pi)
+    step_mid = np.repeat(0.5 * (rod.point_s[0::4] + rod.point_s[3::4]), 4)  # each stage's step
+    beta = np.where(step_mid <= 0.25, math.pi, 2 * math.pi)
     np.testing.assert_allclose(st.curvature[:, 1], beta, rtol=1e-9)
     np.testing.assert_allclose(st.curvature[:, [0, 2]], 0.0, atol=1e-9)
     # positions differ by the core's axial compression under ~4 kN of cable pull
@@ -157,8 +159,8 @@ def test_static_base_wrench_equals_base_loading_on_the_same_shape():
     rod = RodModel(tail=tail, material=mat, nodes=161)
     st = rod.statics().state
     assert -st.position[-1, 0] > 0.1  # really bent
-    h = np.diff(rod.s)
-    # interval means by Simpson's rule on the four stages of each interval
+    h = rod.point_s[3::4] - rod.point_s[0::4]  # the Runge-Kutta steps
+    # step means by Simpson's rule on the four stages of each step
     wts = np.array([1.0, 2.0, 2.0, 1.0]) / 6.0
     u = np.einsum("k,jkc->jc", wts, st.curvature.reshape(-1, 4, 3))
     stretch = np.einsum("k,jk->j", wts, st.strain[:, 2].reshape(-1, 4))
@@ -191,8 +193,10 @@ def test_constitutive_law_holds_at_every_section(shear_modulus, coupling):
     st = rod.statics(forces=tau).state
     assert abs(st.curvature[:, 2]).max() > 1e-4  # twisted
     kse, kbt = mat.stiffness_shear_extension(), mat.stiffness_bending_torsion()
-    for j in range(rod.s.size - 1):  # node j and the evaluation point at its distal side
-        u, v = st.curvature[4 * j], st.strain[4 * j]
+    starts = np.searchsorted(rod.s, rod.point_s[0::4])  # the nodes where steps start
+    assert np.allclose(rod.s[starts], rod.point_s[0::4])
+    for k, j in enumerate(starts):  # node j and the evaluation point at its distal side
+        u, v = st.curvature[4 * k], st.strain[4 * k]
         r = np.column_stack([rod.actuator_set.position, np.zeros(4)])
         q = v + np.cross(u, r)
         t = q / np.linalg.norm(q, axis=1)[:, None] * tau[:, None]

@@ -210,14 +210,14 @@ class RodState:
         Body-frame angular velocity ``w`` [rad/s].
     velocity : ndarray, shape (n_nodes, 3)
         ``p_t`` [m/s], base frame.
-    curvature, strain : ndarray, shape (4 n_int, 3)
+    curvature, strain : ndarray, shape (4 n_steps, 3)
         ``u`` [1/m] and ``v`` [-] (body frame) at the evaluation points: the four
-        stages of every interval (start, middle twice, end; :attr:`RodModel.point_s`).
+        stages of every Runge-Kutta step (start, middle twice, end; :attr:`RodModel.point_s`).
     actuator_force : ndarray, shape (n_a,)
         Tensions [N].
     actuator_length : ndarray, shape (n_a,)
         Path length of each actuator from the base to its end [m].
-    points : ndarray, shape (5, 4 n_int, 3)
+    points : ndarray, shape (5, 4 n_steps, 3)
         ``(p, p_t, u, v, w)`` at the evaluation points (the history of a simulation
         started from this state).
     """
@@ -275,7 +275,7 @@ class DynamicSolution:
         Body-frame angular velocity [rad/s].
     internal_force, internal_moment : ndarray, shape (n_t, n_nodes, 3)
         Total internal loads [N], [N m], base frame.
-    curvature, strain, point_velocity, point_angular_velocity : ndarray, shape (n_t, 4 n_int, 3)
+    curvature, strain, point_velocity, point_angular_velocity : ndarray, shape (n_t, 4 n_steps, 3)
         At the evaluation points (:attr:`RodModel.point_s`, quadrature weights
         :attr:`RodModel.point_weight`): ``u`` [1/m], ``v`` [-] (body frame), ``p_t``
         [m/s] (base frame) and ``w`` [rad/s] (body frame), for energies.
@@ -403,12 +403,16 @@ class RodModel:
 
     @property
     def point_s(self) -> Array:
-        """Arc lengths of the evaluation points [m], shape (4 n_int,) (stages of each interval)."""
+        """Arc lengths of the evaluation points [m], shape (4 n_steps,).
+
+        The stages of every Runge-Kutta step: start, middle twice, end (a step spans
+        two intervals, or one next to a joint, density break, body or actuator end).
+        """
         return self._grid["point_s"]
 
     @property
     def point_weight(self) -> Array:
-        """Quadrature weights of the evaluation points [m], shape (4 n_int,): ``h (1, 2, 2, 1) / 6``."""
+        """Quadrature weights of the evaluation points [m], shape (4 n_steps,): ``H (1, 2, 2, 1) / 6``."""
         return self._grid["point_weight"]
 
     @property
@@ -428,8 +432,8 @@ class RodModel:
     # -- what the kernels take ----------------------------------------------------------
     def _kernel_grid(self) -> tuple[Array, ...]:
         g = self._grid
-        keys = ("h", "rho_a", "rho_j", "kse", "kbt", "bse", "bbt", "active", "rpos")
-        return tuple(g[k] for k in keys) + (g["mass_n"], g["inertia_n"])
+        keys = ("step_h", "rho_a", "rho_j", "kse", "kbt", "bse", "bbt", "active", "rpos")
+        return tuple(g[k] for k in keys) + (g["mass_n"], g["inertia_n"], g["step_node"])
 
     def _work(self) -> tuple[Array, ...]:
         """What one shot writes: node p, R, n, m, w; evaluation points; lengths; tip wrench."""
@@ -483,7 +487,7 @@ class RodModel:
         target = np.ascontiguousarray(target, dtype=float)
         grid = self._kernel_grid()
         g = float(self.tail.gravity)
-        starts = np.array([0, self.s.size - 1], dtype=np.int64)
+        starts = np.array([0, self._grid["step_h"].size], dtype=np.int64)
         ref_rot = np.eye(3)[None]
 
         def residual(xs: Array) -> Array:
@@ -781,7 +785,8 @@ class RodModel:
         return "force", lambda t: np.asarray(forces(t), dtype=float).reshape(n_a)
 
     def shooting_segments(self, time_step: float, alpha: float) -> NDArray[np.int64]:
-        """First nodes of the shooting segments of a step (and the last node), (n_seg + 1,).
+        """The shooting segments of a time step, (n_seg + 1,): their first Runge-Kutta steps
+        (``_grid["step_node"]`` gives the nodes) and the number of steps.
 
         A time step ``dt`` makes the bending solutions along the rod grow like
         ``exp(lambda s)`` with ``lambda = (rhoA c0^2 / EI)^(1/4)`` (the beam equation
@@ -795,9 +800,9 @@ class RodModel:
         g = self._grid
         ei = float(np.min(g["kbt"][:, :2]))
         lam = (float(np.max(g["rho_a"])) * c0**2 / ei) ** 0.25
-        n_int = self.s.size - 1
-        n_seg = int(min(max(1, math.ceil(lam * self.tail.length / SEGMENT_GROWTH)), n_int))
-        return np.round(np.linspace(0, n_int, n_seg + 1)).astype(np.int64)
+        n_steps = g["step_h"].size
+        n_seg = int(min(max(1, math.ceil(lam * self.tail.length / SEGMENT_GROWTH)), n_steps))
+        return np.round(np.linspace(0, n_steps, n_seg + 1)).astype(np.int64)
 
     def _start(
         self, st0: RodState, control: str, target0: Array, n_interior: int

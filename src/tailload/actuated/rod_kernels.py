@@ -9,18 +9,20 @@ environment variable ``TAILLOAD_NO_NUMBA`` is set):
 - :func:`strains`: the constitutive law, ``(n, m) -> (v, u)`` with the actuators' pulls;
 - :func:`rhs`: the rod's derivatives at one evaluation point;
 - :func:`body_jump`: the load of a rigid body crossed at a node;
-- :func:`interval_step`: one interval by the fourth-order Runge-Kutta-Munthe-Kaas
-  method (RK4 on ``p``, ``n``, ``m``, ``w`` and the actuator lengths; RK4 in the Lie
-  algebra for the rotation, ``R(s + h) = R(s) expm(hat(theta))``);
+- :func:`rk_step`: one step (one interval, or two with the middle node as the middle
+  stage) by the fourth-order Runge-Kutta-Munthe-Kaas method (RK4 on ``p``, ``n``,
+  ``m``, ``w`` and the actuator lengths; RK4 in the Lie algebra for the rotation,
+  ``R(s + H) = R(s) expm(hat(theta))``);
 - :func:`shoot`: the whole rod from a base wrench, storing every node and
   evaluation point, leaving the tip wrench;
 - :func:`shoot_residual`: the scaled residual of the shooting unknowns.
 
-Arrays shared by these functions (the ``grid`` tuple): interval lengths ``h``
-(n_int,), and at the ``4 n_int`` evaluation points (the four stages of every
-interval: its start, its middle twice, its end) ``rho_a`` (n_e,), ``rho_j``, ``kse``,
+Arrays shared by these functions (the ``grid`` tuple): step lengths ``H``
+(n_steps,), and at the ``4 n_steps`` evaluation points (the four stages of every
+step: its start, its middle twice, its end) ``rho_a`` (n_e,), ``rho_j``, ``kse``,
 ``kbt``, ``bse``, ``bbt`` (n_e, 3), ``active`` (n_e, n_a); the actuator routing
-``rpos`` (n_a, 2); node bodies ``mass_n`` (n_nodes,), ``inertia_n`` (n_nodes, 3).
+``rpos`` (n_a, 2); node bodies ``mass_n`` (n_nodes,), ``inertia_n`` (n_nodes, 3);
+the steps' first nodes and the last node ``step_node`` (n_steps + 1,).
 The ``work`` tuple holds what one shot writes: node ``p``, ``R``, ``n``, ``m``,
 ``w``, the evaluation points' ``(p, p_t, u, v, w)`` (5, n_e, 3), the actuator path
 lengths (n_a,) and the tip wrench (6,).
@@ -311,7 +313,7 @@ def rhs(y, rot, e, c0, g, hist_e, grid, tau, dy, uvt, d_len):  # pragma: no cove
     Also ``uvt = (u, v, p_t)`` (9,): the strains (body frame) and the velocity (base
     frame); and the actuators' path-length rates ``d_len``.
     """
-    _h, rho_a, rho_j, kse, kbt, bse, bbt, active, rpos, _mass_n, _inertia_n = grid
+    _h, rho_a, rho_j, kse, kbt, bse, bbt, active, rpos, _mass_n, _inertia_n, _nodes = grid
     n0, n1, n2, m0, m1, m2 = y[3], y[4], y[5], y[6], y[7], y[8]
     nb0 = rot[0, 0] * n0 + rot[1, 0] * n1 + rot[2, 0] * n2
     nb1 = rot[0, 1] * n0 + rot[1, 1] * n1 + rot[2, 1] * n2
@@ -391,7 +393,7 @@ def body_jump(y, rot, j, c0, g, hist_n, mass_n, inertia_n):  # pragma: no cover 
 
 
 def scratch(n_a):
-    """Work space of :func:`interval_step` for ``n_a`` actuators (allocated once a shot)."""
+    """Work space of :func:`rk_step` for ``n_a`` actuators (allocated once a shot)."""
     return (
         np.empty((4, 12)),
         np.empty((4, 3)),
@@ -410,16 +412,19 @@ scratch = jit(scratch)
 
 
 @jit
-def interval_step(j, y, rot, length, c0, g, hist_e, grid, tau, out_e, space):  # pragma: no cover
-    """Advance ``y = (p, n, m, w)`` (12,), ``rot`` and the actuator ``length`` over interval ``j``.
+def rk_step(k, y, rot, length, c0, g, hist_e, grid, tau, out_e, space, work):  # pragma: no cover
+    """Advance ``y = (p, n, m, w)`` (12,), ``rot`` and the actuator ``length`` over step ``k``.
 
-    Fourth-order Runge-Kutta-Munthe-Kaas: the stages at ``s_j``, ``s_j + h/2`` (twice)
-    and ``s_j + h`` with the classical RK4 weights; the rotation of stage ``i`` is
+    Fourth-order Runge-Kutta-Munthe-Kaas: the stages at the step's start, middle
+    (twice) and end with the classical RK4 weights; the rotation of stage ``i`` is
     ``R expm(hat(a_i))`` with ``a_i`` built from the stage rates ``J_r(a_i)^-1 u_i``.
-    Every stage's ``(p, p_t, u, v, w)`` is stored in ``out_e`` at ``4 j + i``;
+    Every stage's ``(p, p_t, u, v, w)`` is stored in ``out_e`` at ``4 k + i``. A step
+    over two intervals also stores its middle node in ``work``, by RK4's continuous
+    extension at half the step (weights ``(5, 4, 4, -1) / 24``; error ``O(H^4)``).
     ``space`` is :func:`scratch`.
     """
-    h = grid[0][j]
+    h = grid[0][k]
+    step_node = grid[11]
     n_a = tau.shape[0]
     ks, ka, kl, ys, rs, a, uvt, dl, dy, ka_i = space
     frac = (0.0, 0.5, 0.5, 1.0)
@@ -437,7 +442,7 @@ def interval_step(j, y, rot, length, c0, g, hist_e, grid, tau, out_e, space):  #
             for c in range(3):
                 a[c] = f * ka[i - 1, c]
             rotate_exp(rot, a[0], a[1], a[2], rs)
-        e = 4 * j + i
+        e = 4 * k + i
         rhs(ys, rs, e, c0, g, hist_e, grid, tau, dy, uvt, dl)
         u = uvt[0:3]
         for c in range(12):
@@ -454,13 +459,21 @@ def interval_step(j, y, rot, length, c0, g, hist_e, grid, tau, out_e, space):  #
             out_e[2, e, c] = uvt[c]
             out_e[3, e, c] = uvt[3 + c]
             out_e[4, e, c] = ys[9 + c]
-        for k in range(n_a):
-            kl[i, k] = dl[k]
+        for q in range(n_a):
+            kl[i, q] = dl[q]
+    if step_node[k + 1] - step_node[k] == 2:  # the middle node
+        d = h / 24.0
+        for c in range(12):
+            ys[c] = y[c] + d * (5.0 * ks[0, c] + 4.0 * (ks[1, c] + ks[2, c]) - ks[3, c])
+        for c in range(3):
+            a[c] = d * (5.0 * ka[0, c] + 4.0 * (ka[1, c] + ka[2, c]) - ka[3, c])
+        rotate_exp(rot, a[0], a[1], a[2], rs)
+        _store_node(step_node[k] + 1, ys, rs, work[0], work[1], work[2], work[3], work[4])
     w6 = h / 6.0
     for c in range(12):
         y[c] += w6 * (ks[0, c] + 2.0 * ks[1, c] + 2.0 * ks[2, c] + ks[3, c])
-    for k in range(n_a):
-        length[k] += w6 * (kl[0, k] + 2.0 * kl[1, k] + 2.0 * kl[2, k] + kl[3, k])
+    for q in range(n_a):
+        length[q] += w6 * (kl[0, q] + 2.0 * kl[1, q] + 2.0 * kl[2, q] + kl[3, q])
     for c in range(3):
         a[c] = w6 * (ka[0, c] + 2.0 * ka[1, c] + 2.0 * ka[2, c] + ka[3, c])
     rotate_exp(rot, a[0], a[1], a[2], rs)
@@ -486,7 +499,8 @@ def shoot(
 ):  # pragma: no cover
     """Integrate base to tip, one shooting segment at a time.
 
-    Segment ``k`` runs from node ``starts[k]`` to node ``starts[k + 1]`` starting from
+    Segment ``k`` runs from Runge-Kutta step ``starts[k]`` to step ``starts[k + 1]``
+    (``grid[11]``: their first nodes) starting from
     ``y = seg_y[k]`` (``p, n, m, w``, (12,)) and ``seg_rot[k]``; it ends with
     ``end_y[k]``, ``end_rot[k]`` (the proximal side of its last node). Nodes and
     evaluation points are stored in ``work``, the actuator path lengths summed, and
@@ -501,17 +515,19 @@ def shoot(
     for k in range(tau.shape[0]):
         out_len[k] = 0.0
     space = scratch(tau.shape[0])
+    step_node = grid[11]
     for k in range(n_seg):
         y[:] = seg_y[k]
         rot[:, :] = seg_rot[k]
-        for j in range(starts[k], starts[k + 1]):
-            # node j: store (proximal side), cross its body, integrate its interval
+        for st in range(starts[k], starts[k + 1]):
+            # the step's first node: store (proximal side), cross its body, integrate
+            j = step_node[st]
             _store_node(j, y, rot, out_p, out_r, out_n, out_m, out_w)
             body_jump(y, rot, j, c0, g, hist_n, mass_n, inertia_n)
-            interval_step(j, y, rot, out_len, c0, g, hist_e, grid, tau, out_e, space)
+            rk_step(st, y, rot, out_len, c0, g, hist_e, grid, tau, out_e, space, work)
         end_y[k] = y
         end_rot[k] = rot
-    j = starts[n_seg]
+    j = step_node[starts[n_seg]]
     _store_node(j, y, rot, out_p, out_r, out_n, out_m, out_w)
     body_jump(y, rot, j, c0, g, hist_n, mass_n, inertia_n)
     for c in range(6):
@@ -545,7 +561,7 @@ def shoot_residual(
 
     ``xs = (n(0), m(0) [, tensions], interior states)`` scaled by ``scales = (force
     scale F [N], length L [m])``: ``n / F``, ``m / (F L)``, tensions ``/ F``; each
-    interior shooting node (segment starts ``starts[1:-1]``) holds ``p / L``, the
+    interior shooting node (the first nodes of steps ``starts[1:-1]``) holds ``p / L``, the
     rotation vector ``a`` of ``R = ref_rot[k] expm(hat(a))``, ``n / F``, ``m / (F L)``
     and ``w`` [rad/s]. Residual: the tip wrench (scaled likewise); under position
     control (tensions among the unknowns), for every actuator that ``hold`` s its

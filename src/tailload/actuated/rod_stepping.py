@@ -281,7 +281,9 @@ def predict(target, position_control, cable, scale_x, rpos, memory, guesses):  #
 
 
 @jit
-def predict_interior(i, n_t, results, starts, ref_rot, scale_x, guesses):  # pragma: no cover
+def predict_interior(
+    i, n_t, results, starts, step_node, ref_rot, scale_x, guesses
+):  # pragma: no cover
     """Guesses of the interior shooting nodes' states (multiple shooting) for step ``i``.
 
     ``p``, ``n``, ``m``, ``w`` extrapolated linearly from the last two steps; the
@@ -297,7 +299,7 @@ def predict_interior(i, n_t, results, starts, ref_rot, scale_x, guesses):  # pra
     a = i - 1
     b = i - 2 if i >= 2 else i - 1
     for k in range(1, starts.shape[0] - 1):
-        j = starts[k]
+        j = step_node[starts[k]]
         col = 6 + n_t + INTERIOR * (k - 1)
         ref_rot[k] = rotation[a, j]
         for c in range(3):
@@ -476,13 +478,13 @@ def advance(
         target = targets[i - first]
         history(coeffs, memory)
         predict(target, position_control, cable, scale_x, rpos, memory, guesses)
-        predict_interior(i, n_t, results, starts, ref_rot, scale_x, guesses)
+        predict_interior(i, n_t, results, starts, grid[11], ref_rot, scale_x, guesses)
         ok, calls, norm = solve_step(
             target, position_control, coeffs[0], solver, g, grid, work, memory, guesses, 3, xs
         )
         if not ok:
             predict(target, position_control, cable, scale_x, rpos, memory, guesses)
-            predict_interior(i, n_t, results, starts, ref_rot, scale_x, guesses)
+            predict_interior(i, n_t, results, starts, grid[11], ref_rot, scale_x, guesses)
             ok, more, norm = solve_step_by_continuation(
                 target, position_control, dt, alpha, solver, g, grid, work, memory, guesses, xs
             )
