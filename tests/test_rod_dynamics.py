@@ -55,7 +55,7 @@ def free_vibration():
 def test_free_vibration_keeps_its_energy_bounded(free_vibration):
     # Over 20 periods the energy never grows (to 1e-9) and loses under 5 % (measured 3.9 %,
     # 0.2 % per period; undamped alpha = -0.5 grew 358x here and is refused); it decays
-    # steadily: each 2 s loses less than 1.5 % (measured 1.1 % in the first, 0.8 % in the last).
+    # steadily: each 2 s loses less than 1.5 % (measured 1.1 % in the first, 0.9 % in the last).
     rod, _, sol = free_vibration
     e = rod.energies(sol)
     total = (e["kinetic"] + e["elastic"])[sol.time > 0.06]
@@ -78,7 +78,7 @@ def test_the_trapezoidal_rule_is_refused(free_vibration):
 def test_first_bending_frequency_matches_beam_theory(free_vibration):
     # f1 = 1.875^2 sqrt(EI / (rhoA L^4)) / (2 pi) (Euler-Bernoulli cantilever; e.g.
     # Meirovitch, Fundamentals of Vibrations, Sec. 8.6). BDF-alpha's period error is about
-    # (w dt)^2 / 12 = 5.6e-4, the grid's O(h^4) negligible; measured 1.3e-4 (Heun: 2.7e-3).
+    # (w dt)^2 / 12 = 5.6e-4, the grid's O(h^4) negligible; measured 1.4e-4 (Heun: 2.7e-3).
     _, mat, sol = free_vibration
     f1 = 1.875104**2 * math.sqrt(mat.bending_stiffness / (4.5 * 0.5**4)) / (2 * math.pi)
     keep = sol.time > 0.06
