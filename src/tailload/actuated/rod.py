@@ -40,8 +40,10 @@ position control, the actuator tensions) are found by Newton's method such that
 ``n(L) = m(L) = 0`` (and every actuator has its prescribed length). The space
 integrator is the fourth-order Runge-Kutta-Munthe-Kaas method (classical RK4 on
 ``p``, ``n``, ``m``, ``w``; RK4 in the Lie algebra of SO(3) for the rotation, every
-rotation an exact exponential; :mod:`tailload.actuated.rod_kernels`); the history
-variables live at its four stages in every interval (start, middle twice, end).
+rotation an exact exponential; :mod:`tailload.actuated.rod_kernels`) in steps of two
+intervals, the node between them being the middle stage (one interval next to a
+joint, density break, body or actuator end); the history variables live at the four
+stages of every step (start, middle twice, end).
 Statics is the same problem with ``c0 = 0`` and no history. A simulation refuses
 ``alpha < -0.49`` (:data:`TRAPEZOIDAL_REFUSED`). Short steps make plain shooting
 ill-conditioned; the rod is then shot in segments (:meth:`RodModel.shooting_segments`),
@@ -940,7 +942,7 @@ class RodModel:
         """Kinetic, elastic and gravitational energy of a simulation [J], each shape (n_t,).
 
         Sums over the evaluation points with the Runge-Kutta weights
-        (:attr:`point_weight`, Simpson's rule on every interval); bodies' kinetic
+        (:attr:`point_weight`, Simpson's rule on every step); bodies' kinetic
         energy from the node velocities. The elastic energy is the core's,
         ``1/2 (u K_bt u + (v - e3) K_se (v - e3))``.
         """
