@@ -33,7 +33,7 @@ Example (``examples/actuated_m1.toml``)::
     [simulation]
     nodes = 51
     time_step = 0.005          # s; the duration must be a whole number of steps
-    alpha = -0.2               # BDF-alpha parameter, -0.5 <= alpha <= 0
+    alpha = -0.2               # BDF-alpha parameter, -0.49 <= alpha <= 0
     control = "position"       # or "force"
 """
 

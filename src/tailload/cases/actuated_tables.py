@@ -14,6 +14,7 @@ from typing import Any
 
 from tailload.actuated.actuation import ACTUATOR_KINDS, Actuation, SegmentActuation, Servo
 from tailload.actuated.material import Material
+from tailload.actuated.rod import ALPHA_MIN
 from tailload.cases.fields import (
     COUNT_LIMITS,
     CaseError,
@@ -59,8 +60,10 @@ class SimulationSettings:
         steps (within 1e-9 relative: the BDF-alpha formula needs a constant step),
         and at most 10,000,000 steps (:func:`tailload.actuated.rod.time_grid`).
     alpha : float
-        BDF-alpha parameter, ``-0.5 <= alpha <= 0`` (0: BDF2, -0.5: trapezoidal,
-        energy-conserving). Default -0.2.
+        BDF-alpha parameter, ``-0.49 <= alpha <= 0`` (0: BDF2, the most damping;
+        -0.49: the least damping the forward model accepts; the trapezoidal rule,
+        -0.5, is refused because the undamped rod's energy grows under it, see
+        :data:`tailload.actuated.rod.ALPHA_MIN`). Default -0.2.
     control : str
         ``"position"`` (servos impose the displacements) or ``"force"`` (servos
         impose the forces). Default ``"position"``.
@@ -76,8 +79,11 @@ class SimulationSettings:
             raise ValueError(f"nodes: must be an integer >= 3, got {self.nodes!r}")
         if not (math.isfinite(self.time_step) and self.time_step > 0):
             raise ValueError(f"time_step: must be > 0, got {self.time_step}")
-        if not -0.5 <= self.alpha <= 0.0:
-            raise ValueError(f"alpha: must satisfy -0.5 <= alpha <= 0, got {self.alpha}")
+        if not ALPHA_MIN <= self.alpha <= 0.0:
+            raise ValueError(
+                f"alpha: must satisfy {ALPHA_MIN:g} <= alpha <= 0, got {self.alpha} (the "
+                "trapezoidal rule, -0.5, lets the undamped rod's energy grow)"
+            )
         if self.control not in CONTROL_MODES:
             raise ValueError(
                 f"control: must be one of {', '.join(CONTROL_MODES)}, got {self.control!r}"
