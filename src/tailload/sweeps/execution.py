@@ -160,6 +160,18 @@ def run_chunk(task: ChunkTask) -> dict[str, Any]:
     return out
 
 
+def warm_engine(task: ChunkTask) -> None:
+    """Load the compiled loading loop in this process by computing the task's first case.
+
+    Done once before local workers are forked (they inherit it instead of each loading
+    numba's cache, about 0.3 s); a case that fails is left for the task to report.
+    """
+    table = apply_values(task.base, task.names, task.values[0])
+    table["name"] = f"design-{task.start}"
+    with contextlib.suppress(ValueError, ArithmeticError):
+        case_metrics(parse_case(table), options=task.options)
+
+
 # -- planning ----------------------------------------------------------------------------
 def default_workers() -> int:
     """Cores available to this process."""
@@ -170,8 +182,12 @@ def default_workers() -> int:
 
 
 def default_chunk(n_cases: int, workers: int) -> int:
-    """Cases per task: about 8 tasks per worker, at most 200 cases (about 2 s) each."""
-    return int(min(200, max(1, math.ceil(n_cases / (8 * max(1, workers))))))
+    """Cases per task: about 8 tasks per worker, at most 1,000 cases (about 1.5 s) each.
+
+    Every task costs the sweep process a part file to write and read back (a few tens of
+    milliseconds): fewer, larger tasks leave the cores to the workers.
+    """
+    return int(min(1000, max(1, math.ceil(n_cases / (8 * max(1, workers))))))
 
 
 def plan_chunks(
@@ -668,7 +684,16 @@ def _execute(
         return
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
+    queue = iter(tasks)
+    first = next(queue, None)
+    if first is None:  # pragma: no cover - n_tasks counts the tasks
+        return
     context = _mp_context()
+    if context.get_start_method() == "fork":
+        warm_engine(first)  # forked workers inherit the loaded engine
+    elif context.get_start_method() == "forkserver":
+        # the fork server imports numpy, scipy and tailload once, not every worker
+        context.set_forkserver_preload(["__main__", "tailload.sweeps.execution"])
     pool = ProcessPoolExecutor(
         max_workers=min(workers, n_tasks),
         mp_context=context,
@@ -677,8 +702,7 @@ def _execute(
     )
     finished_all = False
     try:
-        pending = set()
-        queue = iter(tasks)
+        pending = {pool.submit(run_chunk, first)}
         for task in queue:  # keep at most 2 tasks per worker in flight
             pending.add(pool.submit(run_chunk, task))
             if len(pending) >= 2 * workers:
