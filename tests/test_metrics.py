@@ -201,3 +201,73 @@ def test_statistics_properties(n, duration, seed):
     if n % 2 == 1:  # composite Simpson on a uniform grid: positive weights, |impulse| <= peak * T
         assert np.all(np.abs(sa["impulse"]) <= sa["peak"] * duration * (1 + 1e-12))
     assert np.all((sa["peak_time"] >= 0) & (sa["peak_time"] <= duration))
+
+
+# -- the one-pass (compiled) metrics against numpy and SciPy ------------------------------
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 6, 7, 8, 101, 502])
+def test_simpson_weights_equal_scipy(n):
+    """The weighted sum is SciPy's Simpson rule (odd and even counts, uneven steps)."""
+    from scipy.integrate import simpson
+
+    from tailload.sweeps.metrics import simpson_weights
+
+    rng = np.random.default_rng(n)
+    t = np.cumsum(rng.uniform(0.05, 1.0, n))
+    y = rng.normal(size=(n, 5))
+    ref = simpson(y, x=t, axis=0)
+    scale = simpson(np.abs(y), x=t, axis=0)
+    assert np.all(np.abs(simpson_weights(t) @ y - ref) <= 1e-14 * scale)
+    # exact for a straight line on any samples (the trapezoid for n = 2)
+    np.testing.assert_allclose(
+        simpson_weights(t) @ (2.0 * t + 1.0), t[-1] ** 2 + t[-1] - t[0] ** 2 - t[0], rtol=1e-14
+    )
+
+
+@pytest.mark.parametrize("samples", [201, 202, 2])
+def test_one_pass_equals_numpy_passes(two_segment_tail, m4, samples):
+    """Compiled single pass against the numpy statistics: extrema, times, joint peaks and
+    ``range_pct`` identical; integrals (impulse, RMS, tip path) within 1e-13 of their scale."""
+    from tailload.model.loading import loading_pass
+    from tailload.sweeps.metrics import _separate_passes
+
+    case = Case(tail=two_segment_tail, trajectory=m4, samples=samples)
+    t = case.times()
+    joints = np.asarray(two_segment_tail.joints[:-1])
+    il, tip = loading_pass(two_segment_tail, m4, t, joints)
+    parts = (
+        il.total.force,
+        il.total.moment,
+        il.gravity.force,
+        il.gravity.moment,
+        il.inertia.force,
+        il.inertia.moment,
+    )
+    new = case_metrics(case).values
+    old = _separate_passes(t, parts, tip, joints)
+    names = metric_names(2)
+    np.testing.assert_array_equal(np.isnan(new), np.isnan(old))
+    for k, name in enumerate(names):
+        if name.endswith(("_impulse", "_rms")):
+            j = k // len(STATISTICS)
+            group = slice(3 * (j // 3) * len(STATISTICS), 3 * (j // 3 + 1) * len(STATISTICS))
+            scale = max(old[group][:: len(STATISTICS)].max(), 1e-300) * max(1.0, t[-1])
+            assert abs(new[k] - old[k]) <= 1e-13 * scale, name
+        elif name == "tip_path_length":
+            assert new[k] == pytest.approx(old[k], rel=1e-13)
+        else:
+            assert new[k] == old[k] or (np.isnan(new[k]) and np.isnan(old[k])), name
+
+
+def test_one_pass_leaves_non_finite_loads_to_numpy():
+    from tailload.model.loading_kernel import compiled
+    from tailload.sweeps.metrics import _one_pass
+
+    if not compiled():
+        pytest.skip("numba switched off (TAILLOAD_NO_NUMBA)")
+
+    t = np.linspace(0.0, 1.0, 5)
+    parts = tuple(np.zeros((5, 1, 3)) for _ in range(6))
+    parts[3][2, 0, 1] = np.nan
+    assert _one_pass(t, parts, np.zeros((5, 3)), np.zeros(1)) is None
+    parts[3][2, 0, 1] = 0.0
+    assert _one_pass(t, parts, np.zeros((5, 3)), np.zeros(1)) is not None

@@ -13,6 +13,7 @@ samples (``scipy.integrate.simpson``); the samples need not be uniform.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -31,6 +32,7 @@ __all__ = [
     "metric_names",
     "metric_attributes",
     "RANGE_PCT_ZERO",
+    "simpson_weights",
 ]
 
 if TYPE_CHECKING:
@@ -233,34 +235,176 @@ def case_metrics(
     One pass of the compiled loading loop (:func:`tailload.model.loading.loading_pass`)
     gives the internal loads at the joints (``s = 0`` is the base wrench,
     ``f = n(0)``, ``m = m(0)``) and the tip velocity; the tip path length is
-    ``int |v_tip| dt``; one call of Simpson's rule integrates every series, its square
-    and the tip speed.
+    ``int |v_tip| dt``. Then one compiled pass over the samples gives every statistic,
+    the joint peaks and the path length, with the time integrals as weighted sums
+    (:func:`simpson_weights`: SciPy's Simpson rule to round-off). Without numba
+    (``TAILLOAD_NO_NUMBA``), or should a value not be finite, numpy computes the same
+    metrics statistic by statistic (:func:`series_statistics`, ``scipy.integrate.simpson``).
     """
     tail, traj = case.tail, case.trajectory
     t = case.times()
     joints = np.asarray(tail.joints[:-1], dtype=float)
     il, tip_velocity = loading_pass(tail, traj, t, joints, options=options)
     # (n_t, 18) in SERIES order: total, gravity, inertia parts; force then moment
-    base = np.concatenate(
-        [
-            il.total.force[:, 0],
-            il.total.moment[:, 0],
-            il.gravity.force[:, 0],
-            il.gravity.moment[:, 0],
-            il.inertia.force[:, 0],
-            il.inertia.moment[:, 0],
-        ],
-        axis=1,
+    parts = (
+        il.total.force,
+        il.total.moment,
+        il.gravity.force,
+        il.gravity.moment,
+        il.inertia.force,
+        il.inertia.moment,
     )
+    values = _one_pass(t, parts, tip_velocity, joints)
+    if values is None:  # no compiler, or a value that is not finite: the numpy passes
+        values = _separate_passes(t, parts, tip_velocity, joints)
+    base = np.concatenate([p[:, 0] for p in parts], axis=1) if series else None
+    return CaseMetrics(values=values, time=t, series=base)
+
+
+def _separate_passes(
+    t: Array, parts: tuple[Array, ...], tip_velocity: Array, joints: Array
+) -> Array:
+    """The metrics of :func:`case_metrics` with numpy, one statistic at a time."""
+    base = np.concatenate([p[:, 0] for p in parts], axis=1)
     speed = np.linalg.norm(tip_velocity, axis=-1)
     _check_series(t, base)
     stats, tip_path = _statistics(t, base, speed)
     out = [np.stack([stats[k] for k in STATISTICS], axis=1).ravel()]  # series-major
-    f_mag = np.linalg.norm(il.total.force, axis=-1)  # (n_t, n_joints)
-    m_mag = np.linalg.norm(il.total.moment, axis=-1)
+    f_mag = np.linalg.norm(parts[0], axis=-1)  # (n_t, n_joints)
+    m_mag = np.linalg.norm(parts[1], axis=-1)
     jf, jm = f_mag.argmax(axis=0), m_mag.argmax(axis=0)
     idx = np.arange(joints.shape[0])
     joint_block = np.stack([joints, f_mag[jf, idx], t[jf], m_mag[jm, idx], t[jm]], axis=1)
     out.append(joint_block.ravel())
     out.append(np.array([tip_path]))
-    return CaseMetrics(values=np.concatenate(out), time=t, series=base + 0.0 if series else None)
+    return np.concatenate(out)
+
+
+def simpson_weights(time: ArrayLike) -> Array:
+    """Weights ``w`` with ``sum(w * y)`` equal to ``scipy.integrate.simpson(y, x=time)``.
+
+    Parameters
+    ----------
+    time : array_like, shape (n_t,)
+        Sample times [s], strictly increasing, n_t >= 2.
+
+    Returns
+    -------
+    ndarray, shape (n_t,)
+        [s]. SciPy's composite rule for uneven spacing: parabolas over pairs of
+        intervals; with an even number of samples the last interval takes Cartwright's
+        correction, and two samples give the trapezoid. The sum differs from SciPy's
+        by round-off only (the same terms, grouped otherwise).
+    """
+    t = np.asarray(time, dtype=float)
+    n = t.shape[0]
+    w = np.zeros(n)
+    if n == 2:
+        w[:] = 0.5 * (t[1] - t[0])
+        return w
+    m = n if n % 2 == 1 else n - 1  # samples the parabolas cover
+    h = np.diff(t)
+    h0, h1 = h[0 : m - 2 : 2], h[1 : m - 1 : 2]
+    hsum, hprod, ratio = h0 + h1, h0 * h1, h0 / h1
+    sixth = hsum / 6.0
+    w[0 : m - 2 : 2] += sixth * (2.0 - 1.0 / ratio)
+    w[1 : m - 1 : 2] += sixth * (hsum * (hsum / hprod))
+    w[2:m:2] += sixth * (2.0 - ratio)
+    if m < n:  # the last interval (Cartwright)
+        ha, hb = h[-2], h[-1]
+        w[-1] += (2 * hb**2 + 3 * ha * hb) / (6 * (hb + ha))
+        w[-2] += (hb**2 + 3.0 * ha * hb) / (6 * ha)
+        w[-3] -= hb**3 / (6 * ha * (ha + hb))
+    return w
+
+
+def _metrics_loop(
+    t: Array,
+    w: Array,
+    parts: tuple[Array, ...],
+    tip_velocity: Array,
+    joints: Array,
+    out: Array,
+) -> bool:
+    """Every metric in one pass over the samples (compiled); False if a value is not finite.
+
+    ``parts``: the six ``(n_t, n_joints, 3)`` load arrays in :data:`SERIES` order (joint 0
+    is the base); ``w``: :func:`simpson_weights`; ``out``: the metrics, written in
+    :func:`metric_names` order.
+    """
+    n_t = t.shape[0]
+    duration = t[n_t - 1] - t[0]
+    n_stat = 8
+    for k in range(18):
+        arr = parts[k // 3]
+        c = k % 3
+        v = arr[0, 0, c]
+        peak, i_peak, vmin, vmax = abs(v), 0, v, v
+        s1 = w[0] * v
+        s2 = w[0] * (v * v)
+        for i in range(1, n_t):
+            v = arr[i, 0, c]
+            a = abs(v)
+            if a > peak:
+                peak, i_peak = a, i
+            if v < vmin:
+                vmin = v
+            if v > vmax:
+                vmax = v
+            s1 += w[i] * v
+            s2 += w[i] * (v * v)
+        if not (np.isfinite(s1) and np.isfinite(s2)):
+            return False
+        rng = vmax - vmin
+        v0 = abs(arr[0, 0, c])
+        o = k * n_stat
+        out[o] = peak
+        out[o + 1] = t[i_peak]
+        out[o + 2] = vmin
+        out[o + 3] = vmax
+        out[o + 4] = rng
+        out[o + 5] = 100.0 * rng / v0 if v0 > RANGE_PCT_ZERO * peak else np.nan
+        out[o + 6] = np.sqrt(max(s2 / duration, 0.0))
+        out[o + 7] = s1
+    o = 18 * n_stat
+    for j in range(joints.shape[0]):
+        out[o] = joints[j]
+        for q in range(2):
+            arr = parts[q]
+            best, i_best = -1.0, 0
+            for i in range(n_t):
+                x, y, z = arr[i, j, 0], arr[i, j, 1], arr[i, j, 2]
+                mag = np.sqrt(x * x + y * y + z * z)
+                if mag > best:
+                    best, i_best = mag, i
+            out[o + 1 + 2 * q] = best
+            out[o + 2 + 2 * q] = t[i_best]
+        o += 5
+    path = 0.0
+    for i in range(n_t):
+        x, y, z = tip_velocity[i, 0], tip_velocity[i, 1], tip_velocity[i, 2]
+        path += w[i] * np.sqrt(x * x + y * y + z * z)
+    out[o] = path
+    return bool(np.isfinite(path))
+
+
+_LOOP: list[Callable[..., bool]] = []
+
+
+def _one_pass(
+    t: Array, parts: tuple[Array, ...], tip_velocity: Array, joints: Array
+) -> Array | None:
+    """The metrics from :func:`_metrics_loop` compiled, or None (no compiler, not finite)."""
+    from tailload.model.loading_kernel import compiled
+
+    if not compiled():
+        return None
+    if not _LOOP:
+        import numba
+
+        _LOOP.append(numba.njit(cache=True, error_model="numpy")(_metrics_loop))
+    _check_series(t, parts[0][:, 0])
+    out = np.empty(18 * len(STATISTICS) + 5 * joints.shape[0] + 1)
+    if not _LOOP[0](t, simpson_weights(t), parts, tip_velocity, joints, out):
+        return None
+    return out
