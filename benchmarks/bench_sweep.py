@@ -147,6 +147,52 @@ def run(design, record: dict | None = None, **kwargs):
     return t, ds, info
 
 
+def command_line(size: int, workers: int) -> dict:
+    """The whole ``tailload sweep`` command on ``size`` cases: wall and CPU time of every process.
+
+    A fresh interpreter: imports, design generation and validation, the workers, the parts
+    and the output file are all counted.
+    """
+    import resource
+    import subprocess
+    import sys
+
+    bend, bend_derived = BEND
+    text = SWEEP.format(
+        base=(ROOT / "examples" / "m4.toml").as_posix(),
+        size=size,
+        samples=501,
+        bend=bend,
+        bend_derived=bend_derived,
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        sweep = Path(tmp) / "bench.toml"
+        sweep.write_text(text)
+        command = [
+            sys.executable,
+            "-c",
+            "import sys; from tailload.cli import main_cli; sys.exit(main_cli())",
+        ]
+        command += ["sweep", str(sweep)]
+        command += ["--out", str(Path(tmp) / "bench.nc"), "--workers", str(workers)]
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        subprocess.run(command, check=True, capture_output=True)
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {
+        "command": f"tailload sweep bench.toml --out bench.nc --workers {workers}",
+        "workers": workers,
+        "cases": size,
+        "wall_seconds": wall,
+        "cases_per_second": size / wall,
+        "cpu_seconds": cpu,
+        "cpu_ms_per_case": cpu / size * 1e3,
+        "load_average_after": os.getloadavg()[0],
+    }
+
+
 def write_results(res: dict, path: Path) -> None:
     """Write the results as JSON, atomically (a temporary file renamed into place)."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -264,6 +310,15 @@ def main() -> None:
             f"Dask LocalCluster 2 workers, {n} cases: {t_dask:.1f} s  ({rate_dask:.1f} cases/s); "
             f"speed-up vs serial {rate_dask / rate_ser:.2f}; identical to local: {same}; {info}"
         )
+
+    res["command"] = command_line(n, workers)
+    c = res["command"]
+    print(
+        f"tailload sweep, {n} cases, --workers {workers}, start-up included: "
+        f"{c['wall_seconds']:.1f} s ({c['cases_per_second']:.0f} cases/s), CPU "
+        f"{c['cpu_ms_per_case']:.2f} ms/case (every process: imports, validation, workers, "
+        f"output file)"
+    )
 
     print("scaling with cases (local processes):")
     sizes = (500, 1000, 2000) if args.quick else (1000, 2000, 4000, 8000)
