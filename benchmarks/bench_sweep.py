@@ -242,15 +242,18 @@ def main() -> None:
         },
     }
 
-    # engine alone, 50 representative cases, in this process (CPU time: single-threaded)
-    d1 = design_of(50)
-    cases = [parse_case(d1.table(i)) for i in range(50)]
+    # engine alone, 3 x 50 representative cases, in this process (CPU time: single-threaded);
+    # every timed call gets a case it has not seen (no reuse of the engine's per-tail layout)
+    d1 = design_of(50 * 7)
+    rounds = [[parse_case(d1.table(i)) for i in range(50 * k, 50 * (k + 1))] for k in range(7)]
+    cases = rounds[0]
     case_metrics(cases[0])
     case_metrics_numpy(cases[0])
     new, old, parse = [], [], []
-    for _ in range(3):
-        new.append(cpu_timed(lambda: [case_metrics(c) for c in cases]) / 50)
-        old.append(cpu_timed(lambda: [case_metrics_numpy(c) for c in cases]) / 50)
+    for k in range(3):
+        fresh_new, fresh_old = rounds[1 + 2 * k], rounds[2 + 2 * k]
+        new.append(cpu_timed(lambda f=fresh_new: [case_metrics(c) for c in f]) / 50)
+        old.append(cpu_timed(lambda f=fresh_old: [case_metrics_numpy(c) for c in f]) / 50)
         parse.append(cpu_timed(lambda: [parse_case(d1.table(i)) for i in range(50)]) / 50)
     per, per_old, per_parse = min(new), min(old), min(parse)
     values = np.stack([case_metrics(c).values for c in cases])
@@ -266,7 +269,7 @@ def main() -> None:
     res["engine_speedup_vs_previous"] = per_old / per
     res["parse_case_ms_per_case"] = per_parse * 1e3
     res["engine_plus_parse_cases_per_second_per_core"] = 1 / (per + per_parse)
-    res["engine_clock"] = "process CPU time, best of 3 x 50 cases"
+    res["engine_clock"] = "process CPU time, best of 3 x 50 cases, each case timed once"
     res["nan_pattern_identical_to_previous"] = bool(np.array_equal(np.isnan(values), np.isnan(ref)))
 
     t_gen, design = timed(design_of, n)
