@@ -63,6 +63,37 @@ def assert_identical(a: xr.Dataset, b: xr.Dataset) -> None:
     xr.testing.assert_identical(a, b)
 
 
+def test_table_patcher_equals_apply_values():
+    """Rows after the first write at the recorded places: the same tables as walking every
+    path (integers, whole arrays, an element of an array set whole just before, auxiliary
+    names skipped), and the same error for a non-integral sample count."""
+    from tailload.sweeps.design import TablePatcher, apply_values
+
+    base = tomllib.loads(SWEEP.split("[parameters]")[0].replace("[base.", "["))
+    paths = (
+        "trajectory.samples",
+        "theta",
+        "trajectory.durations",
+        "trajectory.durations.1",
+        "tail.segments.0.length",
+        "trajectory.segments.1.beta.1",
+    )
+    rng = np.random.default_rng(3)
+    rows = np.column_stack([rng.integers(2, 500, 20), rng.normal(size=(20, 5))])
+    patch = TablePatcher(base, paths)
+    for row in rows:
+        table = patch(row)
+        assert table == apply_values(base, paths, row)
+        assert isinstance(table["trajectory"]["samples"], int)
+    assert base == tomllib.loads(SWEEP.split("[parameters]")[0].replace("[base.", "["))
+    bad = rows[0].copy()
+    bad[0] = 40.5
+    with pytest.raises(SweepError, match=r"parameters.trajectory.samples: must be an integer"):
+        patch(bad)
+    with pytest.raises(SweepError, match=r"parameters.trajectory.samples: must be an integer"):
+        apply_values(base, paths, bad)
+
+
 def test_plan_chunks():
     assert plan_chunks(7, 3) == [(0, 3), (3, 6), (6, 7)]
     assert plan_chunks(10, 4, done=[(2, 5), (7, 8)]) == [(0, 2), (5, 7), (8, 10)]

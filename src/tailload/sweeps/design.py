@@ -56,6 +56,7 @@ __all__ = [
     "generate_design",
     "validate_design",
     "apply_values",
+    "TablePatcher",
     "parameter_unit",
     "is_auxiliary",
     "design_size",
@@ -940,24 +941,78 @@ def apply_values(
     dict
         The new table (``base`` is not modified).
     """
-    table = _copy(base)
-    for path, value in zip(paths, values):
-        if is_auxiliary(path):
-            continue
-        keys, old = _resolve(table, path, f"parameters.{path}")
-        node: Any = table
-        for k in keys[:-1]:
-            node = node[k]
-        v = float(value)
-        if isinstance(old, int):
-            if not v.is_integer():
-                raise SweepError(f"parameters.{path}: must be an integer, got {v:g}")
-            node[keys[-1]] = int(v)
-        elif isinstance(old, list):
-            node[keys[-1]] = [v] * len(old)
-        else:
-            node[keys[-1]] = v
-    return table
+    return TablePatcher(base, paths)(values)
+
+
+class TablePatcher:
+    """:func:`apply_values` for many value rows of one base table and one list of paths.
+
+    The first row walks every path in the table as :func:`apply_values` describes and
+    records where each value goes and what it replaces (an integer, an array of a given
+    length, a number); what an assignment leaves there does not depend on the value, so
+    later rows write at the recorded places without walking the paths again.
+
+    Parameters
+    ----------
+    base : mapping
+        A case table (not modified).
+    paths : sequence of str
+        Parameter paths, as for :func:`apply_values`.
+    """
+
+    def __init__(self, base: Mapping[str, Any], paths: Sequence[str]) -> None:
+        self.base = base
+        self.paths = tuple(paths)
+        self._plan: list[tuple[str, tuple[str | int, ...], str | int, str, int]] | None = None
+        self._n_values = -1
+
+    def __call__(self, values: Sequence[float]) -> dict[str, Any]:
+        """A copy of the base table with ``values`` (one per path) written at the paths."""
+        if self._plan is None or len(values) != self._n_values:
+            return self._walk(values)
+        table = _copy(self.base)
+        for (path, parents, last, kind, n), value in zip(self._plan, self._values(values)):
+            node: Any = table
+            for k in parents:
+                node = node[k]
+            v = float(value)
+            if kind == "int":
+                if not v.is_integer():
+                    raise SweepError(f"parameters.{path}: must be an integer, got {v:g}")
+                node[last] = int(v)
+            elif kind == "list":
+                node[last] = [v] * n
+            else:
+                node[last] = v
+        return table
+
+    def _values(self, values: Sequence[float]) -> list[float]:
+        return [v for path, v in zip(self.paths, values) if not is_auxiliary(path)]
+
+    def _walk(self, values: Sequence[float]) -> dict[str, Any]:
+        table = _copy(self.base)
+        plan = []
+        for path, value in zip(self.paths, values):
+            if is_auxiliary(path):
+                continue
+            keys, old = _resolve(table, path, f"parameters.{path}")
+            node: Any = table
+            for k in keys[:-1]:
+                node = node[k]
+            v = float(value)
+            if isinstance(old, int):
+                if not v.is_integer():
+                    raise SweepError(f"parameters.{path}: must be an integer, got {v:g}")
+                node[keys[-1]] = int(v)
+                plan.append((path, tuple(keys[:-1]), keys[-1], "int", 0))
+            elif isinstance(old, list):
+                node[keys[-1]] = [v] * len(old)
+                plan.append((path, tuple(keys[:-1]), keys[-1], "list", len(old)))
+            else:
+                node[keys[-1]] = v
+                plan.append((path, tuple(keys[:-1]), keys[-1], "float", 0))
+        self._plan, self._n_values = plan, len(values)
+        return table
 
 
 def validate_design(design: Design, *, progress: Callable[[int], None] | None = None) -> None:
@@ -968,9 +1023,12 @@ def validate_design(design: Design, *, progress: Callable[[int], None] | None = 
     SweepError
         ``design 12 (path=value, ...): key: rule`` for the first case that breaks a rule.
     """
+    patch = TablePatcher(design.sweep.base, design.names)
     for i in range(design.n_cases):
         try:
-            parse_case(design.table(i))
+            table = patch(design.values[i])
+            table["name"] = f"design-{i}"
+            parse_case(table)
         except CaseError as exc:
             raise SweepError(f"{design.describe(i)}: {exc}") from None
         if progress is not None and (i + 1) % 1000 == 0:

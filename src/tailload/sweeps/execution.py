@@ -50,7 +50,13 @@ import tailload
 from tailload.cases.tail_case import parse_case
 from tailload.model.loading import QuadratureOptions
 from tailload.results.files import atomic_path, netcdf_engine, write_dataset
-from tailload.sweeps.design import Design, SweepError, apply_values, parameter_unit
+from tailload.sweeps.design import (
+    Design,
+    SweepError,
+    TablePatcher,
+    apply_values,
+    parameter_unit,
+)
 from tailload.sweeps.metrics import SERIES, case_metrics, metric_attributes, metric_names
 
 if TYPE_CHECKING:
@@ -136,8 +142,9 @@ def run_chunk(task: ChunkTask) -> dict[str, Any]:
     rows: list[Any] = []
     times: list[Any] = []
     series: list[Any] = []
+    patch = TablePatcher(task.base, task.names)
     for i, row in enumerate(task.values):
-        table = apply_values(task.base, task.names, row)
+        table = patch(row)
         table["name"] = f"design-{task.start + i}"
         try:
             result = case_metrics(parse_case(table), series=task.series, options=task.options)
