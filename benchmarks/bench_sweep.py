@@ -147,6 +147,52 @@ def run(design, record: dict | None = None, **kwargs):
     return t, ds, info
 
 
+def command_line(size: int, workers: int) -> dict:
+    """The whole ``tailload sweep`` command on ``size`` cases: wall and CPU time of every process.
+
+    A fresh interpreter: imports, design generation and validation, the workers, the parts
+    and the output file are all counted.
+    """
+    import resource
+    import subprocess
+    import sys
+
+    bend, bend_derived = BEND
+    text = SWEEP.format(
+        base=(ROOT / "examples" / "m4.toml").as_posix(),
+        size=size,
+        samples=501,
+        bend=bend,
+        bend_derived=bend_derived,
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        sweep = Path(tmp) / "bench.toml"
+        sweep.write_text(text)
+        command = [
+            sys.executable,
+            "-c",
+            "import sys; from tailload.cli import main_cli; sys.exit(main_cli())",
+        ]
+        command += ["sweep", str(sweep)]
+        command += ["--out", str(Path(tmp) / "bench.nc"), "--workers", str(workers)]
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        subprocess.run(command, check=True, capture_output=True)
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {
+        "command": f"tailload sweep bench.toml --out bench.nc --workers {workers}",
+        "workers": workers,
+        "cases": size,
+        "wall_seconds": wall,
+        "cases_per_second": size / wall,
+        "cpu_seconds": cpu,
+        "cpu_ms_per_case": cpu / size * 1e3,
+        "load_average_after": os.getloadavg()[0],
+    }
+
+
 def write_results(res: dict, path: Path) -> None:
     """Write the results as JSON, atomically (a temporary file renamed into place)."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -196,15 +242,18 @@ def main() -> None:
         },
     }
 
-    # engine alone, 50 representative cases, in this process (CPU time: single-threaded)
-    d1 = design_of(50)
-    cases = [parse_case(d1.table(i)) for i in range(50)]
+    # engine alone, 3 x 50 representative cases, in this process (CPU time: single-threaded);
+    # every timed call gets a case it has not seen (no reuse of the engine's per-tail layout)
+    d1 = design_of(50 * 7)
+    rounds = [[parse_case(d1.table(i)) for i in range(50 * k, 50 * (k + 1))] for k in range(7)]
+    cases = rounds[0]
     case_metrics(cases[0])
     case_metrics_numpy(cases[0])
     new, old, parse = [], [], []
-    for _ in range(3):
-        new.append(cpu_timed(lambda: [case_metrics(c) for c in cases]) / 50)
-        old.append(cpu_timed(lambda: [case_metrics_numpy(c) for c in cases]) / 50)
+    for k in range(3):
+        fresh_new, fresh_old = rounds[1 + 2 * k], rounds[2 + 2 * k]
+        new.append(cpu_timed(lambda f=fresh_new: [case_metrics(c) for c in f]) / 50)
+        old.append(cpu_timed(lambda f=fresh_old: [case_metrics_numpy(c) for c in f]) / 50)
         parse.append(cpu_timed(lambda: [parse_case(d1.table(i)) for i in range(50)]) / 50)
     per, per_old, per_parse = min(new), min(old), min(parse)
     values = np.stack([case_metrics(c).values for c in cases])
@@ -220,7 +269,7 @@ def main() -> None:
     res["engine_speedup_vs_previous"] = per_old / per
     res["parse_case_ms_per_case"] = per_parse * 1e3
     res["engine_plus_parse_cases_per_second_per_core"] = 1 / (per + per_parse)
-    res["engine_clock"] = "process CPU time, best of 3 x 50 cases"
+    res["engine_clock"] = "process CPU time, best of 3 x 50 cases, each case timed once"
     res["nan_pattern_identical_to_previous"] = bool(np.array_equal(np.isnan(values), np.isnan(ref)))
 
     t_gen, design = timed(design_of, n)
@@ -264,6 +313,15 @@ def main() -> None:
             f"Dask LocalCluster 2 workers, {n} cases: {t_dask:.1f} s  ({rate_dask:.1f} cases/s); "
             f"speed-up vs serial {rate_dask / rate_ser:.2f}; identical to local: {same}; {info}"
         )
+
+    res["command"] = command_line(n, workers)
+    c = res["command"]
+    print(
+        f"tailload sweep, {n} cases, --workers {workers}, start-up included: "
+        f"{c['wall_seconds']:.1f} s ({c['cases_per_second']:.0f} cases/s), CPU "
+        f"{c['cpu_ms_per_case']:.2f} ms/case (every process: imports, validation, workers, "
+        f"output file)"
+    )
 
     print("scaling with cases (local processes):")
     sizes = (500, 1000, 2000) if args.quick else (1000, 2000, 4000, 8000)
