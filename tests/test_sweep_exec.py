@@ -521,3 +521,64 @@ def test_cli_resume_reports_the_rate_of_new_cases(tmp_path, capsys):
     assert (computed, resumed) == (4, 8)
     # the printed rate is computed / elapsed (both rounded for printing), not 12 / elapsed
     assert computed / (elapsed + 0.05) - 0.05 <= rate <= computed / max(elapsed - 0.05, 1e-3) + 0.05
+
+
+def _zip_sweep(masses, samples=None) -> str:
+    """A zip design over the first segment's mass (and the sample count, if given)."""
+    text = SWEEP.split("[parameters]")[0].replace('name = "small"', 'name = "many"')
+    text += '[design]\nmethod = "zip"\n[parameters]\n'
+    text += f'"tail.segments.0.mass" = {list(map(float, masses))}\n'
+    if samples is not None:
+        text += f'"trajectory.samples" = {list(map(float, samples))}\n'
+    return text
+
+
+@pytest.mark.parametrize("workers", [2, 3])
+def test_parallel_validation_reports_the_lowest_bad_case(monkeypatch, workers):
+    """Blocks validated on worker processes, finishing in any order, give the error the serial
+    check gives: the bad case of lowest index, whatever kind of rule it breaks."""
+    from tailload.sweeps import execution
+
+    monkeypatch.setattr(execution, "PARALLEL_VALIDATION_CASES", 10)
+    n = 240
+    masses = np.full(n, 1.0)
+    samples = np.full(n, 41.0)
+    for bad in (230, 97, 181):  # a negative mass in three blocks
+        masses[bad] = -1.0
+    samples[150] = 40.5  # not an integer, after the first negative mass
+    design = generate_design(parse_sweep(tomllib.loads(_zip_sweep(masses, samples))))
+    with pytest.raises(SweepError) as serial:
+        validate_design(design)
+    with pytest.raises(SweepError) as parallel:
+        execution.validate_cases(design, workers)
+    assert str(parallel.value) == str(serial.value)
+    assert str(serial.value).startswith("design 97 (tail.segments.0.mass=-1, ")
+    samples[10] = 40.5  # now the integer rule breaks first
+    design = generate_design(parse_sweep(tomllib.loads(_zip_sweep(masses, samples))))
+    with pytest.raises(SweepError) as serial:
+        validate_design(design)
+    with pytest.raises(SweepError) as parallel:
+        execution.validate_cases(design, workers)
+    assert str(parallel.value) == str(serial.value)
+    assert str(serial.value).startswith("design 10 (") and "must be an integer" in str(serial.value)
+    masses[:] = 1.0
+    samples[:] = 41.0
+    design = generate_design(parse_sweep(tomllib.loads(_zip_sweep(masses, samples))))
+    execution.validate_cases(design, workers)  # every case valid: no error
+
+
+def test_cli_parallel_validation_before_any_work(tmp_path, capsys):
+    """A design large enough to be validated on the workers: the first bad case is named and
+    nothing is written."""
+    from tailload.sweeps.execution import PARALLEL_VALIDATION_CASES
+
+    masses = np.full(PARALLEL_VALIDATION_CASES + 500, 1.0)
+    masses[[1999, 1500, 2400]] = 0.0
+    sweep = tmp_path / "many.toml"
+    sweep.write_text(_zip_sweep(masses))
+    out = tmp_path / "r.nc"
+    assert main_cli(["sweep", str(sweep), "--out", str(out), "--workers", "2"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tailload: error: many.toml: design 1500 (tail.segments.0.mass=0): "), err
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists() and not parts_directory(out).exists()

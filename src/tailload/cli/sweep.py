@@ -86,13 +86,14 @@ def _check_outputs(args: argparse.Namespace) -> None:
 def main(args: argparse.Namespace) -> int:
     """Run ``tailload sweep``."""
     from tailload.results.files import atomic_paths, dataset_bytes, deferred_signals, write_bytes
-    from tailload.sweeps.design import SweepError, generate_design, load_sweep, validate_design
+    from tailload.sweeps.design import SweepError, generate_design, load_sweep
     from tailload.sweeps.execution import (
         PartsDirectory,
         check_result_size,
         default_workers,
         parts_directory,
         run_design,
+        validate_cases,
     )
 
     _check_outputs(args)
@@ -105,12 +106,15 @@ def main(args: argparse.Namespace) -> int:
                 "every case"
             )
         check_result_size(design, args.series)  # before validating millions of cases
-        validate_design(design)
     except SweepError as exc:
         raise SweepError(f"{args.sweep.name}: {exc}") from None
     exe = sweep.execution
     scheduler = args.scheduler or exe.scheduler
     workers = args.workers or exe.workers or default_workers()
+    try:  # every case, before any work starts (on the local cores)
+        validate_cases(design, workers)
+    except SweepError as exc:
+        raise SweepError(f"{args.sweep.name}: {exc}") from None
     chunk = args.chunk or exe.chunk
     where = f"Dask scheduler {scheduler}" if scheduler else f"{workers} local worker(s)"
     stats: dict[str, Any] = {}

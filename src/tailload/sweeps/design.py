@@ -55,6 +55,8 @@ __all__ = [
     "parse_sweep",
     "generate_design",
     "validate_design",
+    "first_invalid",
+    "describe_case",
     "apply_values",
     "TablePatcher",
     "parameter_unit",
@@ -334,8 +336,7 @@ class Design:
 
     def describe(self, index: int) -> str:
         """``design 7 (path=value, ...)`` for messages."""
-        pairs = ", ".join(f"{n}={v:.6g}" for n, v in zip(self.names, self.values[index]))
-        return f"design {index} ({pairs})"
+        return describe_case(self.names, self.values[index], index)
 
     def fingerprint(self) -> str:
         """A hash of the base case and every case's values (to match resumed runs)."""
@@ -1023,16 +1024,55 @@ def validate_design(design: Design, *, progress: Callable[[int], None] | None = 
     SweepError
         ``design 12 (path=value, ...): key: rule`` for the first case that breaks a rule.
     """
-    patch = TablePatcher(design.sweep.base, design.names)
-    for i in range(design.n_cases):
+    step = 1000 if progress is not None else design.n_cases
+    for a in range(0, design.n_cases, max(1, step)):
+        b = min(design.n_cases, a + step)
+        bad = first_invalid(design.sweep.base, design.names, design.values[a:b], a)
+        if bad is not None:
+            raise SweepError(bad[1])
+        if progress is not None and b % 1000 == 0:
+            progress(b)
+
+
+def first_invalid(
+    base: Mapping[str, Any], names: Sequence[str], values: NDArray[np.float64], start: int
+) -> tuple[int, str] | None:
+    """The first case of ``values`` (cases ``start, start + 1, ...``) that breaks a rule.
+
+    The check of :func:`validate_design` on a block of cases (it may run on a worker).
+
+    Parameters
+    ----------
+    base : mapping
+        The base case table.
+    names : sequence of str
+        Parameter paths.
+    values : ndarray, shape (n, len(names))
+        Parameter values (SI) of the cases.
+    start : int
+        Index of the block's first case.
+
+    Returns
+    -------
+    tuple of (int, str) or None
+        The case index and the message ``validate_design`` raises for it; None if every
+        case is valid.
+    """
+    patch = TablePatcher(base, names)
+    for i, row in enumerate(values):
         try:
-            table = patch(design.values[i])
-            table["name"] = f"design-{i}"
+            table = patch(row)
+            table["name"] = f"design-{start + i}"
             parse_case(table)
         except CaseError as exc:
-            raise SweepError(f"{design.describe(i)}: {exc}") from None
-        if progress is not None and (i + 1) % 1000 == 0:
-            progress(i + 1)
+            return start + i, f"{describe_case(names, row, start + i)}: {exc}"
+    return None
+
+
+def describe_case(names: Sequence[str], row: Sequence[float], index: int) -> str:
+    """``design 7 (path=value, ...)`` for messages (see :meth:`Design.describe`)."""
+    pairs = ", ".join(f"{n}={v:.6g}" for n, v in zip(names, row))
+    return f"design {index} ({pairs})"
 
 
 def parse_assignment(item: str, option: str = "--at") -> tuple[str, float]:

@@ -55,7 +55,9 @@ from tailload.sweeps.design import (
     SweepError,
     TablePatcher,
     apply_values,
+    first_invalid,
     parameter_unit,
+    validate_design,
 )
 from tailload.sweeps.metrics import SERIES, case_metrics, metric_attributes, metric_names
 
@@ -66,6 +68,7 @@ __all__ = [
     "ChunkTask",
     "run_chunk",
     "run_design",
+    "validate_cases",
     "plan_chunks",
     "default_chunk",
     "default_workers",
@@ -177,6 +180,74 @@ def warm_engine(task: ChunkTask) -> None:
     table["name"] = f"design-{task.start}"
     with contextlib.suppress(ValueError, ArithmeticError):
         case_metrics(parse_case(table), options=task.options)
+
+
+# -- validation ------------------------------------------------------------------------
+#: Fewest cases worth validating on worker processes (below, starting them costs more).
+PARALLEL_VALIDATION_CASES = 2000
+
+
+def validate_cases(design: Design, workers: int | None = None) -> None:
+    """:func:`~tailload.sweeps.design.validate_design` on local worker processes.
+
+    Every case is built and checked before this returns; the error raised is the one
+    :func:`~tailload.sweeps.design.validate_design` raises (the bad case of lowest index),
+    whatever order the blocks finish in. With one worker, or fewer than
+    :data:`PARALLEL_VALIDATION_CASES` cases, it runs in this process. Nothing is computed
+    or written.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    workers : int, optional
+        Local worker processes; default all cores.
+
+    Raises
+    ------
+    SweepError
+        ``design 12 (path=value, ...): key: rule`` for the first case that breaks a rule.
+    """
+    n = design.n_cases
+    workers = workers or default_workers()
+    if workers == 1 or n < PARALLEL_VALIDATION_CASES:
+        validate_design(design)
+        return
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    blocks = plan_chunks(n, math.ceil(n / (4 * workers)))
+    base, names = design.sweep.base, design.names
+    context = _mp_context()
+    pool = ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=context,
+        initializer=_worker_init,
+        initargs=(os.getpid(), context.get_start_method()),
+    )
+    first: tuple[int, str] | None = None
+    finished_all = False
+    try:
+        pending = {
+            pool.submit(first_invalid, base, names, design.values[a:b], a): a for a, b in blocks
+        }
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                del pending[fut]
+                bad = fut.result()
+                if bad is not None and (first is None or bad[0] < first[0]):
+                    first = bad
+            if first is not None:  # blocks after the bad case cannot change the answer
+                for fut in [f for f, a in pending.items() if a > first[0]]:
+                    fut.cancel()
+                    del pending[fut]
+        finished_all = True  # blocks still running after a bad case are waited for (< 1 s)
+    finally:
+        if not finished_all:  # interrupted or failed: stop the running blocks now
+            _stop_workers(pool)
+        pool.shutdown(wait=True, cancel_futures=True)
+    if first is not None:
+        raise SweepError(first[1])
 
 
 # -- planning ----------------------------------------------------------------------------
