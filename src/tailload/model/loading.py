@@ -30,6 +30,7 @@ this replaced is kept in :mod:`tailload.model.loading_reference` as an independe
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -233,15 +234,24 @@ def _pieces(tail: Tail, k_max: Array, options: QuadratureOptions) -> list[tuple]
     that bend by at most ``max_piece_angle``.
     """
     out = []
+    k_of = [float(k) for k in k_max]
     for dp in tail.density_pieces():
         slope = (dp.rho_end - dp.rho_start) / (dp.end - dp.start)
-        n_sub = max(
-            1, int(np.ceil(k_max[dp.segment] * (dp.end - dp.start) / options.max_piece_angle))
-        )
-        sub = np.linspace(dp.start, dp.end, n_sub + 1)
+        n_sub = max(1, math.ceil(k_of[dp.segment] * (dp.end - dp.start) / options.max_piece_angle))
+        rho0 = dp.rho_start - slope * dp.start
+        if n_sub == 1:  # what linspace gives for one part: the ends themselves
+            out.append((float(dp.start), float(dp.end), dp.segment, rho0, slope))
+            continue
+        sub = np.linspace(dp.start, dp.end, n_sub + 1).tolist()
         for lo, hi in zip(sub[:-1], sub[1:]):
-            out.append((float(lo), float(hi), dp.segment, dp.rho_start - slope * dp.start, slope))
+            out.append((lo, hi, dp.segment, rho0, slope))
     return out
+
+
+def _segment_index(joints: Array, s: Array) -> NDArray[np.intp]:
+    """:meth:`Tail.segment_index` with the tail's joints at hand (not computed again)."""
+    idx = np.searchsorted(joints, s, side="right") - 1
+    return np.clip(idx, 0, joints.shape[0] - 2).astype(np.intp)
 
 
 @functools.lru_cache(maxsize=64)
@@ -281,18 +291,28 @@ def _layout(tail: Tail, k_max: Array, s_arr: Array, options: QuadratureOptions) 
             p = min(max(p, 0), n_p - 1)
             sec_first[j], sec_part[j] = p + 1, p
     split = set(sec_part[sec_part >= 0].tolist())
-    node_s, node_w, node_piece, piece_node = [], [], [], [0]
-    for k, (lo, hi, _seg, rho0, slope) in enumerate(pieces):
-        gl_x, gl_w = _gauss_legendre(2 * options.nodes if k in split else options.nodes)
-        half = 0.5 * (hi - lo)
-        s_nodes = 0.5 * (lo + hi) + half * gl_x
-        node_s.append(s_nodes)
-        node_w.append(half * gl_w * (rho0 + slope * s_nodes))
-        node_piece.append(np.full(gl_x.shape[0], k, np.intp))
-        piece_node.append(piece_node[-1] + gl_x.shape[0])
-    s_nodes = np.concatenate(node_s)
-    weights = np.concatenate(node_w)
-    piece_of_node = np.concatenate(node_piece)
+    if split:
+        node_s, node_w, node_piece, piece_node = [], [], [], [0]
+        for k, (lo, hi, _seg, rho0, slope) in enumerate(pieces):
+            gl_x, gl_w = _gauss_legendre(2 * options.nodes if k in split else options.nodes)
+            half = 0.5 * (hi - lo)
+            s_nodes = 0.5 * (lo + hi) + half * gl_x
+            node_s.append(s_nodes)
+            node_w.append(half * gl_w * (rho0 + slope * s_nodes))
+            node_piece.append(np.full(gl_x.shape[0], k, np.intp))
+            piece_node.append(piece_node[-1] + gl_x.shape[0])
+        s_nodes = np.concatenate(node_s)
+        weights = np.concatenate(node_w)
+        piece_of_node = np.concatenate(node_piece)
+    else:  # every piece has the same nodes: the same operations, all pieces at once
+        gl_x, gl_w = _gauss_legendre(options.nodes)
+        lo_p, hi_p, _seg_p, rho0_p, slope_p = (np.array(c, dtype=float) for c in zip(*pieces))
+        half_p = (0.5 * (hi_p - lo_p))[:, None]
+        s_2d = (0.5 * (lo_p + hi_p))[:, None] + half_p * gl_x
+        w_2d = half_p * gl_w * (rho0_p[:, None] + slope_p[:, None] * s_2d)
+        s_nodes, weights = s_2d.ravel(), w_2d.ravel()
+        piece_of_node = np.repeat(np.arange(n_p, dtype=np.intp), gl_x.shape[0])
+        piece_node = list(range(0, (n_p + 1) * gl_x.shape[0], gl_x.shape[0]))
     seg_of_piece = np.array([p[2] for p in pieces], np.intp)
     seg_of_node = seg_of_piece[piece_of_node]
     n_seg = len(tail.segments)
@@ -317,12 +337,12 @@ def _layout(tail: Tail, k_max: Array, s_arr: Array, options: QuadratureOptions) 
             w = 0.5 * (hi - lo) * w * (rho0 + slope * s_nodes[nodes])
             sec_weight[j, : w.shape[0]] = w
             mass_beyond[j] += w.sum()
-    sec_seg = tail.segment_index(s_arr).astype(np.intp)
+    sec_seg = _segment_index(joints, s_arr)
     sec_sigma = s_arr - joints[sec_seg]
     body_s = np.array([b.s for b in tail.bodies], dtype=float)
     order = np.argsort(body_s, kind="stable")
     body_s = body_s[order]
-    body_seg = tail.segment_index(body_s).astype(np.intp)
+    body_seg = _segment_index(joints, body_s)
     body_mass = np.array([tail.bodies[i].mass for i in order], dtype=float)
     body_inertia = np.array([tail.bodies[i].inertia for i in order], dtype=float).reshape(-1, 3)
     sec_body = np.searchsorted(body_s, s_arr - tol, side="left").astype(np.intp)
