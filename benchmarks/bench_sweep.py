@@ -31,7 +31,7 @@ from tailload.cases.tail_case import parse_case
 from tailload.model.kinematics import compute_kinematics
 from tailload.model.loading_reference import internal_loading_reference
 from tailload.sweeps.design import generate_design, parse_sweep, validate_design
-from tailload.sweeps.execution import default_workers, run_design
+from tailload.sweeps.execution import default_workers, run_design, validate_cases
 from tailload.sweeps.metrics import STATISTICS, case_metrics, series_statistics
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -274,8 +274,13 @@ def main() -> None:
 
     t_gen, design = timed(design_of, n)
     t_val, _ = timed(validate_design, design)
-    print(f"generate {n} designs: {t_gen:.2f} s; validate every case (parse_case): {t_val:.2f} s")
+    t_par, _ = timed(validate_cases, design, workers)
+    print(
+        f"generate {n} designs: {t_gen:.2f} s; validate every case (parse_case): {t_val:.2f} s "
+        f"serial, {t_par:.2f} s on {workers} worker processes"
+    )
     res["generate_seconds"], res["validate_seconds"] = t_gen, t_val
+    res["validate_parallel_seconds"], res["validate_workers"] = t_par, workers
 
     serial_n = 500 if args.quick else 2000
     res["serial"] = {"workers": 1}
