@@ -233,7 +233,9 @@ def atomic_paths(targets: Sequence[str | Path]) -> Iterator[list[Path]]:
     try:
         for user, real in zip(users, reals):
             try:
-                tmps.append(_temporary(real))
+                # deferred: a signal between making the file and recording it would leak it
+                with deferred_signals():
+                    tmps.append(_temporary(real))
             except OSError as exc:
                 raise _relabel(exc, str(user)) from None
         try:
@@ -247,9 +249,10 @@ def atomic_paths(targets: Sequence[str | Path]) -> Iterator[list[Path]]:
                 raise
             raise _relabel(exc, name) from None
     finally:
-        for tmp in tmps:
-            if os.path.lexists(tmp):
-                tmp.unlink()
+        with deferred_signals():  # a signal must not cut the clean-up short
+            for tmp in tmps:
+                if os.path.lexists(tmp):
+                    tmp.unlink()
 
 
 def _which(exc: OSError, users: list[Path], reals: list[Path], tmps: list[Path]) -> str | None:
