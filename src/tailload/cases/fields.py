@@ -65,6 +65,7 @@ COUNT_LIMITS: dict[str, tuple[int, int]] = {
     "--workers": (1, 1_024),
     "--chunk": (1, 10_000_000),
     "--internal-stride": (1, 20_000_000),
+    "--internal-compression": (0, 9),
 }
 
 

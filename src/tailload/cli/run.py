@@ -93,7 +93,6 @@ def main(args: argparse.Namespace) -> int:
     from tailload.results.files import OUTPUT_SUFFIXES, check_output, write_solution
     from tailload.results.solution import (
         default_arc_lengths,
-        internal_bytes,
         solve,
     )
 
@@ -104,9 +103,8 @@ def main(args: argparse.Namespace) -> int:
     case = load_case(args.case)
     arc = default_arc_lengths(case, args.s_points) if suffix == ".nc" else None
     if arc is not None:
-        stride = storage.stride(case.samples, arc.shape[0])
-        kept = len(range(0, case.samples, stride))
-        size = internal_bytes(kept, arc.shape[0])  # computed in float64 whatever is stored
+        kept = storage.kept_samples(case.samples, arc.shape[0])
+        size = storage.computed_bytes(case.samples, arc.shape[0])  # float64, whatever is stored
         if size > NETCDF_LIMIT:
             raise ValueError(
                 f"--s-points: internal loads of {kept} samples x {arc.shape[0]} arc "
@@ -130,10 +128,7 @@ def _storage(args: argparse.Namespace) -> InternalStorage:
         raise ValueError("--full-internal: cannot be combined with --internal-stride > 1")
     stride = 1 if args.full_internal else args.internal_stride
     check_count_option(stride, "--internal-stride")
-    if not 0 <= args.internal_compression <= 9:
-        raise ValueError(
-            f"--internal-compression: must be between 0 and 9, got {args.internal_compression}"
-        )
+    check_count_option(args.internal_compression, "--internal-compression")
     return InternalStorage(
         time_stride=stride, dtype=args.internal_dtype, compression=args.internal_compression
     )

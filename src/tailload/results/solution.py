@@ -179,10 +179,17 @@ class InternalStorage:
         full = internal_bytes(n_t, n_s)
         return max(1, math.ceil(full / self.max_bytes))
 
+    def kept_samples(self, n_t: int, n_s: int) -> int:
+        """How many of ``n_t`` time samples keep their internal loads (the first included)."""
+        return len(range(0, n_t, self.stride(n_t, n_s)))
+
+    def computed_bytes(self, n_t: int, n_s: int) -> int:
+        """Bytes of the six internal-load arrays as computed (float64, kept samples only)."""
+        return internal_bytes(self.kept_samples(n_t, n_s), n_s)
+
     def stored_bytes(self, n_t: int, n_s: int) -> int:
         """Uncompressed bytes of the six internal-load arrays as stored."""
-        kept = len(range(0, n_t, self.stride(n_t, n_s)))
-        return internal_bytes(kept, n_s) // (2 if self.dtype == "float32" else 1)
+        return self.computed_bytes(n_t, n_s) // (2 if self.dtype == "float32" else 1)
 
 
 def _ordinal(n: int) -> str:
