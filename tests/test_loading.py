@@ -349,6 +349,43 @@ def test_motion_too_fast_to_represent_is_named():
         base_loading(tail, traj, [0.0, 0.5e-200])  # tau = 1/2: finite rate, zero acceleration
 
 
+@pytest.mark.parametrize("moving", [False, True])
+@pytest.mark.parametrize("sections", [[0.0], [0.0, 0.13, 0.3, 0.41, 0.5]])
+def test_compiled_loop_returns_the_first_sample_that_is_not_finite(moving, sections):
+    """An inf at sample 7 and a nan at sample 11 (every other sample finite): 7, loads kept."""
+    from tailload.model import loading as L
+    from tailload.model.loading_kernel import kernels
+
+    tail, traj = _general_case()
+    t = np.linspace(0.0, traj.duration, 20)
+    s = L.internal_arc_lengths(tail, sections)
+    prep = L._prepare(tail, traj, t, s, L.QuadratureOptions())
+    ints = prep.ints.copy()
+    ints[6] = 0  # no waypoint spans packed: the loop reads the curvature state given
+    state = np.array(traj.evaluate(t), dtype=float)
+    runs = {}
+    for label, bad_at in (("clean", ()), ("inf", (7,)), ("both", (7, 11)), ("nan", (11,))):
+        st_ = state.copy()
+        if 7 in bad_at:
+            st_[1, 7, 0, 0] = 1e300  # a rate whose square overflows
+        if 11 in bad_at:
+            st_[1, 11, 0, 1] = np.nan
+        out = np.empty((t.shape[0], 6, s.shape[0], 3))
+        tip = np.empty((t.shape[0], 3))
+        if moving:
+            base = np.tile([0.1, -0.2, 0.3, 0.0, 0.5, 0.0, 1.0, 0.0, 0.0, -9.81, 0.0, 0.0], (20, 1))
+            first = kernels()["run_moving"](t, st_, ints, prep.floats, base, out, tip)
+        else:
+            first = kernels()["run"](t, st_, ints, prep.floats, out, tip)
+        runs[label] = (first, out)
+    assert runs["clean"][0] == -1 and np.isfinite(runs["clean"][1]).all()
+    assert runs["inf"][0] == 7 and runs["both"][0] == 7 and runs["nan"][0] == 11
+    assert not np.isfinite(runs["both"][1][11]).all()  # later samples are still computed
+    clean = runs["clean"][1]
+    keep = np.setdiff1d(np.arange(20), [7, 11])
+    np.testing.assert_array_equal(runs["both"][1][keep], clean[keep])
+
+
 @pytest.mark.parametrize("n", [2, 5, 8, 16])
 def test_partial_weights_integrate_polynomials_exactly(n):
     """int_u^1 of the interpolating polynomial through n Gauss nodes: exact to degree n - 1."""

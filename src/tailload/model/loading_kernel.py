@@ -712,6 +712,8 @@ def _absolute(bm, p0, p1, p2, v0, v1, v2, a0, a1, a2, w0, w1, w2, z0, z1, z2):
     )
 
 
+_FLOAT_MAX = float(np.finfo(np.float64).max)
+
 _HEAD = 7  # n_seg, n_nodes, n_pieces, n_s, n_b, n_max, n_span
 
 
@@ -806,6 +808,19 @@ def _unpack(ints, floats):
     return lay, ws, dur, wp
 
 
+def _finite(block):
+    """Whether every value of the C-contiguous array ``block`` is finite.
+
+    A count of the values outside ``[-max, max]`` (nan compares false): an integer sum,
+    which the compiler vectorises, unlike a floating-point sum kept in order.
+    """
+    flat = block.reshape(block.size)
+    n_bad = 0
+    for i in range(flat.shape[0]):
+        n_bad += not (abs(flat[i]) <= _FLOAT_MAX)
+    return n_bad == 0
+
+
 def _run(times, state, ints, floats, out, tip_v):
     """Loads at every sample into ``out (n_t, 6, n_s, 3)`` and the tip velocity ``tip_v``.
 
@@ -826,6 +841,7 @@ def _run(times, state, ints, floats, out, tip_v):
     for j in range(n_span):
         edges[j + 1] = edges[j] + dur[j]
     k = np.empty((3, n_seg, 2))
+    bad = -1
     for t in range(n_t):
         if waypoints:
             tt = times[t]
@@ -853,16 +869,8 @@ def _run(times, state, ints, floats, out, tip_v):
                     k[2, i, c] = state[2, t, i, c]
         ws[2][:, :] = 0.0
         _sample(k, lay, ws, out, tip_v, t)
-    bad = -1
-    for t in range(n_t):
-        total = 0.0
-        for q in range(6):
-            for j in range(out.shape[2]):
-                for c in range(3):
-                    total += out[t, q, j, c] * 0.0
-        if total != 0.0:  # nan: an inf or nan among the loads
+        if bad < 0 and not _finite(out[t]):  # checked while the sample is in cache
             bad = t
-            break
     return bad
 
 
@@ -892,6 +900,7 @@ def _run_moving(times, state, ints, floats, base, out, tip_v):
     for j in range(n_span):
         edges[j + 1] = edges[j] + dur[j]
     k = np.empty((3, n_seg, 2))
+    bad = -1
     for t in range(n_t):
         if waypoints:
             tt = times[t]
@@ -918,16 +927,8 @@ def _run_moving(times, state, ints, floats, base, out, tip_v):
                     k[2, i, c] = state[2, t, i, c]
         ws[2][:, :] = 0.0
         _sample_moving(k, lay, ws, out, tip_v, t, base[t])
-    bad = -1
-    for t in range(n_t):
-        total = 0.0
-        for q in range(6):
-            for j in range(out.shape[2]):
-                for c in range(3):
-                    total += out[t, q, j, c] * 0.0
-        if total != 0.0:  # nan: an inf or nan among the loads
+        if bad < 0 and not _finite(out[t]):  # checked while the sample is in cache
             bad = t
-            break
     return bad
 
 
@@ -966,6 +967,7 @@ def kernels() -> dict[str, Callable[..., Any]]:
             "_absolute",
             "_sample_moving",
             "_unpack",
+            "_finite",
         ):
             g[name] = inline(g[name])
         funcs = {"run": jit(_run), "run_moving": jit(_run_moving)}
