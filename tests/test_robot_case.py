@@ -316,6 +316,27 @@ def test_relative_urdf_path(tmp_path):
 
 
 # -- the command ---------------------------------------------------------------------------
+def test_robot_command_says_when_the_feet_leave_the_ground(tmp_path, capfd):
+    """A light robot and a fast vertical stroke: the summary names the lift-off, not a margin."""
+    text = EXAMPLE.read_text()
+    for old, new in (
+        ("durations = [0.5, 1.0, 0.5]", "durations = [0.05, 0.1, 0.05]"),
+        ("mass = 12.0 ", "mass = 0.5 "),
+        ("beta = [0.0, 0.0, 0.0, 0.0]", "beta = [0.0, 6.0, -6.0, 0.0]"),
+    ):
+        assert old in text
+        text = text.replace(old, new)
+    case = tmp_path / "lift.toml"
+    case.write_text(text)
+    assert main_cli(["robot", str(case), "--out", str(tmp_path / "lift.csv")]) == 0
+    line = capfd.readouterr().err
+    assert "the feet leave the ground at t = " in line and "inf" not in line
+    data = np.loadtxt(tmp_path / "lift.csv", delimiter=",", skiprows=1)
+    normal = data[:, STANCE_COLUMNS.index("normal_force")]
+    first = float(data[np.argmax(normal < 0), 0])
+    assert f"t = {first:.3g} s" in line and f"{-normal.min():.3g} N" in line
+
+
 def test_robot_command_csv_netcdf_figure(tmp_path):
     import xarray as xr
 
