@@ -333,7 +333,7 @@ def test_flight_too_coarse_for_its_spin_is_refused(capfd, tmp_path):
     case.write_text(dump_toml(raw))
     code, err, untouched = _run(capfd, tmp_path, case)
     assert code == 2 and untouched and err.count("\n") == 1, err
-    assert "trajectory.samples:" in err and "more than pi/2" in err
+    assert "case.toml: trajectory.samples:" in err and "more than pi/2" in err
     for _ in range(3):  # the number asked for (from the spin at the start, then the peak)
         raw["trajectory"]["samples"] = int(err.split("use at least ")[1].split()[0])
         case.write_text(dump_toml(raw))

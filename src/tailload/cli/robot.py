@@ -83,7 +83,10 @@ def main(args: argparse.Namespace) -> int:
     with progress_bar(
         f"{name} ({case.mode})", enabled=case.case.samples >= PROGRESS_THRESHOLD
     ) as update:
-        result = solve_robot(case, progress=update)
+        try:
+            result = solve_robot(case, progress=update)
+        except ValueError as exc:  # a key of this file that the computation refuses
+            raise ValueError(f"{args.case.name}: {exc}") from None
     targets = [args.out] + [p for p in (args.figure, args.animate) if p is not None]
     with atomic_paths(targets) as tmps:  # every output, or none
         write_robot(result, tmps[0], case)
