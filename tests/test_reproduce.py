@@ -466,3 +466,32 @@ def test_cli_reports_bad_out(tmp_path, capsys):
     assert main_cli(["reproduce", "--out", str(target)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("tailload: error: --out: must be a directory")
+
+
+def test_one_process_writes_the_same_files(result, tmp_path):
+    """workers=1 (everything in this process) writes the files of the parallel run: the
+    same names, the same CSV bytes, the same report but for its lines on the run itself."""
+    one = reproduce(tmp_path / "one", formats=("png", "pdf"), workers=1)
+    run_lines = ("- run time", "- closing the loop", "- figures:")
+
+    def contents(root):
+        found = {}
+        for path in sorted(root.rglob("*")):
+            if path.is_file():
+                data = None
+                if path.suffix == ".csv":
+                    data = path.read_bytes()
+                elif path.suffix == ".md":
+                    lines = path.read_text().splitlines()
+                    data = [x for x in lines if not x.startswith(run_lines)]
+                found[str(path.relative_to(root))] = data
+        return found
+
+    parallel, serial = contents(result.out), contents(one.out)
+    assert parallel.keys() == serial.keys()
+    assert [k for k in parallel if parallel[k] != serial[k]] == []
+    report = (one.out / "report.md").read_text()
+    assert "in this process, before the studies" in report and "drawn in 1 process\n" in report
+    parallel_report = (result.out / "report.md").read_text()
+    if (os.cpu_count() or 1) > 1:
+        assert "in a worker process beside the studies and figures" in parallel_report

@@ -693,9 +693,13 @@ def reproduce(
                 f"{runs['modes'].runs[0].time.size} time samples each",
                 "run time (studies, claims, figures, data; report excluded)": f"{elapsed:.1f} s",
                 "closing the loop (forward model)": (
-                    f"{', '.join(forward)}, {loop_elapsed:.1f} s in a worker process beside the "
-                    "studies and figures (numba compiles the kernel on first use, about 5 s, cached "
-                    "afterwards)"
+                    f"{', '.join(forward)}, {loop_elapsed:.1f} s "
+                    + (
+                        "in a worker process beside the studies and figures"
+                        if n_workers > 1
+                        else "in this process, before the studies"
+                    )
+                    + " (numba compiles the kernel on first use, about 5 s, cached afterwards)"
                     if forward
                     else "skipped (--no-forward)"
                 ),
