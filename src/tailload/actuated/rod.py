@@ -76,7 +76,7 @@ from tailload.actuated.actuation import Actuation, Actuators, actuators
 from tailload.actuated.material import Material
 from tailload.actuated.rod_grid import build_grid
 from tailload.actuated.rod_kernels import INTERIOR, shoot_residual
-from tailload.actuated.rod_stepping import OK, actuator_base_wrench, advance, record
+from tailload.actuated.rod_stepping import OK, PAST, actuator_base_wrench, advance, record
 from tailload.actuated.time_scheme import (  # re-exported: the bounds live below numba
     ALPHA_MIN,
     TRAPEZOIDAL_REFUSED,
@@ -808,8 +808,8 @@ class RodModel:
             np.zeros_like(y_n),
             np.zeros_like(y_e),
             np.zeros_like(y_n),
-            np.tile(base - wrench, (3, 1)),  # past core wrenches, newest first
-            np.tile(tau0, (3, 1)),  # past tensions
+            np.tile(base - wrench, (PAST, 1)),  # past core wrenches, newest first
+            np.tile(tau0, (PAST, 1)),  # past tensions
             np.ascontiguousarray(taut, dtype=np.bool_),
             np.zeros((n_x, n_x)),  # the Jacobian
             np.zeros(1, dtype=np.bool_),  # whether it is set

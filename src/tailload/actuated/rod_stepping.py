@@ -22,7 +22,10 @@ NO_CONVERGENCE = 1
 
 #: Scaled residual below which Newton's method no longer updates its Jacobian by
 #: Broyden's formula (nearer the round-off floor the update would spoil it).
-BROYDEN_FLOOR = 1e-7
+BROYDEN_FLOOR = 1e-9
+
+#: Past steps that the predictor extrapolates from (a cubic through four).
+PAST = 4
 
 
 @jit
@@ -103,11 +106,14 @@ def newton(
     The first guess (rows of ``guesses``) whose residual is small is used (the others
     are tried only when it is not: the best one starts). A step that reduces the
     residual by at least 3x keeps the Jacobian, updated by Broyden's formula while the
-    residual is above :data:`BROYDEN_FLOOR` (chord method otherwise); else the Jacobian
-    is recomputed by forward differences at the current point and the Newton step is
-    halved until the residual decreases. When no step decreases it, the Jacobian is
-    recomputed once by central differences; if that stalls too (the round-off floor of
-    a badly conditioned shot), a residual below ``accept`` is accepted.
+    residual is above :data:`BROYDEN_FLOOR`; so does a slower decrease, once a solve or
+    when one more step at its rate would reach ``tol``. Else the Jacobian is recomputed
+    by forward differences (at the better of the two points), and if a fresh Jacobian
+    does not give a 3x decrease either, the Newton step is halved until the residual
+    decreases and the Jacobian recomputed there. When no step decreases it, the
+    Jacobian is recomputed once by central differences; if that stalls too (the
+    round-off floor of a badly conditioned shot), a residual below ``accept`` is
+    accepted.
 
     ``jac`` is used when ``has_jac[0]`` and updated in place; the solution goes to
     ``x``. Returns ``(converged, calls, norm, current)``: ``current`` tells whether the
@@ -136,6 +142,7 @@ def newton(
                 current = True
     fresh = False
     central = False
+    slow = 0
     if not has_jac[0]:
         calls += _fd_jacobian(x, r, args, jac, False)
         current = False
@@ -151,7 +158,13 @@ def newton(
         norm_new = _residual(x_new, args, r_new)
         calls += 1
         current = False
-        if norm_new < norm / 3.0:  # the Jacobian is good enough: keep it (chord method)
+        good = norm_new < norm / 3.0
+        if not good and not fresh and norm_new < norm:
+            # a slower decrease keeps the Jacobian once, or when one more step at this
+            # rate would reach the tolerance (cheaper than a new Jacobian)
+            good = slow == 0 or norm_new * (norm_new / norm) < tol
+            slow += 1
+        if good:  # the Jacobian is good enough: keep it, updated by Broyden's formula
             if norm_new > BROYDEN_FLOOR:
                 _broyden(jac, dx, r, r_new)
             x[:] = x_new
@@ -159,7 +172,11 @@ def newton(
             norm = norm_new
             current = True
             continue
-        if not fresh:  # stale Jacobian: recompute it here and retry
+        if not fresh:  # stale Jacobian: recompute it at the better point and retry
+            if norm_new < norm:
+                x[:] = x_new
+                r[:] = r_new
+                norm = norm_new
             calls += _fd_jacobian(x, r, args, jac, False)
             fresh = True
             continue
@@ -251,27 +268,37 @@ def history(coeffs, memory):  # pragma: no cover - jitted
 def predict(target, position_control, cable, scale_x, rpos, memory, guesses):  # pragma: no cover
     """Three starting points (rows of ``guesses``, scaled) for the next step.
 
-    The core's share of the base wrench extrapolated quadratically, linearly and
-    as a constant over the last three steps, plus the actuators' share of the
-    tensions (extrapolated likewise under position control, the target otherwise).
+    The core's share of the base wrench extrapolated cubically (through the last
+    :data:`PAST` steps), linearly and as a constant, plus the actuators' share of the
+    tensions (extrapolated likewise under position control, the target otherwise; an
+    extrapolated cable tension is not negative).
     """
     y_e, past_core, past_tau = memory[0], memory[8], memory[9]
     n_a = target.shape[0]
-    tau_guess = np.empty(n_a)
+    tau_q = np.empty(n_a)
     wrench = np.empty(6)
-    for k in range(n_a):
-        if position_control:
-            tau_guess[k] = 3.0 * (past_tau[0, k] - past_tau[1, k]) + past_tau[2, k]
-            if cable[k] and tau_guess[k] < 0.0:
-                tau_guess[k] = 0.0
-        else:
-            tau_guess[k] = target[k]
     for q in range(3):
-        tau_q = tau_guess if q < 2 else (past_tau[0] if position_control else target)
+        for k in range(n_a):
+            if not position_control:
+                tau_q[k] = target[k]
+            elif q == 0:
+                tau_q[k] = (
+                    4.0 * (past_tau[0, k] + past_tau[2, k]) - 6.0 * past_tau[1, k] - past_tau[3, k]
+                )
+            elif q == 1:
+                tau_q[k] = 2.0 * past_tau[0, k] - past_tau[1, k]
+            else:
+                tau_q[k] = past_tau[0, k]
+            if position_control and q < 2 and cable[k] and tau_q[k] < 0.0:
+                tau_q[k] = 0.0
         actuator_base_wrench(tau_q, y_e[2, 0], y_e[3, 0], rpos, wrench)
         for c in range(6):
             if q == 0:
-                core = 3.0 * (past_core[0, c] - past_core[1, c]) + past_core[2, c]
+                core = (
+                    4.0 * (past_core[0, c] + past_core[2, c])
+                    - 6.0 * past_core[1, c]
+                    - past_core[3, c]
+                )
             elif q == 1:
                 core = 2.0 * past_core[0, c] - past_core[1, c]
             else:
@@ -433,11 +460,10 @@ def commit(
     for k in range(n_a):
         tau[k] = x[6 + k] if position_control else target[k]
     actuator_base_wrench(tau, out_e[2, 0], out_e[3, 0], rpos, wrench)
-    past_core[2] = past_core[1]
-    past_core[1] = past_core[0]
+    for q in range(PAST - 1, 0, -1):
+        past_core[q] = past_core[q - 1]
+        past_tau[q] = past_tau[q - 1]
     past_core[0] = x[:6] - wrench
-    past_tau[2] = past_tau[1]
-    past_tau[1] = past_tau[0]
     past_tau[0] = tau
     # new values and their time derivatives (y_t = c0 y + y^h)
     yprev_e[:] = y_e
