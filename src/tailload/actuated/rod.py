@@ -670,29 +670,17 @@ class RodModel:
         if alpha < ALPHA_MIN:
             raise ValueError(TRAPEZOIDAL_REFUSED.format(alpha=alpha))
         control, target_at = self._drive(forces, displacements)
-        if initial is None:
-            start = target_at(0.0)
-            initial = (
-                self.statics(displacements=start)
-                if control == "position"
-                else self.statics(forces=start)
-            )
         steps = times.size - 1
         starts = self.shooting_segments(time_step, alpha)
         n_interior = starts.size - 2
-        work, memory = self._start(initial.state, control, target_at(0.0), n_interior)
-        results = self._results(steps)
-        iters = np.zeros(steps + 1, dtype=np.int64)
         cable, ends, k_len, scales, scale_x = self._solver_data()
         if control != "position":
             scale_x = scale_x[:6]
+        n_static = scale_x.size
         f_scale, length = scales
         interior = np.repeat([length, 1.0, f_scale, f_scale * length, 1.0], 3)
         scale_x = np.concatenate([scale_x, np.tile(interior, n_interior)])
         ref_rot = np.tile(np.eye(3), (starts.size - 1, 1, 1))
-        tau0 = initial.state.actuator_force
-        record(0, work, np.zeros((3, self.s.size, 3)), 0.0, tau0, ends, results)
-        results[8][0] = 0.0  # point velocity at rest
         solver = (
             float(tol),
             int(max_iterations),
@@ -706,9 +694,26 @@ class RodModel:
             ref_rot,
             self._compliance(),
         )
+        results = self._results(steps)
+        iters = np.zeros(steps + 1, dtype=np.int64)
+        target0 = target_at(0.0)
+        if initial is None:  # the statics as step 0 of the compiled loop
+            if control == "position":  # the inputs' checks of the statics
+                self._inputs(None, target0)
+            else:
+                self._inputs(target0, None)
+            n_x = scale_x.size
+            work, memory = self._work(), self._blank_memory(n_x)
+            start = self._static_guess(control, target0) / scale_x[:n_static]
+            first_step = 0
+        else:
+            work, memory = self._start(initial.state, control, target0, n_interior)
+            self._record_initial(initial, work, ends, results)
+            start, first_step = np.zeros(n_static), 1
         grid = self._kernel_grid()
         chunk = max(1, min(500, steps // 20))
-        for first in range(1, steps + 1, chunk):
+        first = first_step
+        while first <= steps:
             last = min(first + chunk, steps + 1)
             targets = np.array([target_at(t) for t in times[first:last]], dtype=float)
             status, step, norm = advance(
@@ -725,7 +730,18 @@ class RodModel:
                 memory,
                 results,
                 iters,
+                start,
             )
+            if status != OK and step == 0:  # the statics by the more robust solver
+                initial = (
+                    self.statics(displacements=target0)
+                    if control == "position"
+                    else (self.statics(forces=target0))
+                )
+                work, memory = self._start(initial.state, control, target0, n_interior)
+                self._record_initial(initial, work, ends, results)
+                first = 1
+                continue
             if status != OK:
                 raise ConvergenceError(
                     f"rod: shooting did not converge at t = {times[step]:g} s (scaled tip "
@@ -734,6 +750,7 @@ class RodModel:
                 )
             if progress is not None:
                 progress(last - 1, steps)
+            first = last
         return self._solution(times, results, iters)
 
     def _drive(
@@ -815,6 +832,28 @@ class RodModel:
             np.zeros(1, dtype=np.bool_),  # whether it is set
         )
         return work, memory
+
+    def _record_initial(
+        self,
+        initial: StaticSolution,
+        work: tuple[Array, ...],
+        ends: Array,
+        results: tuple[Array, ...],
+    ) -> None:
+        """Store a given starting equilibrium as step 0 of ``results``."""
+        n_nodes = self.s.size
+        record(0, work, np.zeros((3, n_nodes, 3)), 0.0, initial.state.actuator_force, ends, results)
+        results[8][0] = 0.0  # point velocity at rest
+
+    def _blank_memory(self, n_x: int) -> tuple[NDArray[np.generic], ...]:
+        """The memory of the steps (see ``rod_stepping.advance``), zeroed: step 0 fills it."""
+        n_nodes, n_e, n_a = self.s.size, self.point_s.size, self.n_actuators
+        e, nd = (5, n_e, 3), (3, n_nodes, 3)
+        return (
+            np.zeros(e), np.zeros(e), np.zeros(e), np.zeros(nd), np.zeros(nd), np.zeros(nd),
+            np.zeros(e), np.zeros(nd), np.zeros((PAST, 6)), np.zeros((PAST, n_a)),
+            np.zeros(n_a, dtype=np.bool_), np.zeros((n_x, n_x)), np.zeros(1, dtype=np.bool_),
+        )  # fmt: skip
 
     def _results(self, steps: int) -> tuple[Array, ...]:
         """Zeroed result arrays, in the order of :data:`_RESULTS`, time first."""

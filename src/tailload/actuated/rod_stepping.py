@@ -27,6 +27,10 @@ BROYDEN_FLOOR = 1e-9
 #: Past steps that the predictor extrapolates from (a cubic through four).
 PAST = 4
 
+#: Scaled residual that the initial equilibrium solved as step 0 of :func:`advance` must
+#: reach (``tailload.actuated.rod.RodModel.statics``'s default tolerance).
+STATIC_TOL = 1e-12
+
 
 @jit
 def _residual(xs, args, out):  # pragma: no cover - jitted
@@ -478,10 +482,98 @@ def commit(
 
 
 @jit
+def solve_statics(
+    target, position_control, solver, g, grid, work, memory, start
+):  # pragma: no cover
+    """The initial equilibrium under ``target``: statics (``c0 = 0``, no history) by plain
+    shooting, Newton's method within the cables' active set from ``start`` (scaled base
+    wrench [and tensions]; the cables pulling in it start taut), to :data:`STATIC_TOL`.
+
+    Returns ``(converged, calls, norm, x)`` with the unscaled unknowns ``x``; the work
+    arrays hold the shot of ``x``. The memory's history terms are zeroed, its Jacobian unset.
+    """
+    tol, max_iterations, _accept, cable, ends, k_len, scales, scale_x, starts = solver[:9]
+    n_s = start.shape[0]
+    plain = np.empty(2, dtype=np.int64)
+    plain[0] = 0
+    plain[1] = starts[starts.shape[0] - 1]
+    static_solver = (
+        STATIC_TOL, max_iterations, STATIC_TOL, cable, ends, k_len, scales,
+        scale_x[:n_s], plain, solver[9][:1], solver[10],
+    )  # fmt: skip
+    memory[6][:] = 0.0
+    memory[7][:] = 0.0
+    taut = memory[10]
+    for k in range(taut.shape[0]):
+        taut[k] = position_control and start[6 + k] > 0.0
+    has_jac = np.zeros(1, dtype=np.bool_)
+    static_memory = (
+        memory[0], memory[1], memory[2], memory[3], memory[4], memory[5], memory[6],
+        memory[7], memory[8], memory[9], taut, np.empty((n_s, n_s)), has_jac,
+    )  # fmt: skip
+    guesses = np.empty((4, n_s))
+    guesses[0] = start
+    xs = np.empty(n_s)
+    ok, calls, norm = solve_step(
+        target, position_control, 0.0, static_solver, g, grid, work, static_memory, guesses, 1, xs
+    )
+    memory[12][0] = False
+    return ok, calls, norm, xs * scale_x[:n_s]
+
+
+@jit
+def rest(x, target, position_control, rpos, ends, work, memory, results):  # pragma: no cover
+    """Make the equilibrium in ``work`` (unknowns ``x``, unscaled) step 0: at rest for
+    two steps back, every rate zero; the predictor's past wrenches and tensions its own."""
+    (y_e, yprev_e, yt_e, y_n, yprev_n, yt_n, hist_e, hist_n,
+     past_core, past_tau) = memory[:10]  # fmt: skip
+    out_e = work[5]
+    out_e[1] = 0.0
+    out_e[4] = 0.0
+    n_a = target.shape[0]
+    tau = np.empty(n_a)
+    for k in range(n_a):
+        tau[k] = x[6 + k] if position_control else target[k]
+    wrench = np.empty(6)
+    actuator_base_wrench(tau, out_e[2, 0], out_e[3, 0], rpos, wrench)
+    for q in range(PAST):
+        past_core[q] = x[:6] - wrench
+        past_tau[q] = tau
+    y_e[:] = out_e
+    yprev_e[:] = out_e
+    y_n[0] = work[0]
+    y_n[1] = 0.0
+    y_n[2] = 0.0
+    yprev_n[:] = y_n
+    yt_e[:] = 0.0
+    yt_n[:] = 0.0
+    hist_e[:] = 0.0
+    hist_n[:] = 0.0
+    record(0, work, hist_n, 0.0, tau, ends, results)
+
+
+@jit
 def advance(
-    first, last, targets, position_control, dt, alpha, solver, g, grid, work, memory, results, iters
+    first,
+    last,
+    targets,
+    position_control,
+    dt,
+    alpha,
+    solver,
+    g,
+    grid,
+    work,
+    memory,
+    results,
+    iters,
+    start,
 ):  # pragma: no cover
     """Take the time steps ``first .. last - 1`` (target of step ``i``: ``targets[i - first]``).
+
+    Step 0 is the initial equilibrium (:func:`solve_statics` from ``start``, then
+    :func:`rest`); its failure returns :data:`NO_CONVERGENCE` at step 0 (``start`` is
+    unused from step 1 on).
 
     ``dt`` [s] and ``alpha``: BDF-alpha; ``solver = (tol, max_iterations, accept,
     cable (n_a,) bool, ends (n_a,), k_len (n_a,), scales (2,), scale_x, starts,
@@ -504,6 +596,15 @@ def advance(
     xs = np.empty(n_x)
     for i in range(first, last):
         target = targets[i - first]
+        if i == 0:
+            ok, calls, norm, x0 = solve_statics(
+                target, position_control, solver, g, grid, work, memory, start
+            )
+            if not ok:
+                return NO_CONVERGENCE, 0, norm
+            iters[0] = calls
+            rest(x0, target, position_control, rpos, ends, work, memory, results)
+            continue
         history(coeffs, memory)
         predict(target, position_control, cable, scale_x, rpos, memory, guesses)
         predict_interior(i, n_t, results, starts, grid[11], ref_rot, scale_x, guesses)
