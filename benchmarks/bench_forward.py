@@ -7,20 +7,21 @@ the required actuation of mode M1 (2.5 s out, 2.5 s back), 51 nodes, time step 5
 alpha = -0.2. Real-time factor = simulated seconds per second.
 
 Timed, each in a fresh process, for the current source tree and for a previous commit
-(``--baseline``, default the commit of the stored snapshot ``tests/data/forward_snapshot_heun.npz``:
-the second-order Heun shooting with the Newton loop in Python), extracted with
-``git archive`` into a temporary directory (no stash, no checkout):
+(``--baseline``, default :data:`BASELINE`: the step solver with the quadratic predictor and
+the statics by scipy's ``root``), extracted with ``git archive`` into a temporary directory
+(no stash, no checkout):
 
 - in-process: ``close_loop`` of the case (required actuation + forward simulation +
   prescribed loads) and ``RodModel.simulate`` alone, wall-clock and CPU time, best of
   ``--repeat``, after a warm-up run (numba compilation or cache load);
-- CLI: ``tailload simulate examples/actuated_m1.toml --out x.nc``, wall time with a warm
-  numba cache, best of ``--repeat`` (includes Python start-up, imports, cache load,
-  required actuation, NetCDF writing);
-- the shots per step, the time per shot and the tip path's difference between the two.
+- CLI: ``tailload simulate examples/actuated_m1.toml --out x.nc`` (and ``--out x.csv``),
+  wall time with a warm numba cache, best of ``--repeat`` (includes Python start-up,
+  imports, cache load, required actuation, writing);
+- the shots per step, the time per shot and the differences of the tip path, base wrench
+  and tensions between the two.
 
-- CLI breakdown (fresh process, warm cache, this tree and the one before the start-up
-  work, ``--cli-baseline``, default :data:`CLI_BASELINE`): interpreter and ``numpy``, the
+- CLI breakdown (fresh process, warm cache, this tree and ``--cli-baseline``, default the
+  baseline): interpreter and ``numpy``, the
   command's modules and parser, reading the case, the model's modules (numba), the first
   ``close_loop`` (numba's start-up and cache load, then the computation) against a second
   one (the computation alone), the dataset (xarray) and its NetCDF bytes, all as the
@@ -50,7 +51,10 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "examples" / "actuated_m1.toml"
-SNAPSHOT = ROOT / "tests" / "data" / "forward_snapshot_heun.npz"
+
+#: The previous implementation: quadratic predictor, Jacobian refreshed on any decrease
+#: slower than 3x, the initial statics by scipy's ``root`` (four numba entry points).
+BASELINE = "7f26c1b"
 
 #: Run in a fresh process with the source tree to time on ``PYTHONPATH``.
 IN_PROCESS = r"""
@@ -88,13 +92,11 @@ best.update(
     shots_per_step=float(fw.iterations[1:].mean()),
     nodes=int(fw.s.size),
 )
-np.save(sys.argv[3], fw.tip_position)
+np.savez(sys.argv[3], tip=fw.tip_position, force=fw.base_force, moment=fw.base_moment,
+         tension=fw.actuator_force)
 print(json.dumps(best))
 """
 
-
-#: The tree the CLI start-up is compared with: before the command loaded only what it uses.
-CLI_BASELINE = "1de4e9d"
 
 #: The command's phases, timed in a fresh process (``sys.argv``: case, out, flag whether
 #: the command keeps dask out, as the current tree does in a process of its own).
@@ -168,17 +170,12 @@ def baseline_tree(commit: str, into: Path) -> Path:
     return into / "src"
 
 
-def snapshot_commit() -> str:
-    note = str(np.load(SNAPSHOT)["note"])
-    return note.split("commit ")[1].split()[0]
-
-
 def environment(src: Path) -> dict[str, str]:
     return dict(os.environ, PYTHONPATH=str(src), MPLBACKEND="Agg")
 
 
-def in_process(src: Path, repeat: int, tmp: Path) -> tuple[dict[str, float], np.ndarray]:
-    tip_file = tmp / f"tip_{abs(hash(str(src)))}.npy"
+def in_process(src: Path, repeat: int, tmp: Path) -> tuple[dict[str, float], dict[str, Any]]:
+    tip_file = tmp / f"outputs_{abs(hash(str(src)))}.npz"
     out = subprocess.run(
         [sys.executable, "-c", IN_PROCESS, str(CASE), str(repeat), str(tip_file)],
         capture_output=True,
@@ -186,7 +183,7 @@ def in_process(src: Path, repeat: int, tmp: Path) -> tuple[dict[str, float], np.
         env=environment(src),
         check=True,
     )
-    return json.loads(out.stdout.strip().splitlines()[-1]), np.load(tip_file)
+    return json.loads(out.stdout.strip().splitlines()[-1]), dict(np.load(tip_file))
 
 
 def cli(src: Path, repeat: int, tmp: Path) -> dict[str, Any]:
@@ -195,20 +192,24 @@ def cli(src: Path, repeat: int, tmp: Path) -> dict[str, Any]:
     command = (
         [exe] if exe else [sys.executable, "-c", "from tailload.cli import main_cli; main_cli()"]
     )
-    out = tmp / "x.nc"
-    runs = []
-    for k in range(repeat + 1):  # the first run warms the cache
-        start = time.perf_counter()
-        subprocess.run(
-            [*command, "simulate", str(CASE), "--out", str(out)],
-            env=environment(src),
-            check=True,
-            capture_output=True,
-        )
-        if k:
-            runs.append(time.perf_counter() - start)
-        out.unlink()
-    return {"cli_wall": min(runs), "cli_runs": runs}
+    times: dict[str, Any] = {}
+    for suffix in (".nc", ".csv"):
+        out = tmp / f"x{suffix}"
+        runs = []
+        for k in range(repeat + 1):  # the first run warms the cache
+            start = time.perf_counter()
+            subprocess.run(
+                [*command, "simulate", str(CASE), "--out", str(out)],
+                env=environment(src),
+                check=True,
+                capture_output=True,
+            )
+            if k:
+                runs.append(time.perf_counter() - start)
+            out.unlink()
+        key = "cli" if suffix == ".nc" else "cli_csv"
+        times.update({f"{key}_wall": min(runs), f"{key}_runs": runs})
+    return times
 
 
 def pyelastica_side_by_side() -> dict[str, float]:
@@ -241,12 +242,13 @@ def main() -> None:
     parser.add_argument("--baseline", default=None, help="commit to compare with")
     parser.add_argument("--pyelastica", action="store_true")
     parser.add_argument(
-        "--cli-baseline", default=CLI_BASELINE, help=f"commit for the CLI start-up ({CLI_BASELINE})"
+        "--cli-baseline", default=None, help="commit for the CLI phases (default: --baseline)"
     )
     parser.add_argument("--quick", action="store_true", help="one repeat, writes nothing")
     args = parser.parse_args()
     repeat = 1 if args.quick else args.repeat
-    commit = args.baseline or snapshot_commit()
+    commit = args.baseline or BASELINE
+    cli_commit = args.cli_baseline or commit
     load_start = os.getloadavg()
     rows: dict[str, dict[str, float]] = {}
     tips = {}
@@ -256,10 +258,13 @@ def main() -> None:
         for label, src in trees.items():
             rows[label], tips[label] = in_process(src, repeat, tmp)
             rows[label].update(cli(src, repeat, tmp))
-        before_dir = tmp / "before"
-        before_dir.mkdir()
-        before = baseline_tree(args.cli_baseline, before_dir)
-        cli_before = cli(before, repeat, tmp)
+        if cli_commit == commit:
+            before, cli_before = trees["previous"], rows["previous"]
+        else:
+            before_dir = tmp / "before"
+            before_dir.mkdir()
+            before = baseline_tree(cli_commit, before_dir)
+            cli_before = cli(before, repeat, tmp)
         phases = {
             "before": cli_phases(before, tmp, quiet=False),
             "current": cli_phases(ROOT / "src", tmp, quiet=True),
@@ -272,6 +277,7 @@ def main() -> None:
             "simulate_wall",
             "simulate_cpu",
             "cli_wall",
+            "cli_csv_wall",
         ):
             r[key.replace("_wall", "_rtf").replace("_cpu", "_rtf_cpu")] = sim / r[key]
         r["us_per_shot_cpu"] = 1e6 * r["simulate_cpu"] / (r["shots_per_step"] * r["steps"])
@@ -285,23 +291,31 @@ def main() -> None:
         ("simulate_rtf_cpu", "real-time factor, RodModel.simulate (CPU)"),
         ("close_loop_rtf", "real-time factor, close_loop in-process (wall)"),
         ("close_loop_rtf_cpu", "real-time factor, close_loop in-process (CPU)"),
-        ("cli_rtf", "real-time factor, tailload simulate CLI (wall)"),
+        ("cli_rtf", "real-time factor, tailload simulate CLI, NetCDF (wall)"),
+        ("cli_csv_rtf", "real-time factor, tailload simulate CLI, CSV (wall)"),
         ("shots_per_step", "shots per step"),
         ("us_per_shot_cpu", "us per shot (CPU, simulate / shots)"),
         ("warm_up", "first run in the process [s]"),
     ):
         print(f"| {label} | {prev[key]:.3g} | {cur[key]:.3g} | {cur[key] / prev[key]:.2f} |")
-    tip_change = float(np.abs(tips["current"] - tips["previous"]).max())
-    print(f"\ntip path, current - previous: {tip_change:.3g} m (max)")
+    changes = {
+        key: float(np.abs(tips["current"][key] - tips["previous"][key]).max())
+        for key in ("tip", "force", "moment", "tension")
+    }
+    tip_change = changes["tip"]
     print(
-        f"\nCLI wall time, best of {repeat}: current {cur['cli_wall']:.2f} s, before the "
-        f"start-up work ({args.cli_baseline}) {cli_before['cli_wall']:.2f} s "
-        f"({cli_before['cli_wall'] / cur['cli_wall']:.2f}x); the 0.5 s of 10x real time is "
-        f"{cur['cli_wall'] / 0.5:.1f}x away\n"
+        f"\ncurrent - previous (max): tip path {tip_change:.3g} m, base force "
+        f"{changes['force']:.3g} N, base moment {changes['moment']:.3g} N m, tensions "
+        f"{changes['tension']:.3g} N (of {np.abs(tips['previous']['tension']).max():.4g} N)"
     )
     print(
-        f"| phase of tailload simulate (fresh process) | before ({args.cli_baseline}) | current |"
+        f"\nCLI wall time (NetCDF), best of {repeat}: current {cur['cli_wall']:.2f} s, "
+        f"{cli_commit} {cli_before['cli_wall']:.2f} s "
+        f"({cli_before['cli_wall'] / cur['cli_wall']:.2f}x); CSV: current "
+        f"{cur['cli_csv_wall']:.2f} s, {cli_commit} {cli_before['cli_csv_wall']:.2f} s; the "
+        f"0.5 s of 10x real time is {cur['cli_csv_wall'] / 0.5:.1f}x away (CSV)\n"
     )
+    print(f"| phase of tailload simulate (fresh process) | before ({cli_commit}) | current |")
     print("|---|---:|---:|")
     for name in phases["current"]:
         b, c = phases["before"].get(name, float("nan")), phases["current"][name]
@@ -324,7 +338,8 @@ def main() -> None:
         "current": cur,
         "ratio": {k: cur[k] / prev[k] for k in cur if isinstance(cur[k], float)},
         "tip_change_m": tip_change,
-        "cli_before": dict(cli_before, commit=args.cli_baseline),
+        "changes_max": changes,
+        "cli_before": dict(cli_before, commit=cli_commit),
         "cli_speedup_vs_before": cli_before["cli_wall"] / cur["cli_wall"],
         "cli_phases_seconds": phases,
     }

@@ -20,6 +20,13 @@ from tailload.actuated.rod_kernels import INTERIOR, jit, shoot_residual, solve_s
 OK = 0
 NO_CONVERGENCE = 1
 
+#: SHA-256 of ``rod_kernels.py``. numba's disk cache of a function is keyed by its own
+#: file's contents only, and this module's kernels hold compiled copies of
+#: ``rod_kernels``' functions:
+#: this digest makes an edit there recompile them here (``tests/test_rod_dynamics.py``
+#: checks it; update it with every edit of ``rod_kernels.py``).
+KERNELS_DIGEST = "088ddd5ef63169f3e09c22f12dbff6c1da95ec36e67c0416cca8427a35b5dc46"
+
 #: Scaled residual below which Newton's method no longer updates its Jacobian by
 #: Broyden's formula (nearer the round-off floor the update would spoil it).
 BROYDEN_FLOOR = 1e-9
@@ -268,45 +275,46 @@ def history(coeffs, memory):  # pragma: no cover - jitted
     hist_n[:] = c1 * y_n + c2 * yprev_n + d1 * yt_n
 
 
+#: Polynomial extrapolation one step ahead: row ``d`` weighs the last ``d + 1`` steps
+#: (newest first) for degree ``d`` (constant, linear, quadratic, cubic).
+EXTRAPOLATION = (
+    (1.0, 0.0, 0.0, 0.0),
+    (2.0, -1.0, 0.0, 0.0),
+    (3.0, -3.0, 1.0, 0.0),
+    (4.0, -6.0, 4.0, -1.0),
+)
+
+
 @jit
-def predict(target, position_control, cable, scale_x, rpos, memory, guesses):  # pragma: no cover
-    """Three starting points (rows of ``guesses``, scaled) for the next step.
+def predict(i, target, position_control, cable, scale_x, rpos, memory, guesses):  # pragma: no cover
+    """Three starting points (rows of ``guesses``, scaled) for step ``i``.
 
     The core's share of the base wrench extrapolated cubically (through the last
-    :data:`PAST` steps), linearly and as a constant, plus the actuators' share of the
-    tensions (extrapolated likewise under position control, the target otherwise; an
-    extrapolated cable tension is not negative).
+    :data:`PAST` steps; of lower degree while fewer steps are past), linearly and as a
+    constant, plus the actuators' share of the tensions (extrapolated likewise under
+    position control, the target otherwise; an extrapolated cable tension is not negative).
     """
     y_e, past_core, past_tau = memory[0], memory[8], memory[9]
     n_a = target.shape[0]
     tau_q = np.empty(n_a)
     wrench = np.empty(6)
     for q in range(3):
+        degree = min(PAST - 1, i - 1) if q == 0 else (1 if q == 1 else 0)
+        weights = EXTRAPOLATION[max(degree, 0)]
         for k in range(n_a):
-            if not position_control:
-                tau_q[k] = target[k]
-            elif q == 0:
-                tau_q[k] = (
-                    4.0 * (past_tau[0, k] + past_tau[2, k]) - 6.0 * past_tau[1, k] - past_tau[3, k]
-                )
-            elif q == 1:
-                tau_q[k] = 2.0 * past_tau[0, k] - past_tau[1, k]
-            else:
-                tau_q[k] = past_tau[0, k]
-            if position_control and q < 2 and cable[k] and tau_q[k] < 0.0:
+            if position_control:
                 tau_q[k] = 0.0
+                for j in range(PAST):
+                    tau_q[k] += weights[j] * past_tau[j, k]
+                if degree > 0 and cable[k] and tau_q[k] < 0.0:
+                    tau_q[k] = 0.0
+            else:
+                tau_q[k] = target[k]
         actuator_base_wrench(tau_q, y_e[2, 0], y_e[3, 0], rpos, wrench)
         for c in range(6):
-            if q == 0:
-                core = (
-                    4.0 * (past_core[0, c] + past_core[2, c])
-                    - 6.0 * past_core[1, c]
-                    - past_core[3, c]
-                )
-            elif q == 1:
-                core = 2.0 * past_core[0, c] - past_core[1, c]
-            else:
-                core = past_core[0, c]
+            core = 0.0
+            for j in range(PAST):
+                core += weights[j] * past_core[j, c]
             guesses[q, c] = (core + wrench[c]) / scale_x[c]
         for k in range(n_a if position_control else 0):
             guesses[q, 6 + k] = tau_q[k] / scale_x[6 + k]
@@ -606,13 +614,13 @@ def advance(
             rest(x0, target, position_control, rpos, ends, work, memory, results)
             continue
         history(coeffs, memory)
-        predict(target, position_control, cable, scale_x, rpos, memory, guesses)
+        predict(i, target, position_control, cable, scale_x, rpos, memory, guesses)
         predict_interior(i, n_t, results, starts, grid[11], ref_rot, scale_x, guesses)
         ok, calls, norm = solve_step(
             target, position_control, coeffs[0], solver, g, grid, work, memory, guesses, 3, xs
         )
         if not ok:
-            predict(target, position_control, cable, scale_x, rpos, memory, guesses)
+            predict(i, target, position_control, cable, scale_x, rpos, memory, guesses)
             predict_interior(i, n_t, results, starts, grid[11], ref_rot, scale_x, guesses)
             ok, more, norm = solve_step_by_continuation(
                 target, position_control, dt, alpha, solver, g, grid, work, memory, guesses, xs
