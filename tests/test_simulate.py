@@ -177,11 +177,11 @@ def test_reading_an_actuated_case_loads_no_compiled_model():
     assert out.stdout.strip() == "[]"
 
 
-@pytest.mark.parametrize(("suffix", "loaded"), [(".csv", []), (".nc", ["xarray"])])
-def test_simulate_command_loads_only_what_its_output_needs(tmp_path, suffix, loaded):
-    """The command as its own process: a CSV output loads neither xarray nor matplotlib nor
-    dask; a NetCDF output loads xarray but not dask or distributed (xarray would load both
-    to find no dask array). The file is written either way."""
+@pytest.mark.parametrize("suffix", [".csv", ".nc"])
+def test_simulate_command_loads_only_what_its_output_needs(tmp_path, suffix):
+    """The command as its own process: neither output loads xarray, matplotlib, dask or
+    distributed (the NetCDF file is written with h5netcdf directly). The file is written
+    either way."""
     import subprocess
     import sys
 
@@ -200,7 +200,7 @@ main_cli()
 print("not reached")
 """
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert run.stdout.split() == ["0", *loaded]
+    assert run.stdout.split() == ["0"]
     assert out.stat().st_size > 0
 
 

@@ -59,9 +59,11 @@ def _figure_formats() -> dict[str, str]:
 def main(args: argparse.Namespace) -> int:
     """Run ``tailload simulate``.
 
-    Libraries load when needed: xarray and h5netcdf only to write NetCDF, matplotlib only
-    for ``--figure``; in a process of its own the command keeps dask out
-    (:func:`tailload.results.files.without_dask`: xarray would load it to find no dask array).
+    Libraries load when needed: h5netcdf only to write NetCDF (directly, without xarray:
+    :func:`tailload.results.closed_loop.closed_loop_netcdf`; xarray only without
+    h5netcdf), matplotlib only for ``--figure``; in a process of its own the command keeps
+    dask out (:func:`tailload.results.files.without_dask`: xarray would load it to find no
+    dask array).
     """
     from contextlib import nullcontext
 
@@ -82,17 +84,11 @@ def _main(args: argparse.Namespace) -> int:
     from tailload.results.closed_loop import (
         SIMULATE_CSV_COLUMNS,
         close_loop,
-        closed_loop_dataset,
+        closed_loop_netcdf,
         forward_table,
         read_inputs,
     )
-    from tailload.results.files import (
-        atomic_paths,
-        check_output,
-        dataset_bytes,
-        deferred_signals,
-        write_bytes,
-    )
+    from tailload.results.files import atomic_paths, check_output, deferred_signals, write_bytes
 
     out = check_output(args.out, "--out", (".nc", ".csv"))
     suffix = args.out.suffix.lower()
@@ -133,7 +129,7 @@ def _main(args: argparse.Namespace) -> int:
     targets = [args.out] if args.figure is None else [args.out, args.figure]
     with atomic_paths(targets) as tmps:  # both files, or neither
         if suffix == ".nc":
-            data = dataset_bytes(closed_loop_dataset(result))
+            data = closed_loop_netcdf(result)
             with deferred_signals():
                 write_bytes(tmps[0], data)
             del data

@@ -38,6 +38,8 @@ __all__ = [
     "ClosedLoop",
     "close_loop",
     "closed_loop_dataset",
+    "closed_loop_netcdf",
+    "closed_loop_variables",
     "forward_table",
     "read_inputs",
 ]
@@ -286,6 +288,17 @@ def closed_loop_dataset(result: ClosedLoop) -> xarray.Dataset:
     """
     import xarray as xr
 
+    coords, data, attrs = closed_loop_variables(result)
+    ds = xr.Dataset(data_vars=data, coords=coords)
+    ds.attrs.update(attrs)
+    return ds
+
+
+def closed_loop_variables(
+    result: ClosedLoop,
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """The content of :func:`closed_loop_dataset` without xarray: its coordinates and
+    data variables, each ``name: (dims, values, attrs)``, and its attributes."""
     import tailload
     from tailload.results.solution import csv_series_variables, wrench_variables
 
@@ -432,9 +445,9 @@ def closed_loop_dataset(result: ClosedLoop) -> xarray.Dataset:
             ),
         }
     )
-    ds = xr.Dataset(data_vars=data, coords=coords)
     settings = result.actuated.simulation
-    ds.attrs.update(
+    attrs: dict[str, Any] = {}
+    attrs.update(
         {
             "title": f"tailload forward simulation of case {result.actuated.case.name}",
             "case": result.actuated.case.name,
@@ -448,11 +461,54 @@ def closed_loop_dataset(result: ClosedLoop) -> xarray.Dataset:
         }
     )
     peak = float(np.max(req.core_strain)) if req.core_strain.size else 0.0
-    ds.attrs["core_strain_peak"] = peak
+    attrs["core_strain_peak"] = peak
     if math.isfinite(req.strain_limit):
-        ds.attrs["core_strain_limit"] = req.strain_limit
-    ds.attrs["limits_exceeded"] = ", ".join(req.limits_exceeded()) or "none"
-    return ds
+        attrs["core_strain_limit"] = req.strain_limit
+    attrs["limits_exceeded"] = ", ".join(req.limits_exceeded()) or "none"
+    return coords, data, attrs
+
+
+def closed_loop_netcdf(result: ClosedLoop) -> memoryview:
+    """The NetCDF file of :func:`closed_loop_dataset`, made in memory.
+
+    With h5netcdf installed the file is written by it directly, as xarray writes that
+    dataset (NetCDF-4: floats with the fill value NaN, strings variable-length,
+    attributes as given), without loading xarray; it reads back with xarray identical to
+    the dataset (``tests/test_forward_solver.py``). Otherwise
+    :func:`tailload.results.files.dataset_bytes` of the dataset (scipy's NetCDF-3).
+    Signals are deferred while the file is made.
+    """
+    import io
+
+    from tailload.results.files import dataset_bytes, deferred_signals, netcdf_engine
+
+    if netcdf_engine() != "h5netcdf":
+        return dataset_bytes(closed_loop_dataset(result))
+    import h5netcdf
+    import h5py
+
+    coords, data, attrs = closed_loop_variables(result)
+    buffer = io.BytesIO()
+    with deferred_signals(), h5netcdf.File(buffer, "w") as f:
+        order: list[str] = []  # as xarray numbers them: by first use, data variables first
+        for dims, _values, _attrs in (*data.values(), *coords.values()):
+            for dim in (dims,) if isinstance(dims, str) else dims:
+                if dim not in order:
+                    order.append(dim)
+        f.dimensions = {dim: np.shape(coords[dim][1])[0] for dim in order}
+        for name, (dims, values, var_attrs) in {**coords, **data}.items():
+            values = np.asarray(values)
+            dims = (dims,) if isinstance(dims, str) else tuple(dims)
+            if values.dtype.kind == "U":
+                text = h5py.string_dtype()
+                var = f.create_variable(name, dims, text, data=values.astype(object))
+            elif values.dtype.kind == "f":
+                var = f.create_variable(name, dims, values.dtype, data=values, fillvalue=np.nan)
+            else:
+                var = f.create_variable(name, dims, values.dtype, data=values)
+            var.attrs.update(var_attrs)
+        f.attrs.update(attrs)
+    return buffer.getbuffer()
 
 
 def read_inputs(path: str | Path, names: tuple[str, ...], control: str) -> tuple[Array, Array]:
