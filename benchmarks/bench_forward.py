@@ -24,8 +24,9 @@ the statics by scipy's ``root``), extracted with ``git archive`` into a temporar
   baseline): interpreter and ``numpy``, the
   command's modules and parser, reading the case, the model's modules (numba), the first
   ``close_loop`` (numba's start-up and cache load, then the computation) against a second
-  one (the computation alone), the dataset (xarray) and its NetCDF bytes, all as the
-  command does them; and the command's own wall time, best of ``--repeat``.
+  one (the computation alone), the NetCDF file (with h5netcdf directly, or the dataset
+  with xarray and its bytes in a tree before that), all as the command does them; and the
+  command's own wall time, best of ``--repeat``.
 
 ``--pyelastica`` adds the side-by-side cantilever of ``tests/test_pyelastica.py``
 (0.45 s after gravity comes on; tailload 51 nodes, dt 2 ms; PyElastica 50 elements,
@@ -131,11 +132,17 @@ with block:
     marks["close_loop: computation"] = second
     marks["close_loop: numba start-up and cache load"] = first - second
     mark("second close_loop (not in the command)")
-    ds = closed_loop_dataset(result)
-    mark("dataset (xarray)")
     from tailload.results.files import dataset_bytes, write_bytes
-    write_bytes(out, dataset_bytes(ds))
-    mark("NetCDF bytes and file")
+    try:  # as the command writes it: h5netcdf directly, or xarray before
+        from tailload.results.closed_loop import closed_loop_netcdf
+    except ImportError:
+        ds = closed_loop_dataset(result)
+        mark("NetCDF: dataset (xarray)")
+        write_bytes(out, dataset_bytes(ds))
+        mark("NetCDF: bytes and file")
+    else:
+        write_bytes(out, closed_loop_netcdf(result))
+        mark("NetCDF: file (h5netcdf, no xarray)")
 marks.pop("second close_loop (not in the command)")
 print(json.dumps(marks))
 """
@@ -317,8 +324,9 @@ def main() -> None:
     )
     print(f"| phase of tailload simulate (fresh process) | before ({cli_commit}) | current |")
     print("|---|---:|---:|")
-    for name in phases["current"]:
-        b, c = phases["before"].get(name, float("nan")), phases["current"][name]
+    names = list(dict.fromkeys([*phases["before"], *phases["current"]]))
+    for name in names:
+        b, c = (phases[k].get(name, float("nan")) for k in ("before", "current"))
         print(f"| {name} | {b:.3f} s | {c:.3f} s |")
     print(
         f"| sum | {sum(phases['before'].values()):.3f} s | {sum(phases['current'].values()):.3f} s |"
