@@ -236,7 +236,9 @@ class DynamicSolution:
         Tensions [N] and displacements at the servo [m]: reference length minus path
         length, plus the stretch ``tau / k`` of a compliant actuator.
     iterations : ndarray of int, shape (n_t,)
-        Residual evaluations (kernel calls) spent on each step.
+        Residual evaluations (kernel calls) spent on each step; at step 0 those of the
+        initial statics when the step loop solved it (0 when it was given, or solved by
+        :meth:`RodModel.statics` after the loop's attempt failed).
     base_force_gravity, base_moment_gravity : ndarray, shape (n_t, 3)
         Gravitational part of the base wrench [N], [N m], base frame: the weight of
         the current shape (core and bodies, the rod's own mass discretisation;
@@ -644,7 +646,8 @@ class RodModel:
         displacements : callable, optional
             ``displacements(t) -> (n_a,)`` [m] (position control).
         initial : StaticSolution, optional
-            Starting equilibrium; default: the statics of the inputs at ``t = 0``.
+            Starting equilibrium; default: the statics of the inputs at ``t = 0``, solved
+            as step 0 of the compiled step loop (:meth:`statics` if that fails).
         tol : float
             Tolerance on the scaled residual of every step.
         max_iterations : int
@@ -733,11 +736,10 @@ class RodModel:
                 start,
             )
             if status != OK and step == 0:  # the statics by the more robust solver
-                initial = (
-                    self.statics(displacements=target0)
-                    if control == "position"
-                    else (self.statics(forces=target0))
-                )
+                if control == "position":
+                    initial = self.statics(displacements=target0)
+                else:
+                    initial = self.statics(forces=target0)
                 work, memory = self._start(initial.state, control, target0, n_interior)
                 self._record_initial(initial, work, ends, results)
                 first = 1
