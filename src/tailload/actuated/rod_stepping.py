@@ -20,9 +20,23 @@ from tailload.actuated.rod_kernels import INTERIOR, jit, shoot_residual, solve_s
 OK = 0
 NO_CONVERGENCE = 1
 
+#: SHA-256 of ``rod_kernels.py``. numba's disk cache of a function is keyed by its own
+#: file's contents only, and this module's kernels hold compiled copies of
+#: ``rod_kernels``' functions:
+#: this digest makes an edit there recompile them here (``tests/test_rod_dynamics.py``
+#: checks it; update it with every edit of ``rod_kernels.py``).
+KERNELS_DIGEST = "088ddd5ef63169f3e09c22f12dbff6c1da95ec36e67c0416cca8427a35b5dc46"
+
 #: Scaled residual below which Newton's method no longer updates its Jacobian by
 #: Broyden's formula (nearer the round-off floor the update would spoil it).
-BROYDEN_FLOOR = 1e-7
+BROYDEN_FLOOR = 1e-9
+
+#: Past steps that the predictor extrapolates from (a cubic through four).
+PAST = 4
+
+#: Scaled residual that the initial equilibrium solved as step 0 of :func:`advance` must
+#: reach (``tailload.actuated.rod.RodModel.statics``'s default tolerance).
+STATIC_TOL = 1e-12
 
 
 @jit
@@ -103,11 +117,14 @@ def newton(
     The first guess (rows of ``guesses``) whose residual is small is used (the others
     are tried only when it is not: the best one starts). A step that reduces the
     residual by at least 3x keeps the Jacobian, updated by Broyden's formula while the
-    residual is above :data:`BROYDEN_FLOOR` (chord method otherwise); else the Jacobian
-    is recomputed by forward differences at the current point and the Newton step is
-    halved until the residual decreases. When no step decreases it, the Jacobian is
-    recomputed once by central differences; if that stalls too (the round-off floor of
-    a badly conditioned shot), a residual below ``accept`` is accepted.
+    residual is above :data:`BROYDEN_FLOOR`; so does a slower decrease, once a solve or
+    when one more step at its rate would reach ``tol``. Else the Jacobian is recomputed
+    by forward differences (at the better of the two points), and if a fresh Jacobian
+    does not give a 3x decrease either, the Newton step is halved until the residual
+    decreases and the Jacobian recomputed there. When no step decreases it, the
+    Jacobian is recomputed once by central differences; if that stalls too (the
+    round-off floor of a badly conditioned shot), a residual below ``accept`` is
+    accepted.
 
     ``jac`` is used when ``has_jac[0]`` and updated in place; the solution goes to
     ``x``. Returns ``(converged, calls, norm, current)``: ``current`` tells whether the
@@ -136,6 +153,7 @@ def newton(
                 current = True
     fresh = False
     central = False
+    slow = 0
     if not has_jac[0]:
         calls += _fd_jacobian(x, r, args, jac, False)
         current = False
@@ -151,7 +169,13 @@ def newton(
         norm_new = _residual(x_new, args, r_new)
         calls += 1
         current = False
-        if norm_new < norm / 3.0:  # the Jacobian is good enough: keep it (chord method)
+        good = norm_new < norm / 3.0
+        if not good and not fresh and norm_new < norm:
+            # a slower decrease keeps the Jacobian once, or when one more step at this
+            # rate would reach the tolerance (cheaper than a new Jacobian)
+            good = slow == 0 or norm_new * (norm_new / norm) < tol
+            slow += 1
+        if good:  # the Jacobian is good enough: keep it, updated by Broyden's formula
             if norm_new > BROYDEN_FLOOR:
                 _broyden(jac, dx, r, r_new)
             x[:] = x_new
@@ -159,7 +183,11 @@ def newton(
             norm = norm_new
             current = True
             continue
-        if not fresh:  # stale Jacobian: recompute it here and retry
+        if not fresh:  # stale Jacobian: recompute it at the better point and retry
+            if norm_new < norm:
+                x[:] = x_new
+                r[:] = r_new
+                norm = norm_new
             calls += _fd_jacobian(x, r, args, jac, False)
             fresh = True
             continue
@@ -247,35 +275,46 @@ def history(coeffs, memory):  # pragma: no cover - jitted
     hist_n[:] = c1 * y_n + c2 * yprev_n + d1 * yt_n
 
 
-@jit
-def predict(target, position_control, cable, scale_x, rpos, memory, guesses):  # pragma: no cover
-    """Three starting points (rows of ``guesses``, scaled) for the next step.
+#: Polynomial extrapolation one step ahead: row ``d`` weighs the last ``d + 1`` steps
+#: (newest first) for degree ``d`` (constant, linear, quadratic, cubic).
+EXTRAPOLATION = (
+    (1.0, 0.0, 0.0, 0.0),
+    (2.0, -1.0, 0.0, 0.0),
+    (3.0, -3.0, 1.0, 0.0),
+    (4.0, -6.0, 4.0, -1.0),
+)
 
-    The core's share of the base wrench extrapolated quadratically, linearly and
-    as a constant over the last three steps, plus the actuators' share of the
-    tensions (extrapolated likewise under position control, the target otherwise).
+
+@jit
+def predict(i, target, position_control, cable, scale_x, rpos, memory, guesses):  # pragma: no cover
+    """Three starting points (rows of ``guesses``, scaled) for step ``i``.
+
+    The core's share of the base wrench extrapolated cubically (through the last
+    :data:`PAST` steps; of lower degree while fewer steps are past), linearly and as a
+    constant, plus the actuators' share of the tensions (extrapolated likewise under
+    position control, the target otherwise; an extrapolated cable tension is not negative).
     """
     y_e, past_core, past_tau = memory[0], memory[8], memory[9]
     n_a = target.shape[0]
-    tau_guess = np.empty(n_a)
+    tau_q = np.empty(n_a)
     wrench = np.empty(6)
-    for k in range(n_a):
-        if position_control:
-            tau_guess[k] = 3.0 * (past_tau[0, k] - past_tau[1, k]) + past_tau[2, k]
-            if cable[k] and tau_guess[k] < 0.0:
-                tau_guess[k] = 0.0
-        else:
-            tau_guess[k] = target[k]
     for q in range(3):
-        tau_q = tau_guess if q < 2 else (past_tau[0] if position_control else target)
+        degree = min(PAST - 1, i - 1) if q == 0 else (1 if q == 1 else 0)
+        weights = EXTRAPOLATION[max(degree, 0)]
+        for k in range(n_a):
+            if position_control:
+                tau_q[k] = 0.0
+                for j in range(PAST):
+                    tau_q[k] += weights[j] * past_tau[j, k]
+                if degree > 0 and cable[k] and tau_q[k] < 0.0:
+                    tau_q[k] = 0.0
+            else:
+                tau_q[k] = target[k]
         actuator_base_wrench(tau_q, y_e[2, 0], y_e[3, 0], rpos, wrench)
         for c in range(6):
-            if q == 0:
-                core = 3.0 * (past_core[0, c] - past_core[1, c]) + past_core[2, c]
-            elif q == 1:
-                core = 2.0 * past_core[0, c] - past_core[1, c]
-            else:
-                core = past_core[0, c]
+            core = 0.0
+            for j in range(PAST):
+                core += weights[j] * past_core[j, c]
             guesses[q, c] = (core + wrench[c]) / scale_x[c]
         for k in range(n_a if position_control else 0):
             guesses[q, 6 + k] = tau_q[k] / scale_x[6 + k]
@@ -433,11 +472,10 @@ def commit(
     for k in range(n_a):
         tau[k] = x[6 + k] if position_control else target[k]
     actuator_base_wrench(tau, out_e[2, 0], out_e[3, 0], rpos, wrench)
-    past_core[2] = past_core[1]
-    past_core[1] = past_core[0]
+    for q in range(PAST - 1, 0, -1):
+        past_core[q] = past_core[q - 1]
+        past_tau[q] = past_tau[q - 1]
     past_core[0] = x[:6] - wrench
-    past_tau[2] = past_tau[1]
-    past_tau[1] = past_tau[0]
     past_tau[0] = tau
     # new values and their time derivatives (y_t = c0 y + y^h)
     yprev_e[:] = y_e
@@ -452,10 +490,98 @@ def commit(
 
 
 @jit
+def solve_statics(
+    target, position_control, solver, g, grid, work, memory, start
+):  # pragma: no cover
+    """The initial equilibrium under ``target``: statics (``c0 = 0``, no history) by plain
+    shooting, Newton's method within the cables' active set from ``start`` (scaled base
+    wrench [and tensions]; the cables pulling in it start taut), to :data:`STATIC_TOL`.
+
+    Returns ``(converged, calls, norm, x)`` with the unscaled unknowns ``x``; the work
+    arrays hold the shot of ``x``. The memory's history terms are zeroed, its Jacobian unset.
+    """
+    tol, max_iterations, _accept, cable, ends, k_len, scales, scale_x, starts = solver[:9]
+    n_s = start.shape[0]
+    plain = np.empty(2, dtype=np.int64)
+    plain[0] = 0
+    plain[1] = starts[starts.shape[0] - 1]
+    static_solver = (
+        STATIC_TOL, max_iterations, STATIC_TOL, cable, ends, k_len, scales,
+        scale_x[:n_s], plain, solver[9][:1], solver[10],
+    )  # fmt: skip
+    memory[6][:] = 0.0
+    memory[7][:] = 0.0
+    taut = memory[10]
+    for k in range(taut.shape[0]):
+        taut[k] = position_control and start[6 + k] > 0.0
+    has_jac = np.zeros(1, dtype=np.bool_)
+    static_memory = (
+        memory[0], memory[1], memory[2], memory[3], memory[4], memory[5], memory[6],
+        memory[7], memory[8], memory[9], taut, np.empty((n_s, n_s)), has_jac,
+    )  # fmt: skip
+    guesses = np.empty((4, n_s))
+    guesses[0] = start
+    xs = np.empty(n_s)
+    ok, calls, norm = solve_step(
+        target, position_control, 0.0, static_solver, g, grid, work, static_memory, guesses, 1, xs
+    )
+    memory[12][0] = False
+    return ok, calls, norm, xs * scale_x[:n_s]
+
+
+@jit
+def rest(x, target, position_control, rpos, ends, work, memory, results):  # pragma: no cover
+    """Make the equilibrium in ``work`` (unknowns ``x``, unscaled) step 0: at rest for
+    two steps back, every rate zero; the predictor's past wrenches and tensions its own."""
+    (y_e, yprev_e, yt_e, y_n, yprev_n, yt_n, hist_e, hist_n,
+     past_core, past_tau) = memory[:10]  # fmt: skip
+    out_e = work[5]
+    out_e[1] = 0.0
+    out_e[4] = 0.0
+    n_a = target.shape[0]
+    tau = np.empty(n_a)
+    for k in range(n_a):
+        tau[k] = x[6 + k] if position_control else target[k]
+    wrench = np.empty(6)
+    actuator_base_wrench(tau, out_e[2, 0], out_e[3, 0], rpos, wrench)
+    for q in range(PAST):
+        past_core[q] = x[:6] - wrench
+        past_tau[q] = tau
+    y_e[:] = out_e
+    yprev_e[:] = out_e
+    y_n[0] = work[0]
+    y_n[1] = 0.0
+    y_n[2] = 0.0
+    yprev_n[:] = y_n
+    yt_e[:] = 0.0
+    yt_n[:] = 0.0
+    hist_e[:] = 0.0
+    hist_n[:] = 0.0
+    record(0, work, hist_n, 0.0, tau, ends, results)
+
+
+@jit
 def advance(
-    first, last, targets, position_control, dt, alpha, solver, g, grid, work, memory, results, iters
+    first,
+    last,
+    targets,
+    position_control,
+    dt,
+    alpha,
+    solver,
+    g,
+    grid,
+    work,
+    memory,
+    results,
+    iters,
+    start,
 ):  # pragma: no cover
     """Take the time steps ``first .. last - 1`` (target of step ``i``: ``targets[i - first]``).
+
+    Step 0 is the initial equilibrium (:func:`solve_statics` from ``start``, then
+    :func:`rest`); its failure returns :data:`NO_CONVERGENCE` at step 0 (``start`` is
+    unused from step 1 on).
 
     ``dt`` [s] and ``alpha``: BDF-alpha; ``solver = (tol, max_iterations, accept,
     cable (n_a,) bool, ends (n_a,), k_len (n_a,), scales (2,), scale_x, starts,
@@ -478,14 +604,23 @@ def advance(
     xs = np.empty(n_x)
     for i in range(first, last):
         target = targets[i - first]
+        if i == 0:
+            ok, calls, norm, x0 = solve_statics(
+                target, position_control, solver, g, grid, work, memory, start
+            )
+            if not ok:
+                return NO_CONVERGENCE, 0, norm
+            iters[0] = calls
+            rest(x0, target, position_control, rpos, ends, work, memory, results)
+            continue
         history(coeffs, memory)
-        predict(target, position_control, cable, scale_x, rpos, memory, guesses)
+        predict(i, target, position_control, cable, scale_x, rpos, memory, guesses)
         predict_interior(i, n_t, results, starts, grid[11], ref_rot, scale_x, guesses)
         ok, calls, norm = solve_step(
             target, position_control, coeffs[0], solver, g, grid, work, memory, guesses, 3, xs
         )
         if not ok:
-            predict(target, position_control, cable, scale_x, rpos, memory, guesses)
+            predict(i, target, position_control, cable, scale_x, rpos, memory, guesses)
             predict_interior(i, n_t, results, starts, grid[11], ref_rot, scale_x, guesses)
             ok, more, norm = solve_step_by_continuation(
                 target, position_control, dt, alpha, solver, g, grid, work, memory, guesses, xs
