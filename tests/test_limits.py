@@ -151,6 +151,88 @@ def test_bad_key_on_the_command_line_is_one_line_exit_2(tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.parametrize("keys", [{"stiffness": None}, {"youngs_modulus": None, "diameter": 1e-5}])
+def test_a_stretch_longer_than_the_actuator_is_refused_naming_the_key(keys):
+    """|tau| / k beyond the actuator's length (servo lead + run to the last disk, or the run
+    when k is the whole actuator's) is a strain above 100 %: refused, the key named. Just
+    short of that length the same layout is accepted (and its stretch is tau / k)."""
+    ac = load_actuated_case(M1)
+    c = ac.case
+    t = c.times()
+    rigid = required_actuation(
+        c.tail, c.trajectory, t, material=ac.material, actuation=ac.actuation
+    )
+    joints = c.tail.joints
+    for i, seg in enumerate(ac.actuation.segments):
+        cols = [k for k, name in enumerate(rigid.actuators.names) if name.startswith(f"s{i + 1}_")]
+        peak = float(np.abs(rigid.force[:, cols]).max())
+        free = float(joints[i + 1])
+        given = dict(keys)
+        if "stiffness" in given:
+            k_limit = peak / free  # the stiffness at which the peak stretch is the run
+            key = "stiffness"
+        else:
+            free += 0.1  # lead_length
+            area = np.pi * given["diameter"] ** 2 / 4
+            k_limit = peak / free
+            key = "youngs_modulus"
+        for factor, refused in ((0.5, True), (2.0, False)):
+            layouts = list(ac.actuation.segments)
+            if key == "stiffness":
+                new = SegmentActuation(
+                    kind=seg.kind,
+                    count=seg.count,
+                    radius=seg.radius,
+                    offset=seg.offset,
+                    stiffness=factor * k_limit,
+                )
+            else:
+                new = SegmentActuation(
+                    kind=seg.kind,
+                    count=seg.count,
+                    radius=seg.radius,
+                    offset=seg.offset,
+                    diameter=given["diameter"],
+                    youngs_modulus=factor * k_limit * free / area,
+                    lead_length=0.1,
+                )
+            layouts[i] = new
+            act = Actuation(segments=tuple(layouts))
+            if refused:
+                with pytest.raises(
+                    ValueError,
+                    match=rf"^actuation.segments\[{i}\].{key}: .* would "
+                    r"stretch .* longer than the actuator itself",
+                ):
+                    required_actuation(c.tail, c.trajectory, t, material=ac.material, actuation=act)
+            else:
+                ok = required_actuation(
+                    c.tail, c.trajectory, t, material=ac.material, actuation=act
+                )
+                assert np.abs(ok.stretch[:, cols]).max() == pytest.approx(free / factor, rel=1e-9)
+
+
+@pytest.mark.parametrize("command", ["actuation", "simulate"])
+def test_an_absurd_stiffness_on_the_command_line_is_one_line_exit_2(tmp_path, capfd, command):
+    from tailload.cli import main_cli
+
+    raw = read_case_table(M1)
+    raw["actuation"]["segments"][1]["stiffness"] = 1e-300
+    bad = tmp_path / "soft.toml"
+    bad.write_text(dump_toml(raw))
+    out = tmp_path / "a.csv"
+    assert main_cli([command, str(bad), "--out", str(out)]) == 2
+    err = capfd.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert (
+        err[0].startswith(
+            "tailload: error: soft.toml: actuation.segments[1].stiffness: actuator s2_cable"
+        )
+        and "longer than the actuator itself" in err[0]
+    )
+    assert not out.exists()
+
+
 # -- core strain ----------------------------------------------------------------------------
 def test_core_strain_is_kappa_r_plus_the_axial_strain_of_the_pull():
     # A static weightless pose (the paper's M1 extreme): the core carries no load but

@@ -528,6 +528,33 @@ def shape_displacement(tail: Tail, acts: Actuators, curvature: Array) -> Array:
     return np.einsum("tja,ja->ta", per, upto)
 
 
+def _check_stretch(actuation: Actuation, acts: Actuators, stretch: Array, t: Array) -> None:
+    """Refuse a stretch ``tau / k`` longer than the actuator itself (a strain above 100 %).
+
+    The free length is the lead plus the run to the last disk (``lead_length + end``), or
+    the run alone when the whole actuator's ``stiffness`` is given; a linear spring
+    stretched beyond it describes no real rod or cable, so the stiffness is wrong (often
+    its unit: N/m).
+    """
+    ratio = np.abs(stretch)
+    ia = 0
+    for i, layout in enumerate(actuation.segments):
+        for _ in range(layout.count):
+            free = float(acts.end[ia]) + (float(layout.lead_length) if not layout.rigid else 0.0)
+            col = ratio[:, ia]
+            if layout.rigid or not np.any(col > free):
+                ia += 1
+                continue
+            k = int(np.argmax(col))
+            key = "stiffness" if layout.stiffness is not None else "youngs_modulus"
+            raise ValueError(
+                f"actuation.segments[{i}].{key}: actuator {acts.names[ia]} would stretch "
+                f"{col[k]:.3g} m (force / stiffness) at t = {t[k]:g} s, longer than the "
+                f"actuator itself ({free:.3g} m): no linear rod or cable does that; check "
+                "the value and its unit (stiffness in N/m, youngs_modulus in Pa)"
+            )
+
+
 def required_actuation(
     tail: Tail,
     trajectory: Trajectory,
@@ -612,6 +639,7 @@ def required_actuation(
     upto = (seg[:, None] <= acts.segment[None, :]).astype(float)  # (n_s, n_a)
     disp = shape_displacement(tail, acts, state.curvature) - (strain * w) @ upto
     stretch = force * acts.compliance[None, :]
+    _check_stretch(actuation, acts, stretch, t_arr)
     if np.any(acts.compliance > 0.0):  # (rigid actuators: the geometric one, untouched)
         disp = disp + stretch
     angle = disp / servo.pulley_radius

@@ -51,15 +51,18 @@ def main(args: argparse.Namespace) -> int:
     check_count_option(args.points, "--points")
     actuated = load_actuated_case(args.case)
     case = actuated.case
-    result = required_actuation(
-        case.tail,
-        case.trajectory,
-        case.times(),
-        material=actuated.material,
-        actuation=actuated.actuation,
-        servo=actuated.servo,
-        points_per_segment=args.points,
-    )
+    try:
+        result = required_actuation(
+            case.tail,
+            case.trajectory,
+            case.times(),
+            material=actuated.material,
+            actuation=actuated.actuation,
+            servo=actuated.servo,
+            points_per_segment=args.points,
+        )
+    except ValueError as exc:  # a key of this file that the computation refuses
+        raise ValueError(f"{args.case.name}: {exc}") from None
     write_table_csv(args.out, result.columns(), result.table())
     print(f"{case.name}: {case.samples} samples -> {args.out}", file=sys.stderr)
     for line in limit_report(case.name, result, actuated.servo, actuated.material):

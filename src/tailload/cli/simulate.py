@@ -125,7 +125,10 @@ def _main(args: argparse.Namespace) -> int:
         names = actuators(actuated.case.tail, actuated.actuation).names
         inputs = read_inputs(args.inputs, names, settings.control)
     with _progress(steps, actuated.case.name) as progress:
-        result = close_loop(actuated, inputs=inputs, progress=progress)
+        try:
+            result = close_loop(actuated, inputs=inputs, progress=progress)
+        except ValueError as exc:  # a key of this file that the computation refuses
+            raise ValueError(f"{args.case.name}: {exc}") from None
     targets = [args.out] if args.figure is None else [args.out, args.figure]
     with atomic_paths(targets) as tmps:  # both files, or neither
         if suffix == ".nc":
