@@ -646,3 +646,84 @@ def base_loading(
         gravity=Wrench(out[:, 0, 0], out[:, 2, 0]),
         inertia=Wrench(out[:, 1, 0], out[:, 3, 0]),
     )
+
+
+def joint_loading_pass(
+    tail: Tail,
+    trajectory: Trajectory,
+    t: ArrayLike,
+    *,
+    options: QuadratureOptions | None = None,
+) -> tuple[InternalLoading, Array]:
+    """:func:`loading_pass` at the joints ``tail.joints[:-1]`` (the base and every segment start).
+
+    The same results, bit for bit, in less time: for a
+    :class:`~tailload.model.trajectory.WaypointTrajectory` on the compiled engine the
+    layout is built in one compiled call
+    (:func:`tailload.model.loading_kernel._joint_layout`) and each segment's nodes are
+    computed several at a time (:func:`tailload.model.loading_kernel._run_vector`);
+    otherwise this is :func:`loading_pass`. What the sweeps compute for every case.
+
+    Parameters
+    ----------
+    tail : Tail
+        The tail.
+    trajectory : Trajectory
+        Its motion.
+    t : array_like, shape (n_t,)
+        Times [s].
+    options : QuadratureOptions, optional
+        Numerical settings.
+
+    Returns
+    -------
+    InternalLoading, ndarray
+        The internal loads at the ``n_seg`` joints, ``(n_t, n_seg, 3)`` [N], [N m], and the
+        tip velocity ``(n_t, 3)`` [m/s], base frame.
+    """
+    from tailload.model.loading_kernel import compiled, vector_kernels
+
+    options = options or _DEFAULT_OPTIONS
+    joints = tail.joints
+    if type(trajectory) is not WaypointTrajectory or not compiled():
+        return loading_pass(tail, trajectory, t, joints[:-1], options=options)
+    t_arr = _check_times(tail, trajectory, t)
+    k_max = np.asarray(trajectory.max_curvature(), dtype=np.float64)
+    check_bend_angles(tail, k_max)
+    density = np.array(
+        [(p.start, p.end, p.rho_start, p.rho_end, p.segment) for p in tail.density_pieces()],
+        dtype=np.float64,
+    )
+    bodies = sorted(tail.bodies, key=lambda b: b.s)  # stable, as the general layout's argsort
+    gl_x, gl_w = _gauss_legendre(options.nodes)
+    kernel = vector_kernels()
+    ints, floats = kernel["layout"](
+        float(tail.gravity),
+        0.25 * tail.radius**2,
+        np.array([seg.length for seg in tail.segments], dtype=np.float64),
+        joints,
+        tail.length,
+        density,
+        k_max,
+        float(options.max_piece_angle),
+        gl_x,
+        gl_w,
+        np.array([b.s for b in bodies], dtype=np.float64),
+        np.array([b.mass for b in bodies], dtype=np.float64),
+        np.array([b.inertia for b in bodies], dtype=np.float64).reshape(-1, 3),
+        np.asarray(trajectory.durations, dtype=np.float64),
+        np.ascontiguousarray(trajectory.waypoints, dtype=np.float64),
+    )
+    if ints.shape[0] == 0:  # a joint inside a quadrature piece: the general layout
+        return loading_pass(tail, trajectory, t_arr, joints[:-1], options=options)
+    s_arr = np.minimum(joints[:-1], tail.length)
+    out = np.empty((t_arr.shape[0], 6, s_arr.shape[0], 3))
+    tip = np.empty((t_arr.shape[0], 3))
+    bad = kernel["run"](t_arr, _NO_STATE, ints, floats, out, tip)
+    if bad >= 0:  # as _loads: the compiled loop gives inf or nan for a motion too fast
+        trajectory.evaluate(t_arr[bad : bad + 1])  # names a span too short, if that is why
+        raise ValueError(
+            f"trajectory: the motion is too fast to represent: the inertial loads overflow at "
+            f"t = {t_arr[bad]:g} s (check the span durations and the curvature changes)"
+        )
+    return _internal(t_arr, s_arr, out), tip

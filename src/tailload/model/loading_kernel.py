@@ -971,3 +971,595 @@ def kernels() -> dict[str, Callable[..., Any]]:
         funcs = {"run": jit(_run), "run_moving": jit(_run_moving)}
     _COMPILED.update(funcs)
     return _COMPILED
+
+
+# -- the loads at a few sections with the node loop vectorised (sweeps) --------------------
+# :func:`run_vector` gives what :func:`_run` gives, bit for bit on the machines tested (the
+# same operations in the same order, so the same roundings and fused multiply-adds): the
+# kinematics and integrands of a segment's nodes are computed in a loop without branches or
+# calls, which the compiler runs four or eight nodes at a time, and the weighted sums follow
+# node by node, as in :func:`_sample`. :func:`sweep_layout` builds the packed layout of
+# :func:`pack` and :func:`with_waypoints` for the sections at the joints in one compiled call
+# (the operations of :func:`tailload.model.loading._layout`, numpy's summation order
+# included). ``tests/test_sweep_kernel.py`` compares both with the loops above.
+
+#: Largest ``theta^2`` for which a segment's nodes take the branch-free series loop (the
+#: series of :func:`_angle_functions` holds below ``_SERIES_LIMIT``; the margin keeps a
+#: node whose ``theta^2`` rounds differently on the way out of that loop).
+_VECTOR_LIMIT = 3.99
+
+
+def _angle_series(x):
+    """:func:`_angle_functions` for ``x < _SERIES_LIMIT``: its series branch, the same operations."""
+    x2 = x * x
+    x4 = x2 * x2
+    x8 = x4 * x4
+    f5 = _series(0, x, x2, x4, x8)
+    f6 = _series(1, x, x2, x4, x8)
+    f4 = _INV_FACT[4] - x * f6
+    f3 = _INV_FACT[3] - x * f5
+    f2 = _INV_FACT[2] - x * f4
+    f1 = 1.0 - x * f3
+    f0 = 1.0 - x * f2
+    return f0, f1, f2, f3, f4, f5, f6
+
+
+def _local_series(beta, gamma, beta_t, gamma_t, beta_tt, gamma_tt, sg):
+    """:func:`_local` with the curvature state as numbers and :func:`_angle_series`.
+
+    The same operations in the same order (only for ``theta^2 < _SERIES_LIMIT``).
+    """
+    a, b = -gamma * sg, beta * sg
+    a_t, b_t = -gamma_t * sg, beta_t * sg
+    a_tt, b_tt = -gamma_tt * sg, beta_tt * sg
+    x = a * a + b * b
+    e = a * a_t + b * b_t
+    e_t = a_t * a_t + b_t * b_t + a * a_tt + b * b_tt
+    x_t, x_tt = 2.0 * e, 2.0 * e_t
+    f0, f1, f2, f3, f4, f5, f6 = _angle_series(x)
+    f1_x = 0.5 * (f3 - f2)
+    f2_x = 0.5 * (2.0 * f4 - f3)
+    f3_x = 0.5 * (3.0 * f5 - f4)
+    f1_xx = 0.25 * (f3 - 3.0 * f4 + 3.0 * f5)
+    f2_xx = 0.25 * (f4 - 5.0 * f5 + 8.0 * f6)
+    A, B, C = f1, f2, f3
+    A_t, B_t, C_t = f1_x * x_t, f2_x * x_t, f3_x * x_t
+    A_tt = f1_xx * x_t * x_t + f1_x * x_tt
+    B_tt = f2_xx * x_t * x_t + f2_x * x_tt
+    c = a * b_t - b * a_t
+    c_t = a * b_tt - b * a_tt
+    gx = a * e - a_t * x
+    gy = b * e - b_t * x
+    gx_t = a_t * e + a * e_t - a_tt * x - a_t * x_t
+    gy_t = b_t * e + b * e_t - b_tt * x - b_t * x_t
+    return (
+        sg * (B * b),
+        sg * (-B * a),
+        sg * A,
+        sg * (B_t * b + B * b_t),
+        -sg * (B_t * a + B * a_t),
+        sg * A_t,
+        sg * (B_tt * b + 2.0 * B_t * b_t + B * b_tt),
+        -sg * (B_tt * a + 2.0 * B_t * a_t + B * a_tt),
+        sg * A_tt,
+        A * b,
+        -A * a,
+        f0,
+        a_t + C * gx,
+        b_t + C * gy,
+        B * c,
+        a_tt + C_t * gx + C * gx_t,
+        b_tt + C_t * gy + C * gy_t,
+        B_t * c + B * c_t,
+        A,
+        B,
+        f0,
+        a,
+        b,
+    )
+
+
+def _node_integrands(fr, lc, c_rot):
+    """A node's ``p_tt`` (3), ``p x p_tt + h / rhoA`` (3) and ``p_y, p_z``: as :func:`_sample`."""
+    p0, p1, p2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2, t0, t1, t2 = _global(fr, lc)
+    tw_t = t0 * ot0 + t1 * ot1 + t2 * ot2
+    tw = t0 * om0 + t1 * om1 + t2 * om2
+    v3 = (p1 * a2 - p2 * a1) + c_rot * (ot0 + t0 * tw_t + tw * (om1 * t2 - om2 * t1))
+    v4 = (p2 * a0 - p0 * a2) + c_rot * (ot1 + t1 * tw_t + tw * (om2 * t0 - om0 * t2))
+    v5 = (p0 * a1 - p1 * a0) + c_rot * (ot2 + t2 * tw_t + tw * (om0 * t1 - om1 * t0))
+    return a0, a1, a2, v3, v4, v5, p1, p2
+
+
+def _nodes_series(curv, fr, c_rot, node_sigma, j0, j1, vals):
+    """The integrands of nodes ``j0 .. j1 - 1`` into ``vals (8, n_nodes)``, branch-free.
+
+    ``curv``: the segment's curvature, rate and acceleration ``(beta, gamma)`` as 6
+    numbers; ``fr``: its start frame as 24 numbers (see :func:`_global`).
+    """
+    kb, kg, kbt, kgt, kbtt, kgtt = curv
+    sigma = node_sigma[j0:j1]
+    o0, o1, o2, o3 = vals[0, j0:j1], vals[1, j0:j1], vals[2, j0:j1], vals[3, j0:j1]
+    o4, o5, o6, o7 = vals[4, j0:j1], vals[5, j0:j1], vals[6, j0:j1], vals[7, j0:j1]
+    for q in range(j1 - j0):
+        lc = _local_series(kb, kg, kbt, kgt, kbtt, kgtt, sigma[q])
+        v = _node_integrands(fr, lc, c_rot)
+        o0[q] = v[0]
+        o1[q] = v[1]
+        o2[q] = v[2]
+        o3[q] = v[3]
+        o4[q] = v[4]
+        o5[q] = v[5]
+        o6[q] = v[6]
+        o7[q] = v[7]
+
+
+def _sample_vector(k, lay, ws, out, tip_v, t, vals):
+    """:func:`_sample`, each segment's nodes in :func:`_nodes_series` when they allow it.
+
+    ``vals (8, n_nodes)``: the integrands by node (component first); ``ws[0]`` is unused.
+    """
+    (
+        gravity,
+        c_rot,
+        seg_len,
+        node_start,
+        node_sigma,
+        node_weight,
+        node_piece,
+        piece_node,
+        sec_seg,
+        sec_sigma,
+        sec_first,
+        sec_part,
+        sec_weight,
+        sec_body,
+        mass_beyond,
+        body_seg,
+        body_sigma,
+        body_mass,
+        body_inertia,
+    ) = lay
+    _ws_vals, ws_pieces, ws_bodies, ws_pos, scratch = ws
+    n_seg = seg_len.shape[0]
+    n_pieces = piece_node.shape[0] - 1
+    n_b = body_seg.shape[0]
+    n_s = sec_seg.shape[0]
+    fr = scratch[0:24]
+    fnew = scratch[24:48]
+    rb = scratch[56:65]
+    fr[:] = 0.0
+    fr[0] = 1.0
+    fr[4] = 1.0
+    fr[8] = 1.0
+    ws_pieces[:, :] = 0.0
+    for i in range(n_seg):
+        j0, j1 = node_start[i], node_start[i + 1]
+        kb, kg = k[0, i, 0], k[0, i, 1]
+        series = True
+        for j in range(j0, j1):
+            a, b = -kg * node_sigma[j], kb * node_sigma[j]
+            if not a * a + b * b < _VECTOR_LIMIT:
+                series = False
+        if series:
+            fr_t = (
+                fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], fr[8], fr[9], fr[10],
+                fr[11], fr[12], fr[13], fr[14], fr[15], fr[16], fr[17], fr[18], fr[19], fr[20],
+                fr[21], fr[22], fr[23],
+            )  # fmt: skip
+            curv = (kb, kg, k[1, i, 0], k[1, i, 1], k[2, i, 0], k[2, i, 1])
+            _nodes_series(curv, fr_t, c_rot, node_sigma, j0, j1, vals)
+        else:
+            for j in range(j0, j1):
+                v = _node_integrands(fr, _local(k, i, node_sigma[j]), c_rot)
+                for c in range(8):
+                    vals[c, j] = v[c]
+        for j in range(j0, j1):
+            w = node_weight[j]
+            pc = node_piece[j]
+            ws_pieces[pc, 0] += w * vals[0, j]
+            ws_pieces[pc, 1] += w * vals[1, j]
+            ws_pieces[pc, 2] += w * vals[2, j]
+            ws_pieces[pc, 3] += w * vals[3, j]
+            ws_pieces[pc, 4] += w * vals[4, j]
+            ws_pieces[pc, 5] += w * vals[5, j]
+            ws_pieces[pc, 6] += w * vals[6, j]
+            ws_pieces[pc, 7] += w * vals[7, j]
+        for j in range(n_s):
+            if sec_seg[j] == i:
+                if i == 0 and sec_sigma[j] == 0.0:  # the base point
+                    ws_pos[j, 0] = 0.0
+                    ws_pos[j, 1] = 0.0
+                    ws_pos[j, 2] = 0.0
+                else:
+                    gl = _global(fr, _local(k, i, sec_sigma[j]))
+                    ws_pos[j, 0] = gl[0]
+                    ws_pos[j, 1] = gl[1]
+                    ws_pos[j, 2] = gl[2]
+        for b in range(n_b):
+            if body_seg[b] == i:
+                lc = _local(k, i, body_sigma[b])
+                p0, p1, p2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2, _t0, _t1, _t2 = _global(
+                    fr, lc
+                )
+                _rotate_frame(fr, lc, rb)  # R = R_i E; h = R I R^T w_t + w x (R I R^T w)
+                i0, i1, i2 = body_inertia[b, 0], body_inertia[b, 1], body_inertia[b, 2]
+                bw0 = i0 * (rb[0] * om0 + rb[3] * om1 + rb[6] * om2)
+                bw1 = i1 * (rb[1] * om0 + rb[4] * om1 + rb[7] * om2)
+                bw2 = i2 * (rb[2] * om0 + rb[5] * om1 + rb[8] * om2)
+                bz0 = i0 * (rb[0] * ot0 + rb[3] * ot1 + rb[6] * ot2)
+                bz1 = i1 * (rb[1] * ot0 + rb[4] * ot1 + rb[7] * ot2)
+                bz2 = i2 * (rb[2] * ot0 + rb[5] * ot1 + rb[8] * ot2)
+                sw0 = rb[0] * bw0 + rb[1] * bw1 + rb[2] * bw2
+                sw1 = rb[3] * bw0 + rb[4] * bw1 + rb[5] * bw2
+                sw2 = rb[6] * bw0 + rb[7] * bw1 + rb[8] * bw2
+                sz0 = rb[0] * bz0 + rb[1] * bz1 + rb[2] * bz2
+                sz1 = rb[3] * bz0 + rb[4] * bz1 + rb[5] * bz2
+                sz2 = rb[6] * bz0 + rb[7] * bz1 + rb[8] * bz2
+                m = body_mass[b]
+                qg = m * gravity
+                q1, q2, q3 = m * a0, m * a1, m * a2
+                ws_bodies[b, 0] = qg  # gravity force m g x (components 1, 2 zero)
+                ws_bodies[b, 1] = q1
+                ws_bodies[b, 2] = q2
+                ws_bodies[b, 3] = q3
+                ws_bodies[b, 4] = p2 * qg  # p x (qg, 0, 0) = (0, p_z qg, -p_y qg)
+                ws_bodies[b, 5] = -p1 * qg
+                ws_bodies[b, 6] = (p1 * q3 - p2 * q2) + sz0 + (om1 * sw2 - om2 * sw1)
+                ws_bodies[b, 7] = (p2 * q1 - p0 * q3) + sz1 + (om2 * sw0 - om0 * sw2)
+                ws_bodies[b, 8] = (p0 * q2 - p1 * q1) + sz2 + (om0 * sw1 - om1 * sw0)
+        # the frame at the segment end; at the tip only its velocity (the tip speed)
+        lc = _local(k, i, seg_len[i])
+        vel = _global_velocity(fr, lc)
+        if i == n_seg - 1:
+            for c in range(3):
+                tip_v[t, c] = vel[c]
+            break
+        gl = _global(fr, lc)
+        _rotate_frame(fr, lc, fnew)
+        for c in range(3):
+            fnew[9 + c] = gl[c]
+            fnew[12 + c] = vel[c]
+            fnew[15 + c] = gl[3 + c]
+            fnew[18 + c] = gl[6 + c]
+            fnew[21 + c] = gl[9 + c]
+        fr[:] = fnew
+    # integrals beyond every piece start, from the tip
+    for p in range(n_pieces - 1, -1, -1):
+        for c in range(8):
+            ws_pieces[p, c] += ws_pieces[p + 1, c]
+    for b in range(n_b - 2, -1, -1):
+        for c in range(9):
+            ws_bodies[b, c] += ws_bodies[b + 1, c]
+    for j in range(n_s):
+        pf = sec_first[j]
+        s0, s1, s2, s3 = ws_pieces[pf, 0], ws_pieces[pf, 1], ws_pieces[pf, 2], ws_pieces[pf, 3]
+        s4, s5, s6, s7 = ws_pieces[pf, 4], ws_pieces[pf, 5], ws_pieces[pf, 6], ws_pieces[pf, 7]
+        p = sec_part[j]
+        if p >= 0:
+            n0 = piece_node[p]
+            for q in range(piece_node[p + 1] - n0):
+                w = sec_weight[j, q]
+                s0 += w * vals[0, n0 + q]
+                s1 += w * vals[1, n0 + q]
+                s2 += w * vals[2, n0 + q]
+                s3 += w * vals[3, n0 + q]
+                s4 += w * vals[4, n0 + q]
+                s5 += w * vals[5, n0 + q]
+                s6 += w * vals[6, n0 + q]
+                s7 += w * vals[7, n0 + q]
+        ng0 = -gravity * mass_beyond[j]
+        ni0, ni1, ni2 = -s0, -s1, -s2
+        bi0, bi1, bi2 = s3, s4, s5
+        bg1, bg2 = gravity * s7, -gravity * s6
+        fb = sec_body[j]
+        if fb < n_b:
+            ng0 = ng0 - ws_bodies[fb, 0]
+            ni0, ni1, ni2 = ni0 - ws_bodies[fb, 1], ni1 - ws_bodies[fb, 2], ni2 - ws_bodies[fb, 3]
+            bg1, bg2 = bg1 + ws_bodies[fb, 4], bg2 + ws_bodies[fb, 5]
+            bi0 = bi0 + ws_bodies[fb, 6]
+            bi1 = bi1 + ws_bodies[fb, 7]
+            bi2 = bi2 + ws_bodies[fb, 8]
+        x0, x1, x2 = ws_pos[j, 0], ws_pos[j, 1], ws_pos[j, 2]
+        # m = -big - p x n, with n_grv = (ng0, 0, 0); + 0.0 turns negative zeros into zeros
+        out[t, 0, j, 0] = ng0 + 0.0
+        out[t, 0, j, 1] = 0.0
+        out[t, 0, j, 2] = 0.0
+        out[t, 1, j, 0] = ni0 + 0.0
+        out[t, 1, j, 1] = ni1 + 0.0
+        out[t, 1, j, 2] = ni2 + 0.0
+        out[t, 2, j, 0] = 0.0
+        out[t, 2, j, 1] = -bg1 - x2 * ng0 + 0.0
+        out[t, 2, j, 2] = -bg2 + x1 * ng0 + 0.0
+        out[t, 3, j, 0] = -bi0 - (x1 * ni2 - x2 * ni1) + 0.0
+        out[t, 3, j, 1] = -bi1 - (x2 * ni0 - x0 * ni2) + 0.0
+        out[t, 3, j, 2] = -bi2 - (x0 * ni1 - x1 * ni0) + 0.0
+        for c in range(3):  # totals = gravity + inertia
+            out[t, 4, j, c] = out[t, 0, j, c] + out[t, 1, j, c]
+            out[t, 5, j, c] = out[t, 2, j, c] + out[t, 3, j, c]
+
+
+def _run_vector(times, state, ints, floats, out, tip_v):
+    """:func:`_run` (same arguments, results and return value) with :func:`_sample_vector`."""
+    lay, ws, dur, wp = _unpack(ints, floats)
+    vals = np.empty((8, max(ints[1], 1)))
+    n_span = dur.shape[0]
+    waypoints = n_span > 0
+    n_t = times.shape[0] if waypoints else state.shape[1]
+    n_seg = ints[0]
+    edges = np.empty(n_span + 1)
+    edges[0] = 0.0
+    for j in range(n_span):
+        edges[j + 1] = edges[j] + dur[j]
+    k = np.empty((3, n_seg, 2))
+    for t in range(n_t):
+        if waypoints:
+            tt = times[t]
+            # span = searchsorted(edges, t, side="right") - 1, clipped to [0, n_span - 1]
+            span = np.searchsorted(edges, tt, side="right") - 1
+            span = min(max(span, 0), n_span - 1)
+            tau = min(max((tt - edges[span]) / dur[span], 0.0), 1.0)
+            tau2 = tau * tau
+            h = tau2 * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
+            dh = 30.0 * tau2 * (1.0 + tau * (-2.0 + tau))
+            ddh = 60.0 * tau * (1.0 + tau * (-3.0 + 2.0 * tau))
+            inv_t = 1.0 / dur[span]
+            for i in range(n_seg):
+                for c in range(2):
+                    q0 = wp[i, span, c]
+                    dq = wp[i, span + 1, c] - q0
+                    k[0, i, c] = q0 + dq * h
+                    k[1, i, c] = dq * dh * inv_t
+                    k[2, i, c] = dq * ddh * inv_t * inv_t
+        else:
+            for i in range(n_seg):
+                for c in range(2):
+                    k[0, i, c] = state[0, t, i, c]
+                    k[1, i, c] = state[1, t, i, c]
+                    k[2, i, c] = state[2, t, i, c]
+        ws[2][:, :] = 0.0
+        _sample_vector(k, lay, ws, out, tip_v, t, vals)
+    bad = -1
+    for t in range(n_t):
+        total = 0.0
+        for q in range(6):
+            for j in range(out.shape[2]):
+                for c in range(3):
+                    total += out[t, q, j, c] * 0.0
+        if total != 0.0:  # nan: an inf or nan among the loads
+            bad = t
+            break
+    return bad
+
+
+def _pairwise_sum(x, lo, hi):
+    """numpy's sum of ``x[lo:hi]`` along a contiguous axis (``pairwise_sum``), bit for bit."""
+    n = hi - lo
+    if n < 8:
+        res = 0.0
+        for i in range(lo, hi):
+            res += x[i]
+        return res
+    if n <= 128:
+        r0, r1, r2, r3 = x[lo], x[lo + 1], x[lo + 2], x[lo + 3]
+        r4, r5, r6, r7 = x[lo + 4], x[lo + 5], x[lo + 6], x[lo + 7]
+        i = lo + 8
+        end = lo + n - n % 8
+        while i < end:
+            r0 += x[i]
+            r1 += x[i + 1]
+            r2 += x[i + 2]
+            r3 += x[i + 3]
+            r4 += x[i + 4]
+            r5 += x[i + 5]
+            r6 += x[i + 6]
+            r7 += x[i + 7]
+            i += 8
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < hi:
+            res += x[i]
+            i += 1
+        return res
+    n2 = n // 2
+    n2 -= n2 % 8
+    return _pairwise_sum(x, lo, lo + n2) + _pairwise_sum(x, lo + n2, hi)
+
+
+def _joint_layout(
+    gravity,
+    c_rot,
+    seg_len,
+    joints,
+    length,
+    density,
+    k_max,
+    max_angle,
+    gl_x,
+    gl_w,
+    body_s,
+    body_mass,
+    body_inertia,
+    durations,
+    waypoints,
+):
+    """The packed layout (:func:`pack`, :func:`with_waypoints`) for sections at the joints.
+
+    What :func:`tailload.model.loading._layout` and :func:`with_waypoints` give for the
+    sections ``joints[:-1]`` (clipped to ``length``), with the same operations in the same
+    order (compiled without contractions): the pieces of ``density (n, 5)`` (start, end,
+    rhoA at both [kg/m], segment) cut as :func:`tailload.model.loading._pieces` cuts them
+    (``numpy.linspace``), Gauss-Legendre nodes ``gl_x``, ``gl_w``, and the mass beyond
+    every section summed as numpy sums it (pairwise along a contiguous axis with one
+    section, row by row with more). ``body_s`` sorted (stable). Returns ``(ints, floats)``,
+    both empty when a section is not at a piece edge, or the pieces are too many (the
+    caller then takes the general layout).
+    """
+    n_seg = seg_len.shape[0]
+    n_g = gl_x.shape[0]
+    n_dp = density.shape[0]
+    empty = (np.empty(0, np.int64), np.empty(0))
+    n_subs = np.empty(n_dp, np.int64)
+    n_p = 0
+    for d in range(n_dp):
+        parts = k_max[int(density[d, 4])] * (density[d, 1] - density[d, 0]) / max_angle
+        if not parts <= 1e6:
+            return empty
+        n_sub = max(1, int(math.ceil(parts)))
+        n_subs[d] = n_sub
+        n_p += n_sub
+    lo_p = np.empty(n_p)
+    hi_p = np.empty(n_p)
+    rho0_p = np.empty(n_p)
+    slope_p = np.empty(n_p)
+    seg_p = np.empty(n_p, np.int64)
+    p = 0
+    for d in range(n_dp):
+        start, end = density[d, 0], density[d, 1]
+        slope = (density[d, 3] - density[d, 2]) / (end - start)
+        rho0 = density[d, 2] - slope * start
+        n_sub = n_subs[d]
+        step = (end - start) / n_sub  # numpy.linspace(start, end, n_sub + 1)
+        for q in range(n_sub):
+            if n_sub == 1:
+                a, b = start, end
+            elif step == 0.0:
+                a = q / n_sub * (end - start) + start
+                b = end if q + 1 == n_sub else (q + 1) / n_sub * (end - start) + start
+            else:
+                a = q * step + start
+                b = end if q + 1 == n_sub else (q + 1) * step + start
+            lo_p[p], hi_p[p], rho0_p[p], slope_p[p] = a, b, rho0, slope
+            seg_p[p] = int(density[d, 4])
+            p += 1
+    edges = np.empty(n_p + 1)
+    edges[:n_p] = lo_p
+    edges[n_p] = length
+    n_s = n_seg
+    tol = 1e-15 * length
+    sec_s = np.empty(n_s)
+    sec_first = np.empty(n_s, np.int64)
+    for j in range(n_s):
+        sv = min(joints[j], length)
+        sec_s[j] = sv
+        near = min(max(np.searchsorted(edges, sv), 1), n_p) - 1
+        if abs(sv - edges[near]) <= tol:
+            sec_first[j] = near
+        elif abs(sv - edges[near + 1]) <= tol:
+            sec_first[j] = near + 1
+        else:
+            return empty  # inside a piece: partial weights (the general layout)
+    n_nodes = n_p * n_g
+    node_sigma = np.empty(n_nodes)
+    node_weight = np.empty(n_nodes)
+    node_piece = np.empty(n_nodes, np.int64)
+    for p in range(n_p):
+        half = 0.5 * (hi_p[p] - lo_p[p])
+        mid = 0.5 * (lo_p[p] + hi_p[p])
+        for q in range(n_g):
+            s = mid + half * gl_x[q]
+            node_weight[p * n_g + q] = half * gl_w[q] * (rho0_p[p] + slope_p[p] * s)
+            node_sigma[p * n_g + q] = s - joints[seg_p[p]]
+            node_piece[p * n_g + q] = p
+    node_start = np.empty(n_seg + 1, np.int64)
+    for i in range(n_seg + 1):  # searchsorted(segment of every node, i, side="left")
+        first = n_nodes
+        for p in range(n_p):
+            if seg_p[p] >= i:
+                first = p * n_g
+                break
+        node_start[i] = first
+    mass_beyond = np.zeros(n_s)
+    column = np.empty(n_nodes)
+    for i in range(n_seg):
+        a, b = node_start[i], node_start[i + 1]
+        for j in range(n_s):
+            for q in range(a, b):
+                column[q] = node_weight[q] if node_piece[q] >= sec_first[j] else 0.0
+            if n_s == 1:  # a contiguous axis: numpy's pairwise sum
+                total = _pairwise_sum(column, a, b)
+            else:  # rows added one by one
+                total = column[a] if b > a else 0.0
+                for q in range(a + 1, b):
+                    total = total + column[q]
+            mass_beyond[j] = mass_beyond[j] + total
+    n_b = body_s.shape[0]
+    body_seg = np.empty(n_b, np.int64)
+    body_sigma = np.empty(n_b)
+    for m in range(n_b):
+        seg = min(max(np.searchsorted(joints, body_s[m], side="right") - 1, 0), n_seg - 1)
+        body_seg[m] = seg
+        body_sigma[m] = body_s[m] - joints[seg]
+    n_span = durations.shape[0]
+    ints = np.empty(_HEAD + n_seg + 1 + n_nodes + n_p + 1 + 4 * n_s + n_b, np.int64)
+    ints[0], ints[1], ints[2], ints[3] = n_seg, n_nodes, n_p, n_s
+    ints[4], ints[5], ints[6] = n_b, n_g, n_span
+    o = _HEAD
+    ints[o : o + n_seg + 1] = node_start
+    o += n_seg + 1
+    ints[o : o + n_nodes] = node_piece
+    o += n_nodes
+    for p in range(n_p + 1):
+        ints[o + p] = p * n_g
+    o += n_p + 1
+    for j in range(n_s):
+        seg = min(max(np.searchsorted(joints, sec_s[j], side="right") - 1, 0), n_seg - 1)
+        ints[o + j] = seg  # section segment
+        ints[o + n_s + j] = sec_first[j]
+        ints[o + 2 * n_s + j] = -1  # no partial piece
+        ints[o + 3 * n_s + j] = np.searchsorted(body_s, sec_s[j] - tol)
+    o += 4 * n_s
+    ints[o : o + n_b] = body_seg
+    floats = np.zeros(
+        2 + n_seg + 2 * n_nodes + n_s + n_s * n_g + n_s + 5 * n_b + n_span + waypoints.size
+    )
+    floats[0], floats[1] = gravity, c_rot
+    o = 2
+    floats[o : o + n_seg] = seg_len
+    o += n_seg
+    floats[o : o + n_nodes] = node_sigma
+    floats[o + n_nodes : o + 2 * n_nodes] = node_weight
+    o += 2 * n_nodes
+    for j in range(n_s):
+        seg = ints[_HEAD + n_seg + 1 + n_nodes + n_p + 1 + j]
+        floats[o + j] = sec_s[j] - joints[seg]
+    o += n_s + n_s * n_g  # the partial weights stay zero
+    floats[o : o + n_s] = mass_beyond
+    o += n_s
+    floats[o : o + n_b] = body_sigma
+    floats[o + n_b : o + 2 * n_b] = body_mass
+    o += 2 * n_b
+    floats[o : o + 3 * n_b] = body_inertia.ravel()
+    o += 3 * n_b
+    floats[o : o + n_span] = durations
+    floats[o + n_span :] = waypoints.ravel()
+    return ints, floats
+
+
+_VECTOR: dict[str, Callable[..., Any]] = {}
+
+
+def vector_kernels() -> dict[str, Callable[..., Any]]:
+    """``{"run": ..., "layout": ...}``: :func:`_run_vector` and :func:`_joint_layout`, compiled.
+
+    As :func:`kernels` (which this calls first: the helpers above become inline functions);
+    the layout is compiled without contractions (the roundings of numpy's operations).
+    """
+    if _VECTOR:
+        return _VECTOR
+    funcs: dict[str, Callable[..., Any]] = {"run": _run_vector, "layout": _joint_layout}
+    if compiled():
+        import numba
+
+        kernels()
+        jit = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
+        inline = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+        g = globals()
+        for name in ("_angle_series", "_local_series", "_node_integrands", "_sample_vector"):
+            g[name] = inline(g[name])
+        g["_nodes_series"] = jit(g["_nodes_series"])  # a function of its own: its loop vectorised
+        g["_pairwise_sum"] = numba.njit(cache=True, error_model="numpy")(g["_pairwise_sum"])
+        funcs = {
+            "run": jit(_run_vector),
+            "layout": numba.njit(cache=True, error_model="numpy")(_joint_layout),
+        }
+    _VECTOR.update(funcs)
+    return _VECTOR

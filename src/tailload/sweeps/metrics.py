@@ -13,6 +13,7 @@ samples (``scipy.integrate.simpson``); the samples need not be uniform.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -20,7 +21,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tailload.model.loading import QuadratureOptions, loading_pass
+from tailload.model.loading import (
+    InternalLoading,
+    QuadratureOptions,
+    joint_loading_pass,
+    loading_pass,
+)
 
 __all__ = [
     "SERIES",
@@ -28,6 +34,7 @@ __all__ = [
     "CaseMetrics",
     "series_statistics",
     "case_metrics",
+    "case_metrics_reference",
     "metric_names",
     "metric_attributes",
     "RANGE_PCT_ZERO",
@@ -233,19 +240,50 @@ def case_metrics(
 
     Notes
     -----
-    One pass of the compiled loading loop (:func:`tailload.model.loading.loading_pass`)
-    gives the internal loads at the joints (``s = 0`` is the base wrench,
-    ``f = n(0)``, ``m = m(0)``) and the tip velocity; the tip path length is
-    ``int |v_tip| dt``. Then one compiled pass over the samples gives every statistic,
-    the joint peaks and the path length, with the time integrals as weighted sums
-    (:func:`simpson_weights`: SciPy's Simpson rule to round-off). Without numba
-    (``TAILLOAD_NO_NUMBA``), or should a value not be finite, numpy computes the same
+    One pass of the compiled loading loop at the joints
+    (:func:`tailload.model.loading.joint_loading_pass`) gives the internal loads there
+    (``s = 0`` is the base wrench, ``f = n(0)``, ``m = m(0)``) and the tip velocity; the
+    tip path length is ``int |v_tip| dt``. Then one compiled pass over the samples gives
+    every statistic, the joint peaks and the path length, with the time integrals as
+    weighted sums (:func:`simpson_weights`: SciPy's Simpson rule to round-off). Without
+    numba (``TAILLOAD_NO_NUMBA``), or should a value not be finite, numpy computes the same
     metrics statistic by statistic (:func:`series_statistics`, ``scipy.integrate.simpson``).
+    The values are those of :func:`case_metrics_reference`, bit for bit.
+    """
+    tail, traj = case.tail, case.trajectory
+    t = case.times()
+    joints = tail.joints[:-1]
+    il, tip_velocity = joint_loading_pass(tail, traj, t, options=options)
+    return _case_result(t, il, tip_velocity, joints, series, _fast_weights)
+
+
+def case_metrics_reference(
+    case: Case, *, series: bool = False, options: QuadratureOptions | None = None
+) -> CaseMetrics:
+    """:func:`case_metrics` along the general path: the reference of the sweep kernel.
+
+    :func:`tailload.model.loading.loading_pass` at the joints (the layout built with
+    numpy, the scalar loading loop), the Simpson weights with numpy, then the same one
+    pass over the samples (or the numpy passes). Same arguments and result as
+    :func:`case_metrics`.
     """
     tail, traj = case.tail, case.trajectory
     t = case.times()
     joints = np.asarray(tail.joints[:-1], dtype=float)
     il, tip_velocity = loading_pass(tail, traj, t, joints, options=options)
+    return _case_result(t, il, tip_velocity, joints, series, None)
+
+
+def _case_result(
+    t: Array,
+    il: InternalLoading,
+    tip_velocity: Array,
+    joints: Array,
+    series: bool,
+    weights: Callable[[Array], Array | None] | None,
+) -> CaseMetrics:
+    """The metrics of the loads at the joints (``weights``: the Simpson weights, or None if
+    the times are not increasing; None: :func:`simpson_weights` after the checks)."""
     # (n_t, 18) in SERIES order: total, gravity, inertia parts; force then moment
     parts = (
         il.total.force,
@@ -255,7 +293,7 @@ def case_metrics(
         il.inertia.force,
         il.inertia.moment,
     )
-    values = _one_pass(t, parts, tip_velocity, joints)
+    values = _one_pass(t, parts, tip_velocity, joints, weights)
     if values is None:  # no compiler, or a value that is not finite: the numpy passes
         values = _separate_passes(t, parts, tip_velocity, joints)
     base = np.concatenate([p[:, 0] for p in parts], axis=1) if series else None
@@ -389,23 +427,85 @@ def _metrics_loop(
     return bool(np.isfinite(path))
 
 
+def _simpson_loop(t: Array, w: Array) -> bool:
+    """:func:`simpson_weights` into ``w`` (the same operations, in the same order); False
+    unless ``t`` has >= 2 samples, strictly increasing (compiled without contractions)."""
+    n = t.shape[0]
+    if n < 2:
+        return False
+    for i in range(n - 1):
+        if not t[i + 1] - t[i] > 0.0:
+            return False
+    for i in range(n):
+        w[i] = 0.0
+    if n == 2:
+        w[0] = 0.5 * (t[1] - t[0])
+        w[1] = w[0]
+        return True
+    m = n if n % 2 == 1 else n - 1  # samples the parabolas cover
+    # three passes, as the three slice additions of simpson_weights
+    for k in range(0, m - 2, 2):
+        h0, h1 = t[k + 1] - t[k], t[k + 2] - t[k + 1]
+        hsum, ratio = h0 + h1, h0 / h1
+        w[k] += hsum / 6.0 * (2.0 - 1.0 / ratio)
+    for k in range(0, m - 2, 2):
+        h0, h1 = t[k + 1] - t[k], t[k + 2] - t[k + 1]
+        hsum, hprod = h0 + h1, h0 * h1
+        w[k + 1] += hsum / 6.0 * (hsum * (hsum / hprod))
+    for k in range(0, m - 2, 2):
+        h0, h1 = t[k + 1] - t[k], t[k + 2] - t[k + 1]
+        hsum, ratio = h0 + h1, h0 / h1
+        w[k + 2] += hsum / 6.0 * (2.0 - ratio)
+    if m < n:  # the last interval (Cartwright)
+        ha, hb = t[n - 2] - t[n - 3], t[n - 1] - t[n - 2]
+        w[n - 1] += (2 * (hb * hb) + 3 * ha * hb) / (6 * (hb + ha))
+        w[n - 2] += (hb * hb + 3.0 * ha * hb) / (6 * ha)
+        w[n - 3] -= math.pow(hb, 3.0) / (6 * ha * (ha + hb))
+    return True
+
+
 _LOOP: list[Callable[..., bool]] = []
 
 
+def _compiled_loops() -> list[Callable[..., bool]]:
+    """:func:`_metrics_loop` and :func:`_simpson_loop`, compiled on first use."""
+    if not _LOOP:
+        import numba
+
+        jit = numba.njit(cache=True, error_model="numpy")
+        _LOOP.extend([jit(_metrics_loop), jit(_simpson_loop)])
+    return _LOOP
+
+
+def _fast_weights(t: Array) -> Array | None:
+    """:func:`simpson_weights` compiled, or None if ``t`` is not strictly increasing."""
+    w = np.empty(t.shape[0])
+    return w if _compiled_loops()[1](t, w) else None
+
+
 def _one_pass(
-    t: Array, parts: tuple[Array, ...], tip_velocity: Array, joints: Array
+    t: Array,
+    parts: tuple[Array, ...],
+    tip_velocity: Array,
+    joints: Array,
+    weights: Callable[[Array], Array | None] | None = None,
 ) -> Array | None:
-    """The metrics from :func:`_metrics_loop` compiled, or None (no compiler, not finite)."""
+    """The metrics from :func:`_metrics_loop` compiled, or None (no compiler, not finite).
+
+    ``weights``: the Simpson weights of ``t`` (None if ``t`` is not strictly increasing,
+    then checked as :func:`series_statistics` checks it); default :func:`simpson_weights`
+    after that check.
+    """
     from tailload.model.loading_kernel import compiled
 
     if not compiled():
         return None
-    if not _LOOP:
-        import numba
-
-        _LOOP.append(numba.njit(cache=True, error_model="numpy")(_metrics_loop))
-    _check_series(t, parts[0][:, 0])
+    loop = _compiled_loops()[0]
+    w = weights(t) if weights is not None else None
+    if w is None:
+        _check_series(t, parts[0][:, 0])
+        w = simpson_weights(t)
     out = np.empty(18 * len(STATISTICS) + 5 * joints.shape[0] + 1)
-    if not _LOOP[0](t, simpson_weights(t), parts, tip_velocity, joints, out):
+    if not loop(t, w, parts, tip_velocity, joints, out):
         return None
     return out
