@@ -55,6 +55,7 @@ __all__ = [
     "load_sweep",
     "parse_sweep",
     "generate_design",
+    "latin_hypercube",
     "validate_design",
     "first_invalid",
     "describe_case",
@@ -837,7 +838,7 @@ def generate_design(sweep: Sweep) -> Design:
     Design
         ``grid``: the Cartesian product in C order, dims = swept paths;
         ``zip``: the i-th value of every list, dim ``case``;
-        ``lhs``: a Latin hypercube of ``size`` designs (scipy.stats.qmc, seeded);
+        ``lhs``: a Latin hypercube of ``size`` designs (:func:`latin_hypercube`, seeded);
         ``random``: ``size`` independent draws (numpy default_rng, seeded).
         A list parameter in a sampled design picks its values with equal probability.
     """
@@ -860,11 +861,7 @@ def generate_design(sweep: Sweep) -> Design:
         assert sweep.size is not None
         n = sweep.size
         if sweep.method == "lhs":
-            from scipy.stats import qmc
-
-            unit = qmc.LatinHypercube(d=len(params), seed=np.random.default_rng(sweep.seed)).random(
-                n
-            )
+            unit = latin_hypercube(n, len(params), sweep.seed)
         else:
             unit = np.random.default_rng(sweep.seed).random((n, len(params)))
         values = np.stack([_transform(p, unit[:, j]) for j, p in enumerate(params)], axis=1)
@@ -873,6 +870,37 @@ def generate_design(sweep: Sweep) -> Design:
     if sweep.derived:
         values = _add_derived(sweep, paths, values)
     return Design(sweep=sweep, names=names, values=values, dims=dims, shape=shape)
+
+
+def latin_hypercube(n: int, d: int, seed: int | None) -> NDArray[np.float64]:
+    """``scipy.stats.qmc.LatinHypercube(d=d, seed=numpy.random.default_rng(seed)).random(n)``.
+
+    The same numbers (scrambled, strength 1, no optimisation: SciPy's generator is a child
+    spawned from the seeded one; a uniform draw in every cell, then one shuffle of the cell
+    indices per dimension), without importing ``scipy.stats`` (about 0.6 s);
+    ``tests/test_sweep_kernel.py`` compares the two.
+
+    Parameters
+    ----------
+    n : int
+        Number of designs.
+    d : int
+        Number of dimensions.
+    seed : int or None
+        Seed of ``numpy.random.default_rng``.
+
+    Returns
+    -------
+    ndarray, shape (n, d)
+        Points in ``[0, 1)^d``, one in each of the ``n`` strata of every dimension.
+    """
+    bits = np.random.default_rng(seed).bit_generator
+    rng = np.random.Generator(type(bits)(bits.seed_seq.spawn(1)[0]))
+    samples = rng.uniform(size=(n, d))
+    perms = np.tile(np.arange(1, n + 1), (d, 1))
+    for i in range(d):
+        rng.shuffle(perms[i, :])
+    return np.asarray((perms.T - samples) / n, dtype=np.float64)
 
 
 def _transform(p: Parameter, u: NDArray[np.float64]) -> NDArray[np.float64]:
