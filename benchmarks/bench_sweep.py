@@ -6,14 +6,16 @@ cores stretch every wall time)::
     python benchmarks/bench_sweep.py            # everything (about 4 minutes on 2 cores)
     python benchmarks/bench_sweep.py --quick    # smaller sizes, no full serial run
 
-Reports cases per second for: the engine alone (one case), a worker's task per case
-(cases built once by the validation against cases built in the task, in this process),
-serial execution, local process batches (all cores), and a 2-worker Dask LocalCluster;
-scaling with the number of cases and of time samples; the time to generate and validate
-the design; and the whole ``tailload sweep`` command (fresh processes: start-up,
-validation, workers, output file), local and on the Dask cluster, interleaved with the
-same command of the implementation before the sweep speed work (``--baseline``, default
-:data:`BASELINE`, extracted with ``git archive``). A full run writes everything to
+Reports cases per second for: the engine alone (one case; against the general path it
+replaced, ``case_metrics_reference``, interleaved in this process, with the largest difference
+of their results), a worker's task per case (cases built once by the validation against cases
+built in the task, and the task on the general path, in this process), serial execution,
+local process batches (all cores), and a 2-worker Dask LocalCluster; scaling with the number
+of cases and of time samples; the time to generate and validate the design; and the whole
+``tailload sweep`` command (fresh processes: start-up, validation, workers, output file),
+local and on the Dask cluster, interleaved with the same command of the implementation
+before the sweep kernel (``--baseline``, default :data:`BASELINE`, extracted with
+``git archive``). A full run writes everything to
 ``benchmarks/results/sweep.json`` (``--quick`` writes only with ``--json PATH``).
 """
 
@@ -36,6 +38,7 @@ from scipy.integrate import simpson
 from tailload.cases.tail_case import parse_case
 from tailload.model.kinematics import compute_kinematics
 from tailload.model.loading_reference import internal_loading_reference
+from tailload.sweeps import execution
 from tailload.sweeps.design import generate_design, parse_sweep, validate_design
 from tailload.sweeps.execution import (
     ChunkTask,
@@ -45,14 +48,20 @@ from tailload.sweeps.execution import (
     run_design,
     validate_cases,
 )
-from tailload.sweeps.metrics import STATISTICS, case_metrics, series_statistics
+from tailload.sweeps.metrics import (
+    STATISTICS,
+    case_metrics,
+    case_metrics_reference,
+    series_statistics,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results" / "sweep.json"
 
-#: The implementation the whole command is compared with: before every case was built once
-#: (the validation and the tasks both built it), before the command loaded only what it uses.
-BASELINE = "1de4e9d"
+#: The implementation the whole command is compared with: before the sweep kernel (the loads at
+#: the joints on the general path: the numpy layout and the scalar loop; scipy.stats imported
+#: for the Latin hypercube).
+BASELINE = "7f26c1b"
 
 SWEEP = """
 name = "bench"
@@ -374,39 +383,64 @@ def main() -> None:
     }
 
     # engine alone, 3 x 50 representative cases, in this process (CPU time: single-threaded);
-    # every timed call gets a case it has not seen (no reuse of the engine's per-tail layout)
-    d1 = design_of(50 * 7)
-    rounds = [[parse_case(d1.table(i)) for i in range(50 * k, 50 * (k + 1))] for k in range(7)]
+    # every timed call gets a case it has not seen (no reuse of the engine's per-tail layout);
+    # the engine against the general path it replaced (case_metrics_reference: the numpy
+    # layout and the scalar loop), interleaved, and the numpy implementation before both
+    d1 = design_of(50 * 10)
+    rounds = [[parse_case(d1.table(i)) for i in range(50 * k, 50 * (k + 1))] for k in range(10)]
     cases = rounds[0]
     case_metrics(cases[0])
+    case_metrics_reference(cases[0])
     case_metrics_numpy(cases[0])
-    new, old, parse = [], [], []
+    new, general, old, parse = [], [], [], []
     for k in range(3):
-        fresh_new, fresh_old = rounds[1 + 2 * k], rounds[2 + 2 * k]
+        fresh_new, fresh_general, fresh_old = rounds[1 + 3 * k : 4 + 3 * k]
         new.append(cpu_timed(lambda f=fresh_new: [case_metrics(c) for c in f]) / 50)
+        general.append(
+            cpu_timed(lambda f=fresh_general: [case_metrics_reference(c) for c in f]) / 50
+        )
         old.append(cpu_timed(lambda f=fresh_old: [case_metrics_numpy(c) for c in f]) / 50)
         parse.append(cpu_timed(lambda: [parse_case(d1.table(i)) for i in range(50)]) / 50)
-    per, per_old, per_parse = min(new), min(old), min(parse)
-    values = np.stack([case_metrics(c).values for c in cases])
+    per, per_general, per_old, per_parse = min(new), min(general), min(old), min(parse)
+    all_cases = [c for r in rounds for c in r]
+    values = np.stack([case_metrics(c).values for c in all_cases])
+    values_general = np.stack([case_metrics_reference(c).values for c in all_cases])
     ref = np.stack([case_metrics_numpy(c) for c in cases])
+    finite = np.isfinite(values_general)
+    scale = np.nanmax(np.abs(values_general), axis=0)
+    diff = np.where(finite, np.abs(values - values_general), 0.0).max(axis=0)
+    worst_general = float(np.max(diff / np.where(scale > 0, scale, 1.0)))
+    same_general = int(np.sum(np.all((values == values_general) | ~finite, axis=1)))
     print(
         f"case_metrics alone (501 samples, all metrics): {per * 1e3:.3f} ms/case "
-        f"-> {1 / per:.0f} cases/s per core; previous implementation {per_old * 1e3:.2f} ms/case "
-        f"({per_old / per:.1f}x slower); parse_case {per_parse * 1e3:.3f} ms/case; "
-        f"engine + parse {1 / (per + per_parse):.0f} cases/s per core"
+        f"-> {1 / per:.0f} cases/s per core; the general path (case_metrics_reference) "
+        f"{per_general * 1e3:.3f} ms/case ({per_general / per:.2f}x slower; results "
+        f"differ by {worst_general:.1e} of each metric's scale, {same_general} of "
+        f"{len(all_cases)} cases bit for bit); previous numpy implementation "
+        f"{per_old * 1e3:.2f} ms/case ({per_old / per:.1f}x slower); parse_case "
+        f"{per_parse * 1e3:.3f} ms/case; engine + parse {1 / (per + per_parse):.0f} cases/s per core"
     )
     res["engine_ms_per_case"] = per * 1e3
+    res["engine_general_path_ms_per_case"] = per_general * 1e3
+    res["engine_speedup_vs_general_path"] = per_general / per
+    res["engine_max_relative_difference_vs_general_path"] = worst_general
+    res["engine_cases_identical_to_general_path"] = [same_general, len(all_cases)]
     res["engine_previous_ms_per_case"] = per_old * 1e3
     res["engine_speedup_vs_previous"] = per_old / per
     res["parse_case_ms_per_case"] = per_parse * 1e3
     res["engine_plus_parse_cases_per_second_per_core"] = 1 / (per + per_parse)
-    res["engine_clock"] = "process CPU time, best of 3 x 50 cases, each case timed once"
-    res["nan_pattern_identical_to_previous"] = bool(np.array_equal(np.isnan(values), np.isnan(ref)))
+    res["engine_clock"] = (
+        "process CPU time, best of 3 x 50 cases, each case timed once, the paths interleaved"
+    )
+    res["nan_pattern_identical_to_previous"] = bool(
+        np.array_equal(np.isnan(values[: len(cases)]), np.isnan(ref))
+    )
 
     # a worker's task, per case (CPU time, this process): the cases built once by the
-    # validation (pickled, as the command passes them) against cases built in the task
+    # validation (pickled, as the command passes them) against cases built in the task, and
+    # the task on the general path (case_metrics_reference in its place), interleaved
     per_task = 400
-    d2 = design_of(per_task * 7)
+    d2 = design_of(per_task * 10)
     built2 = validate_cases(d2, 1, chunk=per_task, keep=True)
 
     def task(k: int, keep: bool) -> ChunkTask:
@@ -419,22 +453,35 @@ def main() -> None:
             cases=built2[(a, b)] if keep else None,
         )
 
+    def general_task(k: int) -> float:
+        saved = execution.case_metrics
+        execution.case_metrics = case_metrics_reference
+        try:
+            return run_chunk(task(k, True))["cpu_seconds"]
+        finally:
+            execution.case_metrics = saved
+
     run_chunk(task(0, True))
     run_chunk(task(0, False))
-    kept, rebuilt = [], []
+    general_task(0)
+    kept, rebuilt, kept_general = [], [], []
     for k in range(3):
-        kept.append(run_chunk(task(1 + 2 * k, True))["cpu_seconds"] / per_task)
-        rebuilt.append(run_chunk(task(2 + 2 * k, False))["cpu_seconds"] / per_task)
-    t_kept, t_rebuilt = min(kept), min(rebuilt)
+        kept.append(run_chunk(task(1 + 3 * k, True))["cpu_seconds"] / per_task)
+        rebuilt.append(run_chunk(task(2 + 3 * k, False))["cpu_seconds"] / per_task)
+        kept_general.append(general_task(3 + 3 * k) / per_task)
+    t_kept, t_rebuilt, t_general = min(kept), min(rebuilt), min(kept_general)
     print(
         f"worker task per case: cases built by the validation {t_kept * 1e3:.3f} ms "
         f"({1 / t_kept:.0f} cases/s per core), built in the task {t_rebuilt * 1e3:.3f} ms "
-        f"({t_rebuilt / t_kept:.2f}x)"
+        f"({t_rebuilt / t_kept:.2f}x); on the general path {t_general * 1e3:.3f} ms "
+        f"({t_general / t_kept:.2f}x)"
     )
     res["task_ms_per_case_built_once"] = t_kept * 1e3
     res["task_ms_per_case_built_in_task"] = t_rebuilt * 1e3
+    res["task_general_path_ms_per_case_built_once"] = t_general * 1e3
+    res["task_speedup_vs_general_path"] = t_general / t_kept
     res["task_cases_per_second_per_core"] = 1 / t_kept
-    res["task_clock"] = "run_chunk's process CPU time, best of 3 x 400 fresh cases"
+    res["task_clock"] = "run_chunk's process CPU time, best of 3 x 400 fresh cases, interleaved"
 
     t_gen, design = timed(design_of, n)
     t_val, _ = timed(validate_design, design)

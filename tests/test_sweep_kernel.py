@@ -25,7 +25,7 @@ import pytest
 from tailload import Body, FunctionTrajectory, QuadratureOptions, Segment, Tail, WaypointTrajectory
 from tailload.cases.tail_case import Case
 from tailload.model import loading
-from tailload.model.loading_kernel import compiled, pack, vector_kernels, with_waypoints
+from tailload.model.loading_kernel import compiled, vector_kernels, with_waypoints
 from tailload.sweeps.metrics import (
     STATISTICS,
     _case_result,
