@@ -1553,9 +1553,14 @@ def vector_kernels() -> dict[str, Callable[..., Any]]:
         jit = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
         inline = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
         g = globals()
-        for name in ("_angle_series", "_local_series", "_node_integrands", "_sample_vector"):
+        for name in (
+            "_angle_series",
+            "_local_series",
+            "_node_integrands",
+            "_nodes_series",
+            "_sample_vector",
+        ):
             g[name] = inline(g[name])
-        g["_nodes_series"] = jit(g["_nodes_series"])  # a function of its own: its loop vectorised
         g["_pairwise_sum"] = numba.njit(cache=True, error_model="numpy")(g["_pairwise_sum"])
         funcs = {
             "run": jit(_run_vector),
