@@ -895,7 +895,9 @@ def latin_hypercube(n: int, d: int, seed: int | None) -> NDArray[np.float64]:
         Points in ``[0, 1)^d``, one in each of the ``n`` strata of every dimension.
     """
     bits = np.random.default_rng(seed).bit_generator
-    rng = np.random.Generator(type(bits)(bits.seed_seq.spawn(1)[0]))
+    seeds = bits.seed_seq
+    assert isinstance(seeds, np.random.SeedSequence)  # what default_rng makes
+    rng = np.random.Generator(type(bits)(seeds.spawn(1)[0]))
     samples = rng.uniform(size=(n, d))
     perms = np.tile(np.arange(1, n + 1), (d, 1))
     for i in range(d):
