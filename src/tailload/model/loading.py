@@ -657,7 +657,8 @@ def joint_loading_pass(
 ) -> tuple[InternalLoading, Array]:
     """:func:`loading_pass` at the joints ``tail.joints[:-1]`` (the base and every segment start).
 
-    The same results, bit for bit, in less time: for a
+    The same results to round-off (the same operations in the same order), in half the
+    time: for a
     :class:`~tailload.model.trajectory.WaypointTrajectory` on the compiled engine the
     layout is built in one compiled call
     (:func:`tailload.model.loading_kernel._joint_layout`) and each segment's nodes are

@@ -974,14 +974,16 @@ def kernels() -> dict[str, Callable[..., Any]]:
 
 
 # -- the loads at a few sections with the node loop vectorised (sweeps) --------------------
-# :func:`run_vector` gives what :func:`_run` gives, bit for bit on the machines tested (the
-# same operations in the same order, so the same roundings and fused multiply-adds): the
-# kinematics and integrands of a segment's nodes are computed in a loop without branches or
-# calls, which the compiler runs four or eight nodes at a time, and the weighted sums follow
-# node by node, as in :func:`_sample`. :func:`sweep_layout` builds the packed layout of
-# :func:`pack` and :func:`with_waypoints` for the sections at the joints in one compiled call
-# (the operations of :func:`tailload.model.loading._layout`, numpy's summation order
-# included). ``tests/test_sweep_kernel.py`` compares both with the loops above.
+# :func:`_run_vector` gives what :func:`_run` gives, with the same operations in the same
+# order: the kinematics and integrands of a segment's nodes are computed in a loop without
+# branches or calls (:func:`_nodes_series`), which the compiler runs four or eight nodes at a
+# time, and the weighted sums follow node by node, as in :func:`_sample`. Without the branch of
+# :func:`_angle_functions` the compiler may fuse a multiply-add where it did not (or the
+# reverse): the results agree to round-off, often bit for bit (always for the planar motions
+# tested). :func:`_joint_layout` builds the packed layout of :func:`pack` and
+# :func:`with_waypoints` for the sections at the joints in one compiled call (the operations
+# of :func:`tailload.model.loading._layout`, numpy's summation order included: identical).
+# ``tests/test_sweep_kernel.py`` compares both with the general path.
 
 #: Largest ``theta^2`` for which a segment's nodes take the branch-free series loop (the
 #: series of :func:`_angle_functions` holds below ``_SERIES_LIMIT``; the margin keeps a

@@ -248,7 +248,8 @@ def case_metrics(
     weighted sums (:func:`simpson_weights`: SciPy's Simpson rule to round-off). Without
     numba (``TAILLOAD_NO_NUMBA``), or should a value not be finite, numpy computes the same
     metrics statistic by statistic (:func:`series_statistics`, ``scipy.integrate.simpson``).
-    The values are those of :func:`case_metrics_reference`, bit for bit.
+    The values are those of :func:`case_metrics_reference` to round-off (the same
+    operations in the same order; ``tests/test_sweep_kernel.py``).
     """
     tail, traj = case.tail, case.trajectory
     t = case.times()
