@@ -152,8 +152,8 @@ def assert_metrics_agree(t, got, ref, names, series, joint_mag) -> bool:
     return bool(np.array_equal(got, ref, equal_nan=True))
 
 
-def _reference_loads(case_or_tail, traj=None, t=None):
-    tail = case_or_tail
+def _reference_loads(tail, traj, t):
+    """The general path at the joints: what :func:`loading.joint_loading_pass` replaces."""
     return loading.loading_pass(tail, traj, t, np.asarray(tail.joints[:-1]))
 
 
