@@ -1295,6 +1295,7 @@ def _run_vector(times, state, ints, floats, out, tip_v):
     for j in range(n_span):
         edges[j + 1] = edges[j] + dur[j]
     k = np.empty((3, n_seg, 2))
+    bad = -1
     for t in range(n_t):
         if waypoints:
             tt = times[t]
@@ -1322,16 +1323,8 @@ def _run_vector(times, state, ints, floats, out, tip_v):
                     k[2, i, c] = state[2, t, i, c]
         ws[2][:, :] = 0.0
         _sample_vector(k, lay, ws, out, tip_v, t, vals)
-    bad = -1
-    for t in range(n_t):
-        total = 0.0
-        for q in range(6):
-            for j in range(out.shape[2]):
-                for c in range(3):
-                    total += out[t, q, j, c] * 0.0
-        if total != 0.0:  # nan: an inf or nan among the loads
+        if bad < 0 and not _finite(out[t]):  # checked while the sample is in cache
             bad = t
-            break
     return bad
 
 
