@@ -23,7 +23,7 @@ NO_CONVERGENCE = 1
 #: SHA-256 of ``rod_kernels.py``. numba's disk cache of a function is keyed by its own
 #: file's contents only, and this module's kernels hold compiled copies of
 #: ``rod_kernels``' functions:
-#: this digest makes an edit there recompile them here (``tests/test_rod_dynamics.py``
+#: this digest makes an edit there recompile them here (``tests/test_forward_solver.py``
 #: checks it; update it with every edit of ``rod_kernels.py``).
 KERNELS_DIGEST = "088ddd5ef63169f3e09c22f12dbff6c1da95ec36e67c0416cca8427a35b5dc46"
 
@@ -124,7 +124,8 @@ def newton(
     decreases and the Jacobian recomputed there. When no step decreases it, the
     Jacobian is recomputed once by central differences; if that stalls too (the
     round-off floor of a badly conditioned shot), a residual below ``accept`` is
-    accepted.
+    accepted; ``max_iterations`` spent above ``tol`` is no convergence. A first guess
+    whose residual is not finite counts as far off (the others are tried).
 
     ``jac`` is used when ``has_jac[0]`` and updated in place; the solution goes to
     ``x``. Returns ``(converged, calls, norm, current)``: ``current`` tells whether the
@@ -141,18 +142,19 @@ def newton(
     norm = _residual(x, args, r)
     calls = 1
     current = True
-    if norm > 1e-3:
+    if not norm <= 1e-3:  # also a shot that is not finite (NaN)
         for i in range(1, n_guesses):
             ng = _residual(guesses[i], args, r_new)
             calls += 1
             current = False
-            if ng < norm:
+            if ng < norm or (math.isnan(norm) and not math.isnan(ng)):
                 x[:] = guesses[i]
                 r[:] = r_new
                 norm = ng
                 current = True
     fresh = False
     central = False
+    stalled = False
     slow = 0
     if not has_jac[0]:
         calls += _fd_jacobian(x, r, args, jac, False)
@@ -201,6 +203,7 @@ def newton(
             halvings += 1
         if not norm_new < norm:
             if central:  # no descent even with central differences: round-off floor
+                stalled = True
                 break
             calls += _fd_jacobian(x, r, args, jac, True)
             central = True
@@ -210,7 +213,8 @@ def newton(
         norm = norm_new
         calls += _fd_jacobian(x, r, args, jac, False)
         fresh = True
-    return (norm < tol or norm < accept), calls, norm, current
+    # ``accept`` only at that floor: iterations run out above ``tol`` are no convergence
+    return (norm < tol or (stalled and norm < accept)), calls, norm, current
 
 
 @jit

@@ -1,0 +1,112 @@
+"""Review of ``tailload simulate``'s NetCDF writer beyond the example's settings.
+
+:func:`tailload.results.closed_loop.closed_loop_netcdf` against xarray's ``to_netcdf`` of
+:func:`tailload.results.closed_loop.closed_loop_dataset` (both built from
+:func:`tailload.results.closed_loop.closed_loop_variables`) under force control, with
+inputs read from a CSV and with compliant actuators; the dimension scales resolved to
+their names; and the command's file left absent when the write fails.
+"""
+
+import io
+from dataclasses import replace
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+import xarray as xr
+
+from tailload.actuated.actuation import actuators
+from tailload.cases.actuated_case import load_actuated_case
+from tailload.cli import main_cli
+from tailload.results import closed_loop as closed_loop_module
+from tailload.results.closed_loop import close_loop, closed_loop_dataset, closed_loop_netcdf
+from tailload.results.files import dataset_bytes
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+ENCODING = ("dtype", "_FillValue", "chunksizes", "zlib", "compression", "contiguous", "shuffle")
+
+
+def _case(name: str, **settings):
+    actuated = load_actuated_case(EXAMPLES / name)
+    return replace(actuated, simulation=replace(actuated.simulation, nodes=11, **settings))
+
+
+def _inputs_from_csv(tmp_path_factory):
+    # displacements of the example's first 0.5 s written as the CSV ``--inputs`` reads
+    actuated = _case("actuated_m1.toml", time_step=0.05)
+    names = actuators(actuated.case.tail, actuated.actuation).names
+    first = close_loop(actuated)
+    t = first.forward.time
+    header = ",".join(["t"] + [f"displacement_{n}" for n in names])
+    path = tmp_path_factory.mktemp("inputs") / "inputs.csv"
+    rows = np.column_stack([t, first.forward.actuator_displacement])
+    np.savetxt(path, rows, delimiter=",", header=header, comments="", fmt="%.17g")
+    inputs = closed_loop_module.read_inputs(path, names, "position")
+    return close_loop(actuated, inputs=inputs)
+
+
+@pytest.fixture(scope="module", params=["force", "csv_inputs", "gfrp_fast"])
+def result(request, tmp_path_factory):
+    if request.param == "force":
+        return close_loop(_case("actuated_m1.toml", time_step=0.05, control="force"))
+    if request.param == "csv_inputs":
+        return _inputs_from_csv(tmp_path_factory)
+    return close_loop(_case("actuated_gfrp_fast.toml", time_step=0.05))
+
+
+def _open(data) -> xr.Dataset:
+    return xr.open_dataset(io.BytesIO(bytes(data)), engine="h5netcdf").load()
+
+
+def test_reads_back_as_the_xarray_file(result):
+    direct = _open(closed_loop_netcdf(result))
+    written = _open(dataset_bytes(closed_loop_dataset(result)))
+    xr.testing.assert_identical(direct, written)
+    assert list(direct.sizes) == list(written.sizes)
+    assert direct.attrs == written.attrs
+    for name in written.variables:
+        assert direct[name].dtype == written[name].dtype, name
+        for key in ENCODING:
+            assert str(direct[name].encoding.get(key)) == str(written[name].encoding.get(key)), (
+                name,
+                key,
+            )
+    for flag in ("feasible", "strain_ok"):
+        assert direct[flag].dtype == np.int8
+    assert direct["time"].dtype == np.float64 and direct["time"].attrs["units"] == "s"
+    assert list(direct["component"].values) == list("xyz")
+
+
+def _scales(data) -> dict[str, object]:
+    """Each dataset's dimension scales by name, and the root's attributes."""
+    out: dict[str, object] = {}
+    with h5py.File(io.BytesIO(bytes(data)), "r") as f:
+        out["/"] = {k: repr(v) for k, v in f.attrs.items()}
+        for name, obj in f.items():
+            dims = [[f[ref].name for ref in axis] for axis in obj.dims] if obj.dims else []
+            refs = obj.attrs.get("REFERENCE_LIST")
+            users = sorted(f[r[0]].name for r in refs) if refs is not None else []
+            out[name] = (dims, users, obj.is_scale, obj.chunks, obj.compression)
+    return out
+
+
+def test_dimension_scales_and_root_attributes_as_xarray_writes_them(result):
+    assert _scales(closed_loop_netcdf(result)) == _scales(
+        dataset_bytes(closed_loop_dataset(result))
+    )
+
+
+def test_a_failing_write_leaves_no_file(tmp_path, monkeypatch, capsys):
+    # the NetCDF file is made in memory and moved onto --out only once written
+    out = tmp_path / "run.nc"
+
+    def broken(result):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(closed_loop_module, "closed_loop_netcdf", broken)
+    case = EXAMPLES / "actuated_m1.toml"
+    args = ["simulate", str(case), "--out", str(out), "--nodes", "11", "--time-step", "0.05"]
+    assert main_cli(args) != 0
+    assert list(tmp_path.iterdir()) == []
+    capsys.readouterr()
