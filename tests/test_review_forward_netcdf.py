@@ -20,6 +20,7 @@ from tailload.actuated.actuation import actuators
 from tailload.cases.actuated_case import load_actuated_case
 from tailload.cli import main_cli
 from tailload.results import closed_loop as closed_loop_module
+from tailload.results import files
 from tailload.results.closed_loop import close_loop, closed_loop_dataset, closed_loop_netcdf
 from tailload.results.files import dataset_bytes
 
@@ -97,16 +98,33 @@ def test_dimension_scales_and_root_attributes_as_xarray_writes_them(result):
     )
 
 
-def test_a_failing_write_leaves_no_file(tmp_path, monkeypatch, capsys):
-    # the NetCDF file is made in memory and moved onto --out only once written
+def _no_space(*args):
+    raise OSError(28, "No space left on device")
+
+
+def _interrupt(*args):
+    raise KeyboardInterrupt
+
+
+@pytest.mark.parametrize(
+    ("module", "name", "fault"),
+    [
+        (closed_loop_module, "closed_loop_netcdf", _no_space),  # making the file
+        (closed_loop_module, "closed_loop_netcdf", _interrupt),  # Ctrl-C while making it
+        (files, "write_bytes", _no_space),  # writing it: a full disk
+    ],
+)
+def test_a_failing_write_leaves_no_file_and_the_old_one(tmp_path, monkeypatch, module, name, fault):
+    # the NetCDF file is made in memory, written beside --out and moved onto it at the end
     out = tmp_path / "run.nc"
-
-    def broken(result):
-        raise OSError(28, "No space left on device")
-
-    monkeypatch.setattr(closed_loop_module, "closed_loop_netcdf", broken)
+    out.write_bytes(b"old")
+    monkeypatch.setattr(module, name, fault)
     case = EXAMPLES / "actuated_m1.toml"
     args = ["simulate", str(case), "--out", str(out), "--nodes", "11", "--time-step", "0.05"]
-    assert main_cli(args) != 0
-    assert list(tmp_path.iterdir()) == []
-    capsys.readouterr()
+    try:
+        status = main_cli(args)
+    except KeyboardInterrupt:
+        status = 130
+    assert status != 0
+    assert [p.name for p in tmp_path.iterdir()] == ["run.nc"]
+    assert out.read_bytes() == b"old"

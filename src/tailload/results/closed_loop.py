@@ -474,7 +474,7 @@ def closed_loop_netcdf(result: ClosedLoop) -> memoryview:
     With h5netcdf installed the file is written by it directly, as xarray writes that
     dataset (NetCDF-4: floats with the fill value NaN, strings variable-length,
     attributes as given), without loading xarray; it reads back with xarray identical to
-    the dataset (``tests/test_forward_solver.py``). Otherwise
+    the dataset (``tests/test_forward_netcdf.py``). Otherwise
     :func:`tailload.results.files.dataset_bytes` of the dataset (scipy's NetCDF-3).
     Signals are deferred while the file is made.
     """
