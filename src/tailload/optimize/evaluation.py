@@ -300,13 +300,13 @@ class Evaluator:
         if self._pool is None:
             from concurrent.futures import ProcessPoolExecutor
 
-            from tailload.sweeps.execution import _mp_context, _worker_init
+            from tailload.sweeps.execution import mp_context, worker_init
 
-            context = _mp_context()
+            context = mp_context()
             self._pool = ProcessPoolExecutor(
                 max_workers=workers,
                 mp_context=context,
-                initializer=_worker_init,
+                initializer=worker_init,
                 initargs=(os.getpid(), context.get_start_method()),
             )
         return self._pool
@@ -315,9 +315,9 @@ class Evaluator:
         """Stop the workers and close the log."""
         if self._pool is not None:
             if interrupted:
-                from tailload.sweeps.execution import _stop_workers
+                from tailload.sweeps.execution import stop_workers
 
-                _stop_workers(self._pool)
+                stop_workers(self._pool)
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
         if self._fh is not None:

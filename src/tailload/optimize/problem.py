@@ -45,7 +45,7 @@ from tailload.sweeps.design import (
     is_auxiliary,
 )
 from tailload.sweeps.errors import SweepError
-from tailload.sweeps.expressions import _compile
+from tailload.sweeps.expressions import compile_expression
 
 __all__ = [
     "OptimizeError",
@@ -667,7 +667,7 @@ def parse_expression(text: Any, where: str, context: _Context) -> Expression:
         raise OptimizeError(
             f"{where}: rms_error takes a series and a file in quotes: rms_error(my, 'target.csv')"
         )
-    _, names = _compile(compiled, where)
+    _, names = compile_expression(compiled, where)
     refs = tuple(dict.fromkeys(names.values()))
     for ref in refs:
         if ref in context.metrics or ref in context.paths or ref.startswith("rms_error_"):

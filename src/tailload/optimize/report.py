@@ -266,9 +266,9 @@ def render_report(problem: Problem, outcome: Outcome, evaluations: int) -> str:
 def convergence_figure(problem: Problem, outcome: Outcome) -> Any:
     """Best feasible first objective (and the violation) against the evaluations."""
     from tailload.optimize.history import running_best
-    from tailload.plotting.style import COLUMN, _mpl
+    from tailload.plotting.style import COLUMN, matplotlib_agg
 
-    _, plt = _mpl()
+    _, plt = matplotlib_agg()
     recs = outcome.records
     n = np.arange(1, len(recs) + 1)
     best = running_best(problem, recs)
@@ -298,9 +298,9 @@ def convergence_figure(problem: Problem, outcome: Outcome) -> Any:
 
 def pareto_figure(problem: Problem, outcome: Outcome) -> Any:
     """Every trial and the front, in the first two objectives."""
-    from tailload.plotting.style import COLUMN, _mpl
+    from tailload.plotting.style import COLUMN, matplotlib_agg
 
-    _, plt = _mpl()
+    _, plt = matplotlib_agg()
     f = np.array([r.values[:2] for r in outcome.records])
     feas = np.array([r.violation <= FEASIBILITY for r in outcome.records])
     front = f[list(outcome.front)]

@@ -37,9 +37,9 @@ from tailload.plotting.style import (
     COLUMN,
     COMPONENTS,
     PAGE,
-    _mpl,
     case_colors,
     legend_below,
+    matplotlib_agg,
     readable,
     save_figure,
     sequential_cmap,
@@ -229,7 +229,7 @@ def figure_mode_shapes(run: StudyRun) -> Figure:
     thin and dashed on top, with different joint markers, so that both stay visible
     where they coincide.
     """
-    _, plt = _mpl()
+    _, plt = matplotlib_agg()
     with style():
         fig, ax = plt.subplots(figsize=(COLUMN, 3.1))
         names = [r.name for r in run.runs]
@@ -274,7 +274,7 @@ def figure_time_lapse(
     curvature : ndarray, shape (n_t, n_seg, 2)
         Segment curvatures ``(beta, gamma)`` [1/m] for the inset.
     """
-    matplotlib, plt = _mpl()
+    matplotlib, plt = matplotlib_agg()
     with style():
         # a fixed layout: the colorbar is attached to the equal-aspect axes box itself
         fig, ax = plt.subplots(figsize=(COLUMN, 3.9), layout="none")
@@ -357,7 +357,7 @@ def figure_loading(
     legend_columns : int, optional
         Columns of the legend (default: one row).
     """
-    _, plt = _mpl()
+    _, plt = matplotlib_agg()
     n = len(keys)
     ncols = ncols or n
     nrows = -(-n // ncols)
@@ -378,7 +378,7 @@ def figure_loading(
 
 def figure_gravity_inertia(run: StudyRun, keys: Sequence[str] = ("fx", "fz", "my")) -> Figure:
     """Fig. 8: gravitational (a-c) and inertial (d-f) parts against normalised time."""
-    _, plt = _mpl()
+    _, plt = matplotlib_agg()
     with style():
         fig, axes = plt.subplots(2, len(keys), figsize=(PAGE, 4.55), squeeze=False)
         colors = case_colors(len(run.runs))
@@ -453,7 +453,7 @@ def figure_pair_loading(
         label, and where the label goes (``"mid"``, ``"end"`` or ``"start"``, see the
         arrow).
     """
-    _, plt = _mpl()
+    _, plt = matplotlib_agg()
     with style():
         fig, axes = plt.subplots(1, 2, figsize=(PAGE, 3.15))
         for j, (ax, run, ttl) in enumerate(zip(axes, (first, second), titles, strict=True)):
@@ -482,7 +482,7 @@ def figure_pair_loading(
 
 def figure_pair_shapes(first: StudyRun, second: StudyRun, *, titles: tuple[str, str]) -> Figure:
     """Fig. 11: shapes at maximum curvature of two related studies, side by side."""
-    _, plt = _mpl()
+    _, plt = matplotlib_agg()
     with style():
         fig, axes = plt.subplots(1, 2, figsize=(PAGE, 3.0))
         for j, (ax, run, ttl) in enumerate(zip(axes, (first, second), titles, strict=True)):
@@ -529,7 +529,7 @@ def figure_3d(
     fan_colors, fan_styles : sequence, optional
         Colours and line styles of the fan.
     """
-    matplotlib, plt = _mpl()
+    matplotlib, plt = matplotlib_agg()
     with style():
         fig = plt.figure(figsize=(PAGE, 3.9))
         cmap = sequential_cmap("plasma")
@@ -604,7 +604,7 @@ def figure_closed_loop(
     colors : sequence, optional
         One colour per loop.
     """
-    _, plt = _mpl()
+    _, plt = matplotlib_agg()
     colors = colors if colors is not None else case_colors(len(loops), ordered=False)
     pres_kw: dict[str, Any] = {"lw": 3.0, "alpha": 0.35, "solid_capstyle": "butt"}
     fw_kw: dict[str, Any] = {"lw": 1.0, "ls": "--"}

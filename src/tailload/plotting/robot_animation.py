@@ -387,9 +387,9 @@ def flight_figure(
         :data:`~tailload.plotting.style.PAGE` wide, in the one style; save it with
         :func:`~tailload.plotting.style.save_figure`.
     """
-    from tailload.plotting.style import PAGE, _mpl, case_colors, legend_below, style
+    from tailload.plotting.style import PAGE, case_colors, legend_below, matplotlib_agg, style
 
-    _, plt = _mpl()
+    _, plt = matplotlib_agg()
     n_t = flight.time.size
     if times is None:
         idx = np.unique([0, n_t // 2, n_t - 1])

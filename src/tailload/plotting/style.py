@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = [
+    "matplotlib_agg",
     "COMPONENTS",
     "COLUMN",
     "PAGE",
@@ -102,7 +103,14 @@ _RC = {
 }
 
 
-def _mpl() -> tuple[Any, Any]:
+def matplotlib_agg() -> tuple[Any, Any]:
+    """matplotlib on its file backend (Agg) and pyplot, imported on first use.
+
+    Returns
+    -------
+    tuple
+        ``(matplotlib, matplotlib.pyplot)``.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -114,14 +122,14 @@ def _mpl() -> tuple[Any, Any]:
 @contextlib.contextmanager
 def style() -> Iterator[None]:
     """The one style of every tailload figure (a matplotlib rc context)."""
-    matplotlib, _ = _mpl()
+    matplotlib, _ = matplotlib_agg()
     with matplotlib.rc_context(_RC):
         yield
 
 
 def sequential_cmap(name: str = "viridis") -> Any:
     """A sequential colormap cut to its dark-to-mid part (no pale end), for lines and colorbars."""
-    matplotlib, _ = _mpl()
+    matplotlib, _ = matplotlib_agg()
     lo, hi = _SEQUENTIAL[name]
     base = matplotlib.colormaps[name]
     return matplotlib.colors.ListedColormap(base(np.linspace(lo, hi, 256)), name=f"{name}_dark")
@@ -133,7 +141,7 @@ def case_colors(n: int, *, ordered: bool = True) -> list[tuple[float, float, flo
     The sequential colours span :func:`sequential_cmap` (dark to mid viridis); every
     colour has a relative luminance of at most :data:`MAX_LUMINANCE`.
     """
-    matplotlib, _ = _mpl()
+    matplotlib, _ = matplotlib_agg()
     if ordered:
         cmap = sequential_cmap("viridis")
         return [tuple(cmap(x)) for x in np.linspace(0.0, 1.0, max(n, 2))[:n]]
@@ -198,7 +206,7 @@ def save_figure(fig: Figure, base: str | Path, formats: Sequence[str] = ("png",)
     for fmt in formats:
         if fmt not in FORMATS:
             raise ValueError(f"formats: must be among {', '.join(FORMATS)}, got {fmt!r}")
-    matplotlib, plt = _mpl()
+    matplotlib, plt = matplotlib_agg()
     base = Path(base)
     metadata: dict[str, dict[str, Any]] = {
         "png": {},

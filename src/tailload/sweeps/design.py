@@ -43,7 +43,12 @@ from tailload.cases.fields import (
 )
 from tailload.cases.tail_case import Case, CaseError, case_table, parse_case, read_case_table
 from tailload.sweeps.errors import SweepError
-from tailload.sweeps.expressions import _CONSTANTS, _FUNCTIONS, _compile, evaluate_expression
+from tailload.sweeps.expressions import (
+    _CONSTANTS,
+    _FUNCTIONS,
+    compile_expression,
+    evaluate_expression,
+)
 from tailload.sweeps.robot_metrics import keep_robot_table
 
 __all__ = [
@@ -787,7 +792,7 @@ def _order_derived(
     deps: dict[str, set[str]] = {}
     for d in derived:
         where = f"derived.{d.path}"
-        _, names = _compile(d.expression, where)
+        _, names = compile_expression(d.expression, where)
         refs = set(names.values())
         for ref in refs:
             if ref in swept or ref in by_path:
@@ -940,7 +945,7 @@ def _add_derived(
     for d in sweep.derived:
         where = f"derived.{d.path}"
         env = dict(variables)
-        _, names = _compile(d.expression, where)
+        _, names = compile_expression(d.expression, where)
         for ref in names.values():
             if ref not in env:
                 env[ref] = float(_resolve(sweep.base, ref, where)[1])

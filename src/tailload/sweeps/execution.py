@@ -85,6 +85,9 @@ __all__ = [
     "result_bytes",
     "check_result_size",
     "MAX_RESULT_BYTES",
+    "mp_context",
+    "worker_init",
+    "stop_workers",
 ]
 
 _PART_RE = re.compile(r"cases-(\d{8})-(\d{8})\.nc")
@@ -298,11 +301,11 @@ def validate_cases(
 
     size = (chunk or default_chunk(n, workers)) if keep else math.ceil(n / (4 * workers))
     blocks = plan_chunks(n, size)
-    context = _mp_context()
+    context = mp_context()
     pool = ProcessPoolExecutor(
         max_workers=workers,
         mp_context=context,
-        initializer=_worker_init,
+        initializer=worker_init,
         initargs=(os.getpid(), context.get_start_method()),
     )
     first: tuple[int, str] | None = None
@@ -330,7 +333,7 @@ def validate_cases(
         finished_all = True  # blocks still running after a bad case are waited for (< 1 s)
     finally:
         if not finished_all:  # interrupted or failed: stop the running blocks now
-            _stop_workers(pool)
+            stop_workers(pool)
         pool.shutdown(wait=True, cancel_futures=True)
     if first is not None:
         raise SweepError(first[1])
@@ -871,7 +874,7 @@ def _execute(
     first = next(queue, None)
     if first is None:  # pragma: no cover - n_tasks counts the tasks
         return
-    context = _mp_context()
+    context = mp_context()
     if context.get_start_method() == "fork":
         warm_engine(first)  # forked workers inherit the loaded engine
     elif context.get_start_method() == "forkserver":
@@ -880,7 +883,7 @@ def _execute(
     pool = ProcessPoolExecutor(
         max_workers=min(workers, n_tasks),
         mp_context=context,
-        initializer=_worker_init,
+        initializer=worker_init,
         initargs=(os.getpid(), context.get_start_method()),
     )
     finished_all = False
@@ -900,7 +903,7 @@ def _execute(
         finished_all = True
     finally:
         if not finished_all:  # interrupted or failed: stop the running tasks now
-            _stop_workers(pool)
+            stop_workers(pool)
         pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -908,7 +911,7 @@ def _execute(
 _PR_SET_PDEATHSIG = 1
 
 
-def _worker_init(parent: int, method: str) -> None:
+def worker_init(parent: int, method: str) -> None:
     """Set up a local worker process: it dies with the sweep process and ignores Ctrl-C.
 
     Ctrl-C reaches the whole process group; the sweep process handles it and stops the
@@ -968,8 +971,14 @@ def _watch_parent(parent: int, ppid: int, method: str, interval: float = 0.5) ->
             os._exit(1)
 
 
-def _stop_workers(pool: Any) -> None:
-    """Kill a process pool's workers (their tasks are abandoned) and reap them."""
+def stop_workers(pool: Any) -> None:
+    """Kill a process pool's workers (their tasks are abandoned) and reap them.
+
+    Parameters
+    ----------
+    pool : concurrent.futures.ProcessPoolExecutor
+        The pool; its workers get SIGKILL and are joined (5 s each at most).
+    """
     procs = list((getattr(pool, "_processes", None) or {}).values())
     for proc in procs:
         with contextlib.suppress(OSError, ValueError, AttributeError):
@@ -979,10 +988,16 @@ def _stop_workers(pool: Any) -> None:
             proc.join(5.0)
 
 
-def _mp_context() -> Any:
-    """``fork`` when this process runs no other thread (fast, no re-import of ``__main__``);
+def mp_context() -> Any:
+    """The multiprocessing context of the local worker pools (sweeps, optimisation).
+
+    ``fork`` when this process runs no other thread (fast, no re-import of ``__main__``);
     otherwise ``forkserver`` (never fork a process with running threads, e.g. a progress bar),
     which, like ``spawn``, imports the main script again: guard it with ``if __name__ == "__main__"``.
+
+    Returns
+    -------
+    multiprocessing.context.BaseContext
     """
     import multiprocessing
     import threading

@@ -30,6 +30,7 @@ __all__ = [
     "MAX_DEPTH",
     "MAX_LENGTH",
     "evaluate_expression",
+    "compile_expression",
 ]
 
 #: Longest expression [characters].
@@ -116,8 +117,29 @@ _PATH_RE = re.compile(r"(?<![\w.])[A-Za-z_]\w*(?:\.\w+)+")
 _CONSTANTS = {"pi": math.pi, "e": math.e, "tau": math.tau}
 
 
-def _compile(expression: str, where: str) -> tuple[ast.Expression, dict[str, str]]:
-    """Parse an expression; dotted paths become placeholders ``_p0``, ``_p1``..."""
+def compile_expression(expression: str, where: str) -> tuple[ast.Expression, dict[str, str]]:
+    """Parse and check an expression; dotted paths become placeholders ``__p0``, ``__p1``...
+
+    Parameters
+    ----------
+    expression : str
+        The expression (the safe arithmetic of :func:`evaluate_expression`).
+    where : str
+        The key it comes from, named in every error.
+
+    Returns
+    -------
+    tree : ast.Expression
+        The checked syntax tree.
+    names : dict
+        Placeholder -> the dotted path it stands for (the parameters it reads).
+
+    Raises
+    ------
+    SweepError
+        If it is too long or too deep, or uses anything but the allowed operators,
+        functions and constants.
+    """
     names: dict[str, str] = {}
 
     def sub(m: re.Match[str]) -> str:
@@ -236,7 +258,7 @@ def evaluate_expression(
     SweepError
         Unknown names or functions, disallowed syntax, or a non-finite result.
     """
-    tree, names = _compile(expression, where)
+    tree, names = compile_expression(expression, where)
     for path in names.values():
         if path not in variables:
             raise SweepError(f"{where}: references unknown parameter {shown(path)}")
@@ -247,7 +269,7 @@ def evaluate_expression(
         if isinstance(node, ast.Expression):
             return ev(node.body)
         if isinstance(node, ast.Constant):
-            return float(node.value)  # type: ignore[arg-type]  # numbers only (checked in _compile)
+            return float(node.value)  # type: ignore[arg-type]  # numbers only (checked in compile_expression)
         if isinstance(node, ast.Name):
             if node.id in names:
                 return values[names[node.id]]
