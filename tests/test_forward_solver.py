@@ -178,3 +178,27 @@ def test_the_kernels_digest_matches_rod_kernels():
     assert rod_stepping.KERNELS_DIGEST == hashlib.sha256(source).hexdigest(), (
         "update rod_stepping.KERNELS_DIGEST to the SHA-256 of rod_kernels.py"
     )
+
+
+def test_small_solve_of_a_singular_matrix_gives_nan_not_a_division_error():
+    """A column without a non-zero pivot: x is nan (a failed step for the callers' checks);
+    a regular system: -a^-1 b as numpy solves it."""
+    from tailload.actuated.rod_kernels import solve_small
+
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(6, 6))
+    b = rng.normal(size=6)
+    x = np.empty(6)
+    solve_small(a.copy(), b.copy(), x)
+    np.testing.assert_allclose(x, -np.linalg.solve(a, b), rtol=1e-12, atol=1e-12)
+    for col in (0, 3, 5):
+        singular = a.copy()
+        singular[:, col] = 0.0
+        x[:] = 0.0
+        solve_small(singular, b.copy(), x)
+        assert np.isnan(x).all()
+    dependent = a.copy()
+    dependent[:, 4] = 0.0
+    dependent[:, 2] = 0.0
+    solve_small(dependent, b.copy(), x)
+    assert np.isnan(x).all()

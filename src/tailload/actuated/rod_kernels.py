@@ -130,7 +130,11 @@ def dexp_inverse(a, x, out):  # pragma: no cover - jitted
 
 @jit
 def solve_small(a, b, x):  # pragma: no cover - jitted
-    """``x = -a^-1 b`` by Gaussian elimination with partial pivoting (a, b overwritten)."""
+    """``x = -a^-1 b`` by Gaussian elimination with partial pivoting (a, b overwritten).
+
+    A singular ``a`` (a column without a non-zero pivot) gives ``x`` all nan, which the
+    callers' residual checks treat as a failed step, instead of a division by zero.
+    """
     n = b.shape[0]
     for col in range(n):
         piv = col
@@ -139,6 +143,10 @@ def solve_small(a, b, x):  # pragma: no cover - jitted
             if abs(a[row, col]) > big:
                 big = abs(a[row, col])
                 piv = row
+        if not big > 0.0:  # zero (or nan) column: singular
+            for k in range(n):
+                x[k] = math.nan
+            return
         if piv != col:
             for k in range(n):
                 a[col, k], a[piv, k] = a[piv, k], a[col, k]
