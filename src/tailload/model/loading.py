@@ -38,6 +38,7 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NoReturn
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -473,12 +474,17 @@ def _loads(
         if progress is not None:
             progress(sl.stop, n_t)
     if bad >= 0:  # the compiled loop gives inf or nan, silently, for a motion too fast
-        trajectory.evaluate(t_arr[bad : bad + 1])  # names a span too short, if that is why
-        raise ValueError(
-            f"trajectory: the motion is too fast to represent: the inertial loads overflow at "
-            f"t = {t_arr[bad]:g} s (check the span durations and the curvature changes)"
-        )
+        _too_fast(trajectory, t_arr, bad)
     return out, tip
+
+
+def _too_fast(trajectory: Trajectory, t_arr: Array, bad: int) -> NoReturn:
+    """Raise the error of loads that overflow at sample ``bad`` (a motion too fast)."""
+    trajectory.evaluate(t_arr[bad : bad + 1])  # names a span too short, if that is why
+    raise ValueError(
+        f"trajectory: the motion is too fast to represent: the inertial loads overflow at "
+        f"t = {t_arr[bad]:g} s (check the span durations and the curvature changes)"
+    )
 
 
 def _base_samples(base_motion: BaseMotion | None, t_arr: Array, tail: Tail) -> Array | None:
@@ -722,9 +728,5 @@ def joint_loading_pass(
     tip = np.empty((t_arr.shape[0], 3))
     bad = kernel["run"](t_arr, _NO_STATE, ints, floats, out, tip)
     if bad >= 0:  # as _loads: the compiled loop gives inf or nan for a motion too fast
-        trajectory.evaluate(t_arr[bad : bad + 1])  # names a span too short, if that is why
-        raise ValueError(
-            f"trajectory: the motion is too fast to represent: the inertial loads overflow at "
-            f"t = {t_arr[bad]:g} s (check the span durations and the curvature changes)"
-        )
+        _too_fast(trajectory, t_arr, bad)
     return _internal(t_arr, s_arr, out), tip

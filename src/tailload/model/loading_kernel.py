@@ -117,19 +117,26 @@ def partial_weights(n: int, u: Array) -> Array:
     return 0.5 * w[None, :] * inner
 
 
+def _angle_series(x):
+    """``F_0 .. F_6`` at ``x = theta^2 < _SERIES_LIMIT`` (the power series of
+    :func:`_angle_functions`), without a branch."""
+    x2 = x * x
+    x4 = x2 * x2
+    x8 = x4 * x4
+    f5 = _series(0, x, x2, x4, x8)
+    f6 = _series(1, x, x2, x4, x8)
+    f4 = _INV_FACT[4] - x * f6
+    f3 = _INV_FACT[3] - x * f5
+    f2 = _INV_FACT[2] - x * f4
+    f1 = 1.0 - x * f3
+    f0 = 1.0 - x * f2
+    return f0, f1, f2, f3, f4, f5, f6
+
+
 def _angle_functions(x):
     """``F_0 .. F_6`` at ``x = theta^2`` (the scheme of tailload.model.special_functions)."""
     if x < _SERIES_LIMIT:
-        x2 = x * x
-        x4 = x2 * x2
-        x8 = x4 * x4
-        f5 = _series(0, x, x2, x4, x8)
-        f6 = _series(1, x, x2, x4, x8)
-        f4 = _INV_FACT[4] - x * f6
-        f3 = _INV_FACT[3] - x * f5
-        f2 = _INV_FACT[2] - x * f4
-        f1 = 1.0 - x * f3
-        f0 = 1.0 - x * f2
+        return _angle_series(x)
     else:
         theta = math.sqrt(x)
         f0 = math.cos(theta)
@@ -149,9 +156,25 @@ def _local(k, seg, sg):
     acceleration. Returns d, d_t, d_tt, the tangent, w_loc, w_loc,t (3 values each),
     then ``A = F_1``, ``B = F_2``, ``F_0``, ``a``, ``b`` for :func:`_local_rotation`.
     """
-    beta, gamma = k[0, seg, 0], k[0, seg, 1]
-    beta_t, gamma_t = k[1, seg, 0], k[1, seg, 1]
-    beta_tt, gamma_tt = k[2, seg, 0], k[2, seg, 1]
+    return _local_state(
+        k[0, seg, 0],
+        k[0, seg, 1],
+        k[1, seg, 0],
+        k[1, seg, 1],
+        k[2, seg, 0],
+        k[2, seg, 1],
+        sg,
+        False,
+    )
+
+
+def _local_state(beta, gamma, beta_t, gamma_t, beta_tt, gamma_tt, sg, series):
+    """:func:`_local` with the curvature state as numbers.
+
+    ``series``: :func:`_angle_series` instead of :func:`_angle_functions` (branch-free,
+    only for ``theta^2 < _SERIES_LIMIT``); a constant at every call, so the compiled loop
+    keeps one of the two.
+    """
     a, b = -gamma * sg, beta * sg
     a_t, b_t = -gamma_t * sg, beta_t * sg
     a_tt, b_tt = -gamma_tt * sg, beta_tt * sg
@@ -159,7 +182,7 @@ def _local(k, seg, sg):
     e = a * a_t + b * b_t
     e_t = a_t * a_t + b_t * b_t + a * a_tt + b * b_tt
     x_t, x_tt = 2.0 * e, 2.0 * e_t
-    f0, f1, f2, f3, f4, f5, f6 = _angle_functions(x)
+    f0, f1, f2, f3, f4, f5, f6 = _angle_series(x) if series else _angle_functions(x)
     f1_x = 0.5 * (f3 - f2)
     f2_x = 0.5 * (2.0 * f4 - f3)
     f3_x = 0.5 * (3.0 * f5 - f4)
@@ -309,6 +332,17 @@ def _rotate_frame(fr, lc, out):
             out[3 * i + j] = fr[3 * i] * e[j] + fr[3 * i + 1] * e[3 + j] + fr[3 * i + 2] * e[6 + j]
 
 
+def _node_integrands(fr, lc, c_rot):
+    """A node's ``p_tt`` (3), ``p x p_tt + h / rhoA`` (3) and ``p_y, p_z``: as :func:`_sample`."""
+    p0, p1, p2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2, t0, t1, t2 = _global(fr, lc)
+    tw_t = t0 * ot0 + t1 * ot1 + t2 * ot2
+    tw = t0 * om0 + t1 * om1 + t2 * om2
+    v3 = (p1 * a2 - p2 * a1) + c_rot * (ot0 + t0 * tw_t + tw * (om1 * t2 - om2 * t1))
+    v4 = (p2 * a0 - p0 * a2) + c_rot * (ot1 + t1 * tw_t + tw * (om2 * t0 - om0 * t2))
+    v5 = (p0 * a1 - p1 * a0) + c_rot * (ot2 + t2 * tw_t + tw * (om0 * t1 - om1 * t0))
+    return a0, a1, a2, v3, v4, v5, p1, p2
+
+
 def _sample(k, lay, ws, out, tip_v, t):
     """Loads of time sample ``t`` into ``out[t]`` ``(4, n_s, 3)``: fg, fi, mg, mi; ``tip_v[t]``."""
     (
@@ -347,13 +381,9 @@ def _sample(k, lay, ws, out, tip_v, t):
     ws_pieces[:, :] = 0.0
     for i in range(n_seg):
         for j in range(node_start[i], node_start[i + 1]):
-            lc = _local(k, i, node_sigma[j])
-            p0, p1, p2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2, t0, t1, t2 = _global(fr, lc)
-            tw_t = t0 * ot0 + t1 * ot1 + t2 * ot2
-            tw = t0 * om0 + t1 * om1 + t2 * om2
-            v3 = (p1 * a2 - p2 * a1) + c_rot * (ot0 + t0 * tw_t + tw * (om1 * t2 - om2 * t1))
-            v4 = (p2 * a0 - p0 * a2) + c_rot * (ot1 + t1 * tw_t + tw * (om2 * t0 - om0 * t2))
-            v5 = (p0 * a1 - p1 * a0) + c_rot * (ot2 + t2 * tw_t + tw * (om0 * t1 - om1 * t0))
+            a0, a1, a2, v3, v4, v5, p1, p2 = _node_integrands(
+                fr, _local(k, i, node_sigma[j]), c_rot
+            )
             ws_vals[j, 0] = a0
             ws_vals[j, 1] = a1
             ws_vals[j, 2] = a2
@@ -904,6 +934,7 @@ def _run_moving(times, state, ints, floats, base, out, tip_v):
     for t in range(n_t):
         if waypoints:
             tt = times[t]
+            # span = searchsorted(edges, t, side="right") - 1, clipped to [0, n_span - 1]
             span = np.searchsorted(edges, tt, side="right") - 1
             span = min(max(span, 0), n_span - 1)
             tau = min(max((tt - edges[span]) / dur[span], 0.0), 1.0)
@@ -968,6 +999,9 @@ def kernels() -> dict[str, Callable[..., Any]]:
             "_sample_moving",
             "_unpack",
             "_finite",
+            "_angle_series",
+            "_local_state",
+            "_node_integrands",
         ):
             g[name] = inline(g[name])
         funcs = {"run": jit(_run), "run_moving": jit(_run_moving)}
@@ -993,87 +1027,6 @@ def kernels() -> dict[str, Callable[..., Any]]:
 _VECTOR_LIMIT = 3.99
 
 
-def _angle_series(x):
-    """:func:`_angle_functions` for ``x < _SERIES_LIMIT``: its series branch, the same operations."""
-    x2 = x * x
-    x4 = x2 * x2
-    x8 = x4 * x4
-    f5 = _series(0, x, x2, x4, x8)
-    f6 = _series(1, x, x2, x4, x8)
-    f4 = _INV_FACT[4] - x * f6
-    f3 = _INV_FACT[3] - x * f5
-    f2 = _INV_FACT[2] - x * f4
-    f1 = 1.0 - x * f3
-    f0 = 1.0 - x * f2
-    return f0, f1, f2, f3, f4, f5, f6
-
-
-def _local_series(beta, gamma, beta_t, gamma_t, beta_tt, gamma_tt, sg):
-    """:func:`_local` with the curvature state as numbers and :func:`_angle_series`.
-
-    The same operations in the same order (only for ``theta^2 < _SERIES_LIMIT``).
-    """
-    a, b = -gamma * sg, beta * sg
-    a_t, b_t = -gamma_t * sg, beta_t * sg
-    a_tt, b_tt = -gamma_tt * sg, beta_tt * sg
-    x = a * a + b * b
-    e = a * a_t + b * b_t
-    e_t = a_t * a_t + b_t * b_t + a * a_tt + b * b_tt
-    x_t, x_tt = 2.0 * e, 2.0 * e_t
-    f0, f1, f2, f3, f4, f5, f6 = _angle_series(x)
-    f1_x = 0.5 * (f3 - f2)
-    f2_x = 0.5 * (2.0 * f4 - f3)
-    f3_x = 0.5 * (3.0 * f5 - f4)
-    f1_xx = 0.25 * (f3 - 3.0 * f4 + 3.0 * f5)
-    f2_xx = 0.25 * (f4 - 5.0 * f5 + 8.0 * f6)
-    A, B, C = f1, f2, f3
-    A_t, B_t, C_t = f1_x * x_t, f2_x * x_t, f3_x * x_t
-    A_tt = f1_xx * x_t * x_t + f1_x * x_tt
-    B_tt = f2_xx * x_t * x_t + f2_x * x_tt
-    c = a * b_t - b * a_t
-    c_t = a * b_tt - b * a_tt
-    gx = a * e - a_t * x
-    gy = b * e - b_t * x
-    gx_t = a_t * e + a * e_t - a_tt * x - a_t * x_t
-    gy_t = b_t * e + b * e_t - b_tt * x - b_t * x_t
-    return (
-        sg * (B * b),
-        sg * (-B * a),
-        sg * A,
-        sg * (B_t * b + B * b_t),
-        -sg * (B_t * a + B * a_t),
-        sg * A_t,
-        sg * (B_tt * b + 2.0 * B_t * b_t + B * b_tt),
-        -sg * (B_tt * a + 2.0 * B_t * a_t + B * a_tt),
-        sg * A_tt,
-        A * b,
-        -A * a,
-        f0,
-        a_t + C * gx,
-        b_t + C * gy,
-        B * c,
-        a_tt + C_t * gx + C * gx_t,
-        b_tt + C_t * gy + C * gy_t,
-        B_t * c + B * c_t,
-        A,
-        B,
-        f0,
-        a,
-        b,
-    )
-
-
-def _node_integrands(fr, lc, c_rot):
-    """A node's ``p_tt`` (3), ``p x p_tt + h / rhoA`` (3) and ``p_y, p_z``: as :func:`_sample`."""
-    p0, p1, p2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2, t0, t1, t2 = _global(fr, lc)
-    tw_t = t0 * ot0 + t1 * ot1 + t2 * ot2
-    tw = t0 * om0 + t1 * om1 + t2 * om2
-    v3 = (p1 * a2 - p2 * a1) + c_rot * (ot0 + t0 * tw_t + tw * (om1 * t2 - om2 * t1))
-    v4 = (p2 * a0 - p0 * a2) + c_rot * (ot1 + t1 * tw_t + tw * (om2 * t0 - om0 * t2))
-    v5 = (p0 * a1 - p1 * a0) + c_rot * (ot2 + t2 * tw_t + tw * (om0 * t1 - om1 * t0))
-    return a0, a1, a2, v3, v4, v5, p1, p2
-
-
 def _nodes_series(curv, fr, c_rot, node_sigma, j0, j1, vals):
     """The integrands of nodes ``j0 .. j1 - 1`` into ``vals (8, n_nodes)``, branch-free.
 
@@ -1085,7 +1038,7 @@ def _nodes_series(curv, fr, c_rot, node_sigma, j0, j1, vals):
     o0, o1, o2, o3 = vals[0, j0:j1], vals[1, j0:j1], vals[2, j0:j1], vals[3, j0:j1]
     o4, o5, o6, o7 = vals[4, j0:j1], vals[5, j0:j1], vals[6, j0:j1], vals[7, j0:j1]
     for q in range(j1 - j0):
-        lc = _local_series(kb, kg, kbt, kgt, kbtt, kgtt, sigma[q])
+        lc = _local_state(kb, kg, kbt, kgt, kbtt, kgtt, sigma[q], True)
         v = _node_integrands(fr, lc, c_rot)
         o0[q] = v[0]
         o1[q] = v[1]
@@ -1551,9 +1504,6 @@ def vector_kernels() -> dict[str, Callable[..., Any]]:
         inline = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
         g = globals()
         for name in (
-            "_angle_series",
-            "_local_series",
-            "_node_integrands",
             "_nodes_series",
             "_sample_vector",
         ):
