@@ -1,6 +1,9 @@
 """Shared fixtures: the paper's Table 1 tails and mode trajectories (docs/conventions.md)."""
 
+import json
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -24,3 +27,21 @@ def m4() -> WaypointTrajectory:
         durations=[2.5, 2.5],
         beta=[[0.0, np.pi / (2 * 0.25), 0.0], [0.0, -np.pi / (4 * 0.25), 0.0]],
     )
+
+
+@pytest.fixture
+def plain_and_compiled():
+    """``run(code) -> (plain, compiled)``: the JSON a Python snippet prints, run in a fresh
+    process with ``TAILLOAD_NO_NUMBA=1`` (the kernels as plain Python) and without it."""
+
+    def run(code: str):
+        printed = []
+        for flag in ("1", ""):
+            env = dict(os.environ, TAILLOAD_NO_NUMBA=flag)
+            out = subprocess.run(
+                [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+            )
+            printed.append(json.loads(out.stdout))
+        return printed[0], printed[1]
+
+    return run

@@ -415,13 +415,8 @@ def test_sections_inside_pieces_converge_to_a_fine_quadrature():
     assert np.abs(got.total.moment - ref.total.moment).max() < 1e-14 * ms
 
 
-def test_uncompiled_loop_gives_the_same_loads():
+def test_uncompiled_loop_gives_the_same_loads(plain_and_compiled):
     """TAILLOAD_NO_NUMBA=1 runs the loop as plain Python: the same numbers."""
-    import json
-    import os
-    import subprocess
-    import sys
-
     code = (
         "import json, numpy as np\n"
         "from tailload import Body, Segment, Tail, WaypointTrajectory, internal_loading\n"
@@ -433,13 +428,6 @@ def test_uncompiled_loop_gives_the_same_loads():
         "il = internal_loading(tail, traj, [0.1, 0.27, 0.4], [0.0, 0.1, 0.2, 0.33])\n"
         "print(json.dumps([il.total.force.tolist(), il.total.moment.tolist()]))\n"
     )
-    runs = []
-    for flag in ("1", ""):
-        env = dict(os.environ, TAILLOAD_NO_NUMBA=flag)
-        out = subprocess.run(
-            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-        )
-        runs.append(np.array(json.loads(out.stdout)))
-    plain, compiled = runs
+    plain, compiled = (np.array(x) for x in plain_and_compiled(code))
     scale = np.abs(compiled).max()
     np.testing.assert_allclose(plain, compiled, rtol=0, atol=1e-15 * scale)

@@ -579,11 +579,8 @@ def test_split_and_affinity_properties(omega, d_omega, a0, g_b, t):
     )
 
 
-def test_uncompiled_moving_loop_gives_the_same_loads():
+def test_uncompiled_moving_loop_gives_the_same_loads(plain_and_compiled):
     """TAILLOAD_NO_NUMBA=1 runs the moving-base loop as plain Python: the same numbers."""
-    import json
-    import os
-    import subprocess
 
     code = (
         "import json, numpy as np\n"
@@ -601,14 +598,7 @@ def test_uncompiled_moving_loop_gives_the_same_loads():
         "print(json.dumps([il.gravity.force.tolist(), il.gravity.moment.tolist(), "
         "il.inertia.force.tolist(), il.inertia.moment.tolist()]))\n"
     )
-    runs = []
-    for flag in ("1", ""):
-        env = dict(os.environ, TAILLOAD_NO_NUMBA=flag)
-        out = subprocess.run(
-            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-        )
-        runs.append(np.array(json.loads(out.stdout)))
-    plain, compiled = runs
+    plain, compiled = (np.array(x) for x in plain_and_compiled(code))
     scale = np.abs(compiled).max()
     np.testing.assert_allclose(plain, compiled, rtol=0, atol=1e-15 * scale)
 

@@ -14,11 +14,6 @@ angle functions, uneven time grids and the base series.
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
@@ -331,7 +326,7 @@ def test_bend_limit_is_named_as_on_the_general_path():
             run(tail, traj, [0.0, 1.0])
 
 
-def test_uncompiled_metrics_equal_the_compiled_ones():
+def test_uncompiled_metrics_equal_the_compiled_ones(plain_and_compiled):
     """TAILLOAD_NO_NUMBA=1: the general path in plain Python and numpy, the same metrics."""
     code = (
         "import json\n"
@@ -346,15 +341,10 @@ def test_uncompiled_metrics_equal_the_compiled_ones():
         "m = case_metrics(Case(tail=tail, trajectory=traj, samples=9), series=True)\n"
         "print(json.dumps([m.values.tolist(), m.series.tolist()]))\n"
     )
-    runs = []
-    for flag in ("1", ""):
-        env = dict(os.environ, TAILLOAD_NO_NUMBA=flag)
-        out = subprocess.run(
-            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-        )
-        values, series = json.loads(out.stdout)
-        runs.append((np.array(values, dtype=float), np.array(series)))
-    (plain, plain_series), (fast, fast_series) = runs
+    (plain, plain_series), (fast, fast_series) = (
+        (np.array(values, dtype=float), np.array(series))
+        for values, series in plain_and_compiled(code)
+    )
     names = metric_names(2)
     np.testing.assert_array_equal(np.isnan(plain), np.isnan(fast))
     scale = _unit_scales(names, fast)
