@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from tailload.cli.options import interruptible
+from tailload.cli.options import interruptible, named_by_case
 
 if TYPE_CHECKING:
     from tailload.actuated.actuation import RequiredActuation, Servo
@@ -51,7 +51,7 @@ def main(args: argparse.Namespace) -> int:
     check_count_option(args.points, "--points")
     actuated = load_actuated_case(args.case)
     case = actuated.case
-    try:
+    with named_by_case(args.case):
         result = required_actuation(
             case.tail,
             case.trajectory,
@@ -61,8 +61,6 @@ def main(args: argparse.Namespace) -> int:
             servo=actuated.servo,
             points_per_segment=args.points,
         )
-    except ValueError as exc:  # a key of this file that the computation refuses
-        raise ValueError(f"{args.case.name}: {exc}") from None
     write_table_csv(args.out, result.columns(), result.table())
     print(f"{case.name}: {case.samples} samples -> {args.out}", file=sys.stderr)
     for line in limit_report(case.name, result, actuated.servo, actuated.material):

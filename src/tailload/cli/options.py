@@ -3,19 +3,41 @@ and the signals that interrupt a command."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import contextlib
+from collections.abc import Callable, Iterator
 from functools import wraps
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from tailload.cases.fields import COUNT_LIMITS
 
-__all__ = ["OPTION_LIMITS", "check_count_option", "interruptible"]
+if TYPE_CHECKING:
+    from pathlib import Path
+
+__all__ = ["OPTION_LIMITS", "check_count_option", "interruptible", "named_by_case"]
 
 #: Bounds ``(low, high)``, inclusive, of the command-line options that set a count: far
 #: beyond any useful value, low enough that no option alone exhausts memory or time.
 OPTION_LIMITS: dict[str, tuple[int, int]] = {
     option: bounds for option, bounds in COUNT_LIMITS.items() if option.startswith("--")
 }
+
+
+@contextlib.contextmanager
+def named_by_case(case: Path) -> Iterator[None]:
+    """Prefix the case file's name to a ``ValueError`` raised inside (``case.toml: key: ...``).
+
+    For the computations of a command, whose errors name a key of the case but not the
+    file, as the case parser's do.
+
+    Parameters
+    ----------
+    case : Path
+        The case file.
+    """
+    try:
+        yield
+    except ValueError as exc:
+        raise ValueError(f"{case.name}: {exc}") from None
 
 
 def check_count_option(value: int | None, option: str) -> int | None:

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from tailload.cli.options import interruptible
+from tailload.cli.options import interruptible, named_by_case
 from tailload.cli.progress import progress_bar
 
 __all__ = ["COMMAND", "HELP", "PROGRESS_THRESHOLD", "add_arguments", "main"]
@@ -83,10 +83,8 @@ def main(args: argparse.Namespace) -> int:
     with progress_bar(
         f"{name} ({case.mode})", enabled=case.case.samples >= PROGRESS_THRESHOLD
     ) as update:
-        try:
+        with named_by_case(args.case):
             result = solve_robot(case, progress=update)
-        except ValueError as exc:  # a key of this file that the computation refuses
-            raise ValueError(f"{args.case.name}: {exc}") from None
     targets = [args.out] + [p for p in (args.figure, args.animate) if p is not None]
     with atomic_paths(targets) as tmps:  # every output, or none
         write_robot(result, tmps[0], case)

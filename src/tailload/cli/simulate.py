@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from tailload.cli.options import interruptible
+from tailload.cli.options import interruptible, named_by_case
 
 __all__ = [
     "COMMAND",
@@ -125,10 +125,8 @@ def _main(args: argparse.Namespace) -> int:
         names = actuators(actuated.case.tail, actuated.actuation).names
         inputs = read_inputs(args.inputs, names, settings.control)
     with _progress(steps, actuated.case.name) as progress:
-        try:
+        with named_by_case(args.case):
             result = close_loop(actuated, inputs=inputs, progress=progress)
-        except ValueError as exc:  # a key of this file that the computation refuses
-            raise ValueError(f"{args.case.name}: {exc}") from None
     targets = [args.out] if args.figure is None else [args.out, args.figure]
     with atomic_paths(targets) as tmps:  # both files, or neither
         if suffix == ".nc":
