@@ -536,23 +536,22 @@ def _check_stretch(actuation: Actuation, acts: Actuators, stretch: Array, t: Arr
     stretched beyond it describes no real rod or cable, so the stiffness is wrong (often
     its unit: N/m).
     """
-    ratio = np.abs(stretch)
-    ia = 0
-    for i, layout in enumerate(actuation.segments):
-        for _ in range(layout.count):
-            free = float(acts.end[ia]) + (float(layout.lead_length) if not layout.rigid else 0.0)
-            col = ratio[:, ia]
-            if layout.rigid or not np.any(col > free):
-                ia += 1
-                continue
-            k = int(np.argmax(col))
-            key = "stiffness" if layout.stiffness is not None else "youngs_modulus"
-            raise ValueError(
-                f"actuation.segments[{i}].{key}: actuator {acts.names[ia]} would stretch "
-                f"{col[k]:.3g} m (force / stiffness) at t = {t[k]:g} s, longer than the "
-                f"actuator itself ({free:.3g} m): no linear rod or cable does that; check "
-                "the value and its unit (stiffness in N/m, youngs_modulus in Pa)"
-            )
+    lead = np.array([actuation.segments[i].lead_length for i in acts.segment], dtype=float)
+    free = acts.end + lead  # (a rigid actuator stretches by 0: never beyond)
+    size = np.abs(stretch)
+    over = np.any(size > free[None, :], axis=0)
+    if not np.any(over):
+        return
+    ia = int(np.argmax(over))  # the first actuator that does
+    i = int(acts.segment[ia])
+    k = int(np.argmax(size[:, ia]))
+    key = "stiffness" if actuation.segments[i].stiffness is not None else "youngs_modulus"
+    raise ValueError(
+        f"actuation.segments[{i}].{key}: actuator {acts.names[ia]} would stretch "
+        f"{size[k, ia]:.3g} m (force / stiffness) at t = {t[k]:g} s, longer than the "
+        f"actuator itself ({free[ia]:.3g} m): no linear rod or cable does that; check "
+        "the value and its unit (stiffness in N/m, youngs_modulus in Pa)"
+    )
 
 
 def required_actuation(
