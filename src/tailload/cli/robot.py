@@ -136,8 +136,7 @@ def _summary(result: Any) -> str:
 
     m = metrics_of(result)
     if hasattr(result, "margin") and np.any(result.liftoff):
-        t = np.asarray(result.table()["t"], dtype=float)
-        lift = float(t[np.argmax(result.liftoff)])
+        lift = float(result.time[np.argmax(result.liftoff)])
         return (
             f"the feet leave the ground at t = {lift:.3g} s: the tail lifts the robot (the "
             f"ground would have to pull with up to {-m['normal_force_min']:.3g} N; no support "
