@@ -23,6 +23,7 @@ SRC = ROOT / "src" / "tailload"
 
 #: Layers from the bottom up; a module may import its own layer and those before it.
 LAYERS = (
+    "native",
     "model",
     "actuated",
     "robot",
@@ -120,7 +121,8 @@ def test_numerical_layers_import_only_numerical_libraries(layer):
             top = target.split(".")[0]
             assert top in allowed, f"{name} imports {target}"
             if top == "tailload":
-                assert target == "tailload" or _layer(target) in NUMERICAL_LAYERS, (
+                # beneath them only the native layer: their kernels, compiled ahead of time
+                assert target == "tailload" or _layer(target) in {*NUMERICAL_LAYERS, "native"}, (
                     f"{name} imports {target}"
                 )
 

@@ -65,18 +65,21 @@ code runs as plain Python, far slower.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from tailload.actuated import rod_kernels, rod_stepping
 from tailload.actuated.actuation import Actuation, Actuators, actuators
 from tailload.actuated.material import Material
 from tailload.actuated.rod_grid import build_grid
-from tailload.actuated.rod_kernels import INTERIOR, shoot_residual
-from tailload.actuated.rod_stepping import OK, PAST, actuator_base_wrench, advance, record
+from tailload.actuated.rod_kernels import INTERIOR
+from tailload.actuated.rod_stepping import OK, PAST
 from tailload.actuated.time_scheme import (  # re-exported: the bounds live below numba
     ALPHA_MIN,
     TRAPEZOIDAL_REFUSED,
@@ -85,6 +88,7 @@ from tailload.actuated.time_scheme import (  # re-exported: the bounds live belo
 )
 from tailload.actuated.time_scheme import MAX_STEPS as MAX_STEPS
 from tailload.model.tail import Tail
+from tailload.native import ahead
 
 __all__ = [
     "ConvergenceError",
@@ -111,6 +115,28 @@ STATIC_ACCEPT = 1e-6
 
 #: Largest growth exponent ``lambda L`` of one shooting segment (``RodModel.shooting_segments``).
 SEGMENT_GROWTH = 17.0
+
+
+#: The compiled kernels the model calls, and the modules that define them.
+_ROD_KERNELS = {
+    "advance": rod_stepping,
+    "record": rod_stepping,
+    "actuator_base_wrench": rod_stepping,
+    "shoot_residual": rod_kernels,
+}
+
+
+@functools.cache
+def _kernel(name: str) -> Callable[..., Any]:
+    """Kernel ``name`` of :data:`_ROD_KERNELS`: built ahead of time (``tailload compile``) or numba's."""
+    module = _ROD_KERNELS[name]
+
+    def jitted() -> Callable[..., Any]:
+        rod_kernels.compile_kernels()  # numba's dispatchers replace the plain functions
+        kernel: Callable[..., Any] = getattr(module, name)
+        return kernel
+
+    return ahead.function(f"{module.__name__}.{name}", jitted)
 
 
 class ConvergenceError(RuntimeError):
@@ -456,7 +482,7 @@ class RodModel:
         def residual(xs: Array) -> Array:
             out = np.empty(xs.size)
             x = np.ascontiguousarray(xs, dtype=float)
-            shoot_residual(
+            _kernel("shoot_residual")(
                 x, target, target, hold, k_len, ends, compliance, scales, c0, g, hist_e, hist_n,
                 grid, work, out, starts, ref_rot,
             )  # fmt: skip
@@ -719,7 +745,7 @@ class RodModel:
         while first <= steps:
             last = min(first + chunk, steps + 1)
             targets = np.array([target_at(t) for t in times[first:last]], dtype=float)
-            status, step, norm = advance(
+            status, step, norm = _kernel("advance")(
                 first,
                 last,
                 targets.reshape(last - first, self.n_actuators),
@@ -812,7 +838,7 @@ class RodModel:
         tau0 = np.ascontiguousarray(st0.actuator_force, dtype=float)
         base = np.concatenate([st0.base_force, st0.base_moment])
         wrench = np.empty(6)
-        actuator_base_wrench(tau0, y_e[2, 0], y_e[3, 0], self._grid["rpos"], wrench)
+        _kernel("actuator_base_wrench")(tau0, y_e[2, 0], y_e[3, 0], self._grid["rpos"], wrench)
         taut = np.zeros(n_a, dtype=np.bool_)
         if control == "position" and self._acts is not None:
             gap0 = (self._acts.end - target0) - st0.actuator_length
@@ -844,7 +870,9 @@ class RodModel:
     ) -> None:
         """Store a given starting equilibrium as step 0 of ``results``."""
         n_nodes = self.s.size
-        record(0, work, np.zeros((3, n_nodes, 3)), 0.0, initial.state.actuator_force, ends, results)
+        _kernel("record")(
+            0, work, np.zeros((3, n_nodes, 3)), 0.0, initial.state.actuator_force, ends, results
+        )
         results[8][0] = 0.0  # point velocity at rest
 
     def _blank_memory(self, n_x: int) -> tuple[NDArray[np.generic], ...]:

@@ -2,7 +2,9 @@
 
 The pieces of :mod:`tailload.actuated.rod`'s shooting method, each a small function
 compiled with numba when it is installed (plain Python otherwise, or when the
-environment variable ``TAILLOAD_NO_NUMBA`` is set):
+environment variable ``TAILLOAD_NO_NUMBA`` is set). numba is imported only when a
+compiled kernel is first needed (:func:`compile_kernels`), and not at all when the
+kernels were built ahead of time (``tailload compile``, :mod:`tailload.native.ahead`):
 
 - :func:`rotate_exp`: ``R expm(hat(a))`` (Rodrigues);
 - :func:`dexp_inverse`: the inverse right Jacobian of SO(3), ``J_r(a)^-1 x``;
@@ -33,7 +35,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable
-from typing import Any, TypeVar, cast
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -43,28 +45,58 @@ F = TypeVar("F", bound=Callable[..., Any])
 STAGES = 4
 
 
-def _as_python(f: F) -> F:
+#: Every kernel function of this module and of :mod:`tailload.actuated.rod_stepping`
+#: with whether numba inlines it into its callers, in the order they are defined.
+_KERNELS: list[tuple[Callable[..., Any], bool]] = []
+
+_STATE = {"compiled": False}
+
+
+def jit(f: F) -> F:
+    """Mark a kernel function: compiled by numba (``njit``, cached on disk) when first needed.
+
+    Until then (and with ``TAILLOAD_NO_NUMBA`` set, or without numba) it is plain Python;
+    importing this module does not import numba.
+    """
+    _KERNELS.append((f, False))
     return f
 
 
-def _compiler(inline: bool = False) -> tuple[Callable[[F], F], bool]:
+def jit_inline(f: F) -> F:
+    """:func:`jit` for the small functions called at every evaluation point: numba inlines
+    them into their callers (no call overhead, no reference counting of their arrays)."""
+    _KERNELS.append((f, True))
+    return f
+
+
+def compile_kernels() -> bool:
+    """Replace every kernel function by numba's dispatcher, in the modules that define them.
+
+    Done once per process, on the first call that needs a compiled kernel (numba then
+    compiles, or loads from its cache, each one when it is first called): the kernels of
+    this module and of :mod:`tailload.actuated.rod_stepping`, wherever their modules'
+    globals name them. Callers therefore look kernels up on the module at call time.
+    Returns whether the kernels are compiled (False with ``TAILLOAD_NO_NUMBA`` set or
+    without numba).
+    """
+    if _STATE["compiled"]:
+        return True
     if os.environ.get("TAILLOAD_NO_NUMBA"):
-        return _as_python, False
+        return False
     try:
         import numba
     except ImportError:  # pragma: no cover - numba is optional
-        return _as_python, False
-    compile_ = numba.njit(cache=True, inline="always" if inline else "never")
-    return cast(Callable[[F], F], compile_), True
-
-
-#: Compile a kernel function (numba's ``njit``, cached on disk) or leave it as Python;
-#: whether the kernels are compiled.
-jit, COMPILED = _compiler()
-
-#: The same for the small functions called at every evaluation point: inlined into
-#: their callers (no call overhead, no reference counting of their array arguments).
-jit_inline, _ = _compiler(inline=True)
+        return False
+    plain = numba.njit(cache=True)
+    inline = numba.njit(cache=True, inline="always")
+    swap = {id(f): (inline if inl else plain)(f) for f, inl in _KERNELS}
+    namespaces = {id(f.__globals__): f.__globals__ for f, _ in _KERNELS}
+    for namespace in namespaces.values():
+        for attr, value in list(namespace.items()):
+            if callable(value) and id(value) in swap:
+                namespace[attr] = swap[id(value)]
+    _STATE["compiled"] = True
+    return True
 
 
 @jit_inline

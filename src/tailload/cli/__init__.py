@@ -27,6 +27,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "tailload.cli.simulate",
     "tailload.cli.optimize",
     "tailload.cli.robot",
+    "tailload.cli.compile",
 )
 
 

@@ -48,6 +48,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from tailload.native import ahead
+
 __all__ = ["kernels", "partial_weights", "compiled", "pack", "with_waypoints"]
 
 Array = NDArray[np.float64]
@@ -975,38 +977,58 @@ def kernels() -> dict[str, Callable[..., Any]]:
     """``{"run": ..., "run_moving": ...}``: :func:`_run`, :func:`_run_moving`, compiled on first use.
 
     Compilation takes a few seconds once per installation (numba's ``cache=True``
-    keeps the machine code); later processes load it in a fraction of a second.
+    keeps the machine code); later processes load it in a fraction of a second. With a
+    module built by ``tailload compile`` (:mod:`tailload.native.ahead`) its exports run
+    instead, without numba.
     """
     if _COMPILED:
         return _COMPILED
     funcs: dict[str, Callable[..., Any]] = {"run": _run, "run_moving": _run_moving}
     if compiled():
-        import numba
-
-        jit = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
-        inline = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
-        g = globals()
-        for name in (
-            "_series",
-            "_angle_functions",
-            "_local",
-            "_local_rotation",
-            "_global",
-            "_global_velocity",
-            "_rotate_frame",
-            "_sample",
-            "_absolute",
-            "_sample_moving",
-            "_unpack",
-            "_finite",
-            "_angle_series",
-            "_local_state",
-            "_node_integrands",
-        ):
-            g[name] = inline(g[name])
-        funcs = {"run": jit(_run), "run_moving": jit(_run_moving)}
+        funcs = {
+            key: ahead.function(f"{__name__}.{f.__name__}", _jit_getter(key))
+            for key, f in funcs.items()
+        }
     _COMPILED.update(funcs)
     return _COMPILED
+
+
+def _jit_getter(key: str) -> Callable[[], Callable[..., Any]]:
+    return lambda: jit_kernels()[key]
+
+
+_JIT: dict[str, Callable[..., Any]] = {}
+
+
+def jit_kernels() -> dict[str, Callable[..., Any]]:
+    """:func:`kernels` as numba's just-in-time dispatchers (what ``tailload compile`` builds)."""
+    if _JIT:
+        return _JIT
+    import numba
+
+    jit = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
+    inline = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+    g = globals()
+    for name in (
+        "_series",
+        "_angle_functions",
+        "_local",
+        "_local_rotation",
+        "_global",
+        "_global_velocity",
+        "_rotate_frame",
+        "_sample",
+        "_absolute",
+        "_sample_moving",
+        "_unpack",
+        "_finite",
+        "_angle_series",
+        "_local_state",
+        "_node_integrands",
+    ):
+        g[name] = inline(g[name])
+    _JIT.update({"run": jit(_run), "run_moving": jit(_run_moving)})
+    return _JIT
 
 
 # -- the loads at a few sections with the node loop vectorised (sweeps) --------------------
@@ -1490,11 +1512,51 @@ _VECTOR: dict[str, Callable[..., Any]] = {}
 def vector_kernels() -> dict[str, Callable[..., Any]]:
     """``{"run": ..., "layout": ...}``: :func:`_run_vector` and :func:`_joint_layout`, compiled.
 
-    As :func:`kernels` (which this calls first: the helpers above become inline functions);
-    the layout is compiled without contractions (the roundings of numpy's operations).
+    As :func:`kernels` (built ahead of time or just in time); the layout is compiled
+    without contractions (the roundings of numpy's operations).
     """
     if _VECTOR:
         return _VECTOR
+    funcs: dict[str, Callable[..., Any]] = {"run": _run_vector, "layout": _joint_layout}
+    if compiled():
+        funcs = {
+            key: ahead.function(f"{__name__}.{f.__name__}", _vector_getter(key))
+            for key, f in funcs.items()
+        }
+    _VECTOR.update(funcs)
+    return _VECTOR
+
+
+def _vector_getter(key: str) -> Callable[[], Callable[..., Any]]:
+    return lambda: jit_vector_kernels()[key]
+
+
+_JIT_VECTOR: dict[str, Callable[..., Any]] = {}
+
+
+def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
+    """:func:`vector_kernels` as numba's just-in-time dispatchers."""
+    if _JIT_VECTOR:
+        return _JIT_VECTOR
+    import numba
+
+    jit_kernels()  # the helpers above become inline functions
+    jit = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
+    inline = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+    g = globals()
+    for name in (
+        "_nodes_series",
+        "_sample_vector",
+    ):
+        g[name] = inline(g[name])
+    g["_pairwise_sum"] = numba.njit(cache=True, error_model="numpy")(g["_pairwise_sum"])
+    _JIT_VECTOR.update(
+        {
+            "run": jit(_run_vector),
+            "layout": numba.njit(cache=True, error_model="numpy")(_joint_layout),
+        }
+    )
+    return _JIT_VECTOR
     funcs: dict[str, Callable[..., Any]] = {"run": _run_vector, "layout": _joint_layout}
     if compiled():
         import numba

@@ -466,16 +466,33 @@ def _simpson_loop(t: Array, w: Array) -> bool:
 
 
 _LOOP: list[Callable[..., bool]] = []
+_JIT_LOOP: list[Callable[..., bool]] = []
 
 
 def _compiled_loops() -> list[Callable[..., bool]]:
-    """:func:`_metrics_loop` and :func:`_simpson_loop`, compiled on first use."""
+    """:func:`_metrics_loop` and :func:`_simpson_loop`, compiled (ahead of time or on first use)."""
     if not _LOOP:
+        from tailload.native import ahead
+
+        _LOOP.extend(
+            ahead.function(f"{__name__}.{f.__name__}", _loop_getter(k))
+            for k, f in enumerate((_metrics_loop, _simpson_loop))
+        )
+    return _LOOP
+
+
+def _loop_getter(k: int) -> Callable[[], Callable[..., bool]]:
+    return lambda: jit_loops()[k]
+
+
+def jit_loops() -> list[Callable[..., bool]]:
+    """:func:`_metrics_loop` and :func:`_simpson_loop` as numba's just-in-time dispatchers."""
+    if not _JIT_LOOP:
         import numba
 
         jit = numba.njit(cache=True, error_model="numpy")
-        _LOOP.extend([jit(_metrics_loop), jit(_simpson_loop)])
-    return _LOOP
+        _JIT_LOOP.extend([jit(_metrics_loop), jit(_simpson_loop)])
+    return _JIT_LOOP
 
 
 def _fast_weights(t: Array) -> Array | None:

@@ -1,0 +1,179 @@
+"""``tailload compile``: build the kernels ahead of time, so commands start without numba.
+
+Every command's first kernel call otherwise waits for numba (its import, its type
+system, its BLAS check; about a second on a 2 GHz core) even when the machine code is
+cached. This command runs a small workload through every kernel under numba (which
+compiles them, or loads them from its cache), exports every signature they were
+compiled for into one extension module for this CPU (:mod:`tailload.native.build`),
+then runs the same workload in a fresh process on the module and requires the outputs
+to be bit for bit those of numba's kernels; a module that fails that check is removed.
+Calls the module was not built for (other argument types) still go to numba.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+__all__ = ["COMMAND", "HELP", "add_arguments", "main", "workload", "jit_kernels"]
+
+COMMAND = "compile"
+
+HELP = "compile the kernels ahead of time for this CPU (commands then start without numba)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``tailload compile``."""
+    parser.add_argument(
+        "--status",
+        action="store_true",
+        help="only say whether a current module is built and where (exit 1 if none)",
+    )
+
+
+def workload() -> list[np.ndarray]:
+    """Outputs of a small run through every kernel (each call shape the commands use).
+
+    Base and internal loads of the paper's tail (waypoint and function trajectories,
+    fixed and moving base), a sweep case's metrics, and the forward model: statics,
+    position and force control, a given starting equilibrium, multiple shooting.
+    """
+    from tailload import BaseMotion, FunctionTrajectory, base_loading, internal_loading
+    from tailload.actuated.rod import RodModel
+    from tailload.paper.closed_loop import paper_actuated_case
+    from tailload.sweeps.metrics import case_metrics
+
+    out: list[np.ndarray] = []
+    ac = paper_actuated_case("M1", span=0.5, samples=41)
+    case = ac.case
+    tail, traj, t = case.tail, case.trajectory, case.times()
+    for base_motion in (None, BaseMotion(angular_velocity=(0.0, 0.0, 0.7))):
+        loads = internal_loading(tail, traj, t, [0.0, 0.1, 0.3], base_motion=base_motion)
+        out += [loads.total.force, loads.total.moment]
+    k = traj.evaluate(t)
+    function = FunctionTrajectory(
+        function=lambda tt: traj.evaluate(tt), n_segments=2, duration=traj.duration
+    )
+    out.append(base_loading(tail, function, t).total.moment)
+    out.append(np.asarray(k.curvature))
+    metrics = case_metrics(case, series=True)
+    out += [np.asarray(metrics.values), np.asarray(metrics.series)]
+    rod = RodModel(tail=tail, material=ac.material, actuation=ac.actuation, nodes=11)
+    zeros = np.zeros(rod.n_actuators)
+    pull = np.linspace(0.0, 1.0, rod.n_actuators)
+    for kwargs in ({"displacements": lambda _t: zeros}, {"forces": lambda tt: pull * tt}):
+        run = rod.simulate(duration=0.02, time_step=0.005, **kwargs)
+        out += [run.tip_position, run.base_force, run.actuator_force]
+    rest = rod.statics(displacements=zeros)
+    run = rod.simulate(
+        duration=0.002, time_step=0.001, displacements=lambda _t: zeros, initial=rest
+    )
+    out += [rest.state.position, run.tip_position, run.base_moment]
+    return [np.ascontiguousarray(a, dtype=float) for a in out]
+
+
+def _digest(arrays: list[np.ndarray]) -> str:
+    h = hashlib.sha256()
+    for a in arrays:
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def jit_kernels() -> dict[str, Any]:
+    """Every kernel with an export, as numba's dispatcher, by qualified name."""
+    from tailload.actuated import rod_kernels, rod_stepping
+    from tailload.model import loading_kernel
+    from tailload.sweeps import metrics
+
+    rod_kernels.compile_kernels()
+    found: list[Any] = [
+        *loading_kernel.jit_kernels().values(),
+        *loading_kernel.jit_vector_kernels().values(),
+        *metrics.jit_loops(),
+        rod_stepping.advance,
+        rod_stepping.record,
+        rod_stepping.actuator_base_wrench,
+        rod_kernels.shoot_residual,
+    ]
+    return {f"{d.py_func.__module__}.{d.py_func.__name__}": d for d in found}
+
+
+#: Run in a fresh process on the built module: the workload's digest and how many calls
+#: went to the module and to numba.
+_VERIFY = r"""
+import json, sys
+from tailload.cli.compile import _digest, workload
+from tailload.native import ahead
+outputs = workload()
+calls = {"ahead": 0, "jit": 0, "numba_context": False}
+import gc
+for obj in gc.get_objects():
+    if isinstance(obj, ahead.Ahead):
+        calls["ahead"] += obj.calls_ahead
+        calls["jit"] += obj.calls_jit
+print(json.dumps({"digest": _digest(outputs), "loaded": ahead.loaded(), **calls}))
+"""
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run ``tailload compile``."""
+    from tailload.native import ahead
+
+    name, library, manifest = ahead.module_paths()
+    if args.status:
+        if not ahead.enabled():
+            print("tailload: compiled kernels switched off (TAILLOAD_NO_AOT or TAILLOAD_NO_NUMBA)")
+            return 1
+        if library.is_file() and manifest.is_file():
+            meta = json.loads(manifest.read_text())
+            n = sum(len(v) for v in meta.get("exports", {}).values())
+            print(f"tailload: {n} compiled kernels, current, in {library} (built {meta['built']})")
+            return 0
+        print(f"tailload: no current compiled kernels (would be {library}); run `tailload compile`")
+        return 1
+
+    from tailload.native.build import BuildError, build
+
+    os.environ["TAILLOAD_NO_AOT"] = "1"  # this process: numba's kernels, to export them
+    start = time.perf_counter()
+    print("tailload: running every kernel under numba (its first compilation takes minutes)")
+    reference = _digest(workload())
+    print(f"tailload: kernels ready in {time.perf_counter() - start:.1f} s")
+    try:
+        path, counts = build(jit_kernels(), log=lambda line: print(f"tailload: {line}"))
+    except BuildError as exc:
+        print(f"tailload: error: {exc}", file=sys.stderr)
+        return 1
+    env = {k: v for k, v in os.environ.items() if k not in ("TAILLOAD_NO_AOT",)}
+    check = subprocess.run(
+        [sys.executable, "-c", _VERIFY], capture_output=True, text=True, env=env, check=False
+    )
+    report: dict[str, Any] = {}
+    if check.returncode == 0:
+        report = json.loads(check.stdout.strip().splitlines()[-1])
+    if check.returncode != 0 or report.get("digest") != reference or not report.get("loaded"):
+        path.unlink(missing_ok=True)
+        manifest.unlink(missing_ok=True)
+        detail = check.stderr.strip().splitlines()[-1:] if check.returncode else []
+        why = detail[0] if detail else "its outputs differ from numba's kernels"
+        print(
+            f"tailload: error: the compiled module failed its check ({why}); removed",
+            file=sys.stderr,
+        )
+        return 1
+    n = sum(counts.values())
+    print(
+        f"tailload: {n} exports of {len(counts)} kernels in {path}; checked: the workload's "
+        f"outputs are bit for bit numba's ({report['ahead']} calls compiled ahead, "
+        f"{report['jit']} left to numba); total {time.perf_counter() - start:.1f} s"
+    )
+    return 0

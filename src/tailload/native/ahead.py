@@ -1,0 +1,250 @@
+"""Kernels compiled ahead of time: found, checked and called without importing numba.
+
+numba compiles the kernels on first use and keeps their machine code on disk; every
+later process still pays for numba itself (its import, its type system, its check for a
+BLAS: about a second on a 2 GHz core) before the first kernel runs. ``tailload compile``
+builds the same kernels into one extension module in the cache directory
+(:func:`cache_dir`), for this machine's CPU; :func:`function` hands the callers that
+module's functions instead, and numba is not imported at all.
+
+The module is used only when it is current: built from the kernel sources of this
+installation (:data:`KERNEL_SOURCES`, by SHA-256), for this CPU (its model and feature
+flags), this Python and this platform (:func:`fingerprint`). A call goes to it only when
+its arguments have exactly the types an export was built for (:func:`describe`: dtype,
+dimensions, memory layout, writability and alignment of every array, through nested
+tuples); any other call goes to numba's just-in-time kernel, as without the module.
+An export only calls numba's compiled kernel (with that kernel's own compiler options),
+so its results are bit for bit those of the just-in-time kernel.
+
+Switches: ``TAILLOAD_NO_AOT=1`` ignores the module; ``TAILLOAD_NO_NUMBA=1`` runs every
+kernel as plain Python (and so ignores it too); ``TAILLOAD_CACHE_DIR`` moves the cache.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import importlib.machinery
+import importlib.util
+import json
+import os
+import platform
+import sys
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "KERNEL_SOURCES",
+    "Ahead",
+    "cache_dir",
+    "describe",
+    "enabled",
+    "fingerprint",
+    "function",
+    "loaded",
+    "module_paths",
+]
+
+#: The files (under the ``tailload`` package) whose functions numba compiles: the key of
+#: a built module hashes them, so an edit of any makes the module stale.
+KERNEL_SOURCES = (
+    "model/loading_kernel.py",
+    "actuated/rod_kernels.py",
+    "actuated/rod_stepping.py",
+    "sweeps/metrics.py",
+)
+
+#: Version of the manifest written beside a built module.
+MANIFEST_VERSION = 1
+
+_PACKAGE = Path(__file__).resolve().parents[1]
+
+
+def enabled() -> bool:
+    """Whether a built module may be used (neither ``TAILLOAD_NO_AOT`` nor ``TAILLOAD_NO_NUMBA``)."""
+    return not (os.environ.get("TAILLOAD_NO_AOT") or os.environ.get("TAILLOAD_NO_NUMBA"))
+
+
+def cache_dir() -> Path:
+    """Where built modules are kept: ``TAILLOAD_CACHE_DIR``, else ``$XDG_CACHE_HOME/tailload``
+    (``~/.cache/tailload``)."""
+    explicit = os.environ.get("TAILLOAD_CACHE_DIR")
+    if explicit:
+        return Path(explicit).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base).expanduser() / "tailload"
+
+
+def _cpu() -> str:
+    """This CPU's model and feature flags (``/proc/cpuinfo``), or what ``platform`` knows."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            text = f.read()
+    except OSError:
+        return f"{platform.machine()} {platform.processor()}"
+    first = text.split("\n\n", 1)[0]
+    keep = ("model name", "flags", "vendor_id", "cpu family", "model", "Features", "CPU part")
+    lines = [ln for ln in first.splitlines() if ln.split(":", 1)[0].strip() in keep]
+    return "\n".join(sorted(lines)) or f"{platform.machine()} {platform.processor()}"
+
+
+@functools.cache
+def fingerprint() -> str:
+    """SHA-256 of the kernel sources, the CPU, the Python and the platform (hex)."""
+    h = hashlib.sha256()
+    for rel in KERNEL_SOURCES:
+        h.update(rel.encode())
+        h.update((_PACKAGE / rel).read_bytes())
+    h.update(_cpu().encode())
+    h.update(sys.implementation.cache_tag.encode())
+    h.update(importlib.machinery.EXTENSION_SUFFIXES[0].encode())
+    h.update(platform.machine().encode())
+    h.update(platform.system().encode())
+    return h.hexdigest()
+
+
+def module_paths(key: str | None = None) -> tuple[str, Path, Path]:
+    """Module name, extension file and manifest of the module built for ``key``."""
+    key = key or fingerprint()
+    name = f"tailload_native_{key[:20]}"
+    directory = cache_dir()
+    return (
+        name,
+        directory / f"{name}{importlib.machinery.EXTENSION_SUFFIXES[0]}",
+        directory / f"{name}.json",
+    )
+
+
+def describe(value: Any) -> str | None:
+    """The type of an argument as numba would type it, as a string; None if not supported.
+
+    Arrays: dtype, dimensions, layout (``C``, ``F``, ``A``, as numba picks it), then
+    ``r`` if read-only and ``u`` if unaligned; booleans ``?``; numbers by dtype (a Python
+    ``int`` is ``int64``, a ``float`` ``float64``); tuples element by element.
+    """
+    if isinstance(value, np.ndarray):
+        flags = value.flags
+        layout = "C" if flags.c_contiguous else "F" if flags.f_contiguous else "A"
+        return (
+            f"{value.dtype.str}{value.ndim}{layout}"
+            f"{'' if flags.writeable else 'r'}{'' if flags.aligned else 'u'}"
+        )
+    if isinstance(value, tuple):
+        parts = [describe(v) for v in value]
+        if any(p is None for p in parts):
+            return None
+        return "(" + ",".join(parts) + ")"  # type: ignore[arg-type]
+    if isinstance(value, (bool, np.bool_)):
+        return "?"
+    if isinstance(value, int):
+        return "<i8" if -(2**63) <= value < 2**63 else None
+    if isinstance(value, float):
+        return "<f8"
+    if isinstance(value, (np.integer, np.floating)):
+        return value.dtype.str
+    return None
+
+
+def describe_arguments(args: tuple[Any, ...]) -> str | None:
+    """:func:`describe` of a call's arguments (a tuple)."""
+    return describe(tuple(args))
+
+
+class Ahead:
+    """A kernel with exports built ahead of time, and numba's kernel for other calls.
+
+    Parameters
+    ----------
+    name : str
+        The kernel's qualified name (module and function).
+    exports : list of (str, callable)
+        The argument types (:func:`describe_arguments`) of every export, and the export.
+    jitted : callable
+        Returns numba's kernel (imported, and the kernel compiled, on first need).
+    """
+
+    def __init__(
+        self,
+        name: str,
+        exports: list[tuple[str, Callable[..., Any]]],
+        jitted: Callable[[], Callable[..., Any]],
+    ) -> None:
+        self.name = name
+        self.exports = dict(exports)
+        self._jitted = jitted
+        self._fallback: Callable[..., Any] | None = None
+        self.calls_ahead = 0
+        self.calls_jit = 0
+
+    def __call__(self, *args: Any) -> Any:
+        export = self.exports.get(describe_arguments(args))  # type: ignore[arg-type]
+        if export is not None:
+            self.calls_ahead += 1
+            return export(*args)
+        if self._fallback is None:
+            self._fallback = self._jitted()
+        self.calls_jit += 1
+        return self._fallback(*args)
+
+    def __repr__(self) -> str:
+        return f"Ahead({self.name!r}, {len(self.exports)} exports)"
+
+
+@functools.cache
+def _load() -> dict[str, list[tuple[str, Callable[..., Any]]]]:
+    """Exports of the current built module by kernel name; empty without one."""
+    if not enabled():
+        return {}
+    try:
+        name, library, manifest = module_paths()
+    except OSError:  # a kernel source unreadable: no module can be current
+        return {}
+    if not (library.is_file() and manifest.is_file()):
+        return {}
+    try:
+        meta = json.loads(manifest.read_text())
+        if meta.get("version") != MANIFEST_VERSION or meta.get("key") != fingerprint():
+            return {}
+        spec = importlib.util.spec_from_file_location(name, library)
+        if spec is None or spec.loader is None:
+            return {}
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        table: dict[str, list[tuple[str, Callable[..., Any]]]] = {}
+        for kernel, exports in meta["exports"].items():
+            table[kernel] = [(e["args"], getattr(module, e["symbol"])) for e in exports]
+    except (OSError, ImportError, ValueError, KeyError, AttributeError, TypeError) as exc:
+        warnings.warn(
+            f"tailload: the kernels compiled ahead of time in {library} could not be loaded "
+            f"({exc}); using numba's just-in-time kernels (rebuild with `tailload compile`)",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return {}
+    return table
+
+
+def loaded() -> bool:
+    """Whether a current built module is in use in this process."""
+    return bool(_load())
+
+
+def function(name: str, jitted: Callable[[], Callable[..., Any]]) -> Callable[..., Any]:
+    """The kernel ``name`` from the built module if it has it, else ``jitted()``.
+
+    Parameters
+    ----------
+    name : str
+        Qualified name, e.g. ``"tailload.actuated.rod_stepping.advance"``.
+    jitted : callable
+        Returns numba's kernel (called now without a built module, else only for a call
+        whose argument types no export has).
+    """
+    exports = _load().get(name)
+    if not exports:
+        return jitted()
+    return Ahead(name, exports, jitted)
