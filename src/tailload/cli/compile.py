@@ -141,8 +141,19 @@ def main(args: argparse.Namespace) -> int:
         print(f"tailload: no current compiled kernels (would be {library}); run `tailload compile`")
         return 1
 
-    from tailload.native.build import BuildError, build
+    from tailload.native.build import BuildError, build, check_tools
 
+    if os.environ.get("TAILLOAD_NO_NUMBA"):
+        print(
+            "tailload: error: TAILLOAD_NO_NUMBA is set: there are no compiled kernels to build",
+            file=sys.stderr,
+        )
+        return 1
+    try:
+        check_tools()
+    except BuildError as exc:
+        print(f"tailload: error: {exc}", file=sys.stderr)
+        return 1
     os.environ["TAILLOAD_NO_AOT"] = "1"  # this process: numba's kernels, to export them
     start = time.perf_counter()
     print("tailload: running every kernel under numba (its first compilation takes minutes)")

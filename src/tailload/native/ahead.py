@@ -123,8 +123,10 @@ def describe(value: Any) -> str | None:
     """The type of an argument as numba would type it, as a string; None if not supported.
 
     Arrays: dtype, dimensions, layout (``C``, ``F``, ``A``, as numba picks it), then
-    ``r`` if read-only and ``u`` if unaligned; booleans ``?``; numbers by dtype (a Python
-    ``int`` is ``int64``, a ``float`` ``float64``); tuples element by element.
+    ``r`` if read-only and ``u`` if unaligned (numba types an unaligned array as an aligned
+    one; no export is built for it, so such a call always runs under numba); booleans
+    ``?``; numbers by dtype (a Python ``int`` is ``int64``, a ``float`` ``float64``);
+    tuples element by element.
     """
     if isinstance(value, np.ndarray):
         flags = value.flags

@@ -27,7 +27,7 @@ from typing import Any
 
 from tailload.native.ahead import MANIFEST_VERSION, _cpu, fingerprint, module_paths
 
-__all__ = ["BuildError", "build", "describe_type"]
+__all__ = ["BuildError", "build", "check_tools", "describe_type"]
 
 
 class BuildError(RuntimeError):
@@ -72,7 +72,7 @@ def _caller(kernel: Any, n_args: int) -> Callable[..., Any]:
     return export
 
 
-def _check_tools() -> Any:
+def check_tools() -> Any:
     """numba's ``CC`` class, or :class:`BuildError` naming what is missing."""
     try:
         with warnings.catch_warnings():
@@ -123,13 +123,20 @@ def build(
         included); nothing is left in the cache directory then.
     """
     say = log or (lambda _line: None)
-    CC = _check_tools()
+    CC = check_tools()
     key = fingerprint()
     name, library, manifest = module_paths(key)
-    library.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        library.parent.mkdir(parents=True, exist_ok=True)
+        workspace = tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-")
+    except OSError as exc:
+        raise BuildError(
+            f"cannot write the cache directory {library.parent} ({exc.strerror or exc}); "
+            "set TAILLOAD_CACHE_DIR to a writable directory"
+        ) from exc
     exports: dict[str, list[dict[str, str]]] = {}
     counts: dict[str, int] = {}
-    with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as tmp:
+    with workspace as tmp:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             cc = CC(name)
