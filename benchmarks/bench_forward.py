@@ -28,6 +28,11 @@ the statics by scipy's ``root``), extracted with ``git archive`` into a temporar
   with xarray and its bytes in a tree before that), all as the command does them; and the
   command's own wall time, best of ``--repeat``.
 
+The current tree runs twice: with numba's just-in-time kernels (an empty cache directory,
+``TAILLOAD_NO_AOT=1``) and with the kernels compiled ahead of time (``tailload compile``
+into a temporary cache directory first): in-process, the command and its phases, and the
+differences of the outputs between the two (zero: the exports call numba's code).
+
 ``--pyelastica`` adds the side-by-side cantilever of ``tests/test_pyelastica.py``
 (0.45 s after gravity comes on; tailload 51 nodes, dt 2 ms; PyElastica 50 elements,
 dt 2 us). Writes ``benchmarks/results/forward.json`` (not with ``--quick``).
@@ -148,7 +153,7 @@ print(json.dumps(marks))
 """
 
 
-def cli_phases(src: Path, tmp: Path, quiet: bool) -> dict[str, float]:
+def cli_phases(src: Path, tmp: Path, quiet: bool, aot: Path | None = None) -> dict[str, float]:
     """Wall time of each phase of ``tailload simulate`` (warm cache), in a fresh process."""
     out = tmp / "phases.nc"
     start = time.perf_counter()
@@ -156,7 +161,7 @@ def cli_phases(src: Path, tmp: Path, quiet: bool) -> dict[str, float]:
         [sys.executable, "-c", CLI_PHASES, str(CASE), str(out), "1" if quiet else "0"],
         capture_output=True,
         text=True,
-        env=environment(src),
+        env=environment(src, aot),
         check=True,
     )
     total = time.perf_counter() - start
@@ -177,23 +182,45 @@ def baseline_tree(commit: str, into: Path) -> Path:
     return into / "src"
 
 
-def environment(src: Path) -> dict[str, str]:
-    return dict(os.environ, PYTHONPATH=str(src), MPLBACKEND="Agg")
+def environment(src: Path, aot: Path | None = None) -> dict[str, str]:
+    """The tree ``src`` on the path; kernels just in time, or from the module built in ``aot``."""
+    env = dict(os.environ, PYTHONPATH=str(src), MPLBACKEND="Agg")
+    env.pop("TAILLOAD_NO_NUMBA", None)
+    if aot is None:
+        env["TAILLOAD_NO_AOT"] = "1"
+    else:
+        env.pop("TAILLOAD_NO_AOT", None)
+        env["TAILLOAD_CACHE_DIR"] = str(aot)
+    return env
 
 
-def in_process(src: Path, repeat: int, tmp: Path) -> tuple[dict[str, float], dict[str, Any]]:
-    tip_file = tmp / f"outputs_{abs(hash(str(src)))}.npz"
+def build_module(src: Path, aot: Path) -> float:
+    """``tailload compile`` of the tree ``src`` into the cache ``aot``; its wall time [s]."""
+    start = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-m", "tailload.cli", "compile"],
+        env=environment(src, aot),
+        check=True,
+        capture_output=True,
+    )
+    return time.perf_counter() - start
+
+
+def in_process(
+    src: Path, repeat: int, tmp: Path, aot: Path | None = None
+) -> tuple[dict[str, float], dict[str, Any]]:
+    tip_file = tmp / f"outputs_{abs(hash(str(src)))}_{aot is not None}.npz"
     out = subprocess.run(
         [sys.executable, "-c", IN_PROCESS, str(CASE), str(repeat), str(tip_file)],
         capture_output=True,
         text=True,
-        env=environment(src),
+        env=environment(src, aot),
         check=True,
     )
     return json.loads(out.stdout.strip().splitlines()[-1]), dict(np.load(tip_file))
 
 
-def cli(src: Path, repeat: int, tmp: Path) -> dict[str, Any]:
+def cli(src: Path, repeat: int, tmp: Path, aot: Path | None = None) -> dict[str, Any]:
     """Wall time of ``tailload simulate`` (warm numba cache): best and all runs."""
     exe = shutil.which("tailload")
     command = (
@@ -207,7 +234,7 @@ def cli(src: Path, repeat: int, tmp: Path) -> dict[str, Any]:
             start = time.perf_counter()
             subprocess.run(
                 [*command, "simulate", str(CASE), "--out", str(out)],
-                env=environment(src),
+                env=environment(src, aot),
                 check=True,
                 capture_output=True,
             )
@@ -272,9 +299,14 @@ def main() -> None:
             before_dir.mkdir()
             before = baseline_tree(cli_commit, before_dir)
             cli_before = cli(before, repeat, tmp)
+        aot = tmp / "cache"
+        build_seconds = build_module(ROOT / "src", aot)
+        rows["compiled"], tips["compiled"] = in_process(ROOT / "src", repeat, tmp, aot)
+        rows["compiled"].update(cli(ROOT / "src", repeat, tmp, aot))
         phases = {
             "before": cli_phases(before, tmp, quiet=False),
             "current": cli_phases(ROOT / "src", tmp, quiet=True),
+            "compiled": cli_phases(ROOT / "src", tmp, quiet=True, aot=aot),
         }
     for r in rows.values():
         sim = r["simulated"]
@@ -322,14 +354,43 @@ def main() -> None:
         f"{cur['cli_csv_wall']:.2f} s, {cli_commit} {cli_before['cli_csv_wall']:.2f} s; the "
         f"0.5 s of 10x real time is {cur['cli_csv_wall'] / 0.5:.1f}x away (CSV)\n"
     )
-    print(f"| phase of tailload simulate (fresh process) | before ({cli_commit}) | current |")
-    print("|---|---:|---:|")
-    names = list(dict.fromkeys([*phases["before"], *phases["current"]]))
-    for name in names:
-        b, c = (phases[k].get(name, float("nan")) for k in ("before", "current"))
-        print(f"| {name} | {b:.3f} s | {c:.3f} s |")
+    comp = rows["compiled"]
+    compiled_changes = {
+        key: float(np.abs(tips["compiled"][key] - tips["current"][key]).max())
+        for key in ("tip", "force", "moment", "tension")
+    }
     print(
-        f"| sum | {sum(phases['before'].values()):.3f} s | {sum(phases['current'].values()):.3f} s |"
+        f"kernels compiled ahead of time (`tailload compile`, {build_seconds:.0f} s) against "
+        "numba's just-in-time kernels, same tree:\n"
+    )
+    print("| measure | just in time | compiled ahead | ratio |")
+    print("|---|---:|---:|---:|")
+    for key, label in (
+        ("cli_wall", "tailload simulate, NetCDF [s]"),
+        ("cli_csv_wall", "tailload simulate, CSV [s]"),
+        ("cli_rtf", "real-time factor, command, NetCDF"),
+        ("cli_csv_rtf", "real-time factor, command, CSV"),
+        ("close_loop_rtf", "real-time factor, close_loop in-process"),
+        ("warm_up", "first run in the process [s]"),
+    ):
+        print(f"| {label} | {cur[key]:.3g} | {comp[key]:.3g} | {comp[key] / cur[key]:.2f} |")
+    print(
+        f"\ncompiled - just in time (max): tip {compiled_changes['tip']:.3g} m, force "
+        f"{compiled_changes['force']:.3g} N, moment {compiled_changes['moment']:.3g} N m, "
+        f"tensions {compiled_changes['tension']:.3g} N\n"
+    )
+    print(
+        f"| phase of tailload simulate (fresh process) | before ({cli_commit}) | current | "
+        "compiled ahead |"
+    )
+    print("|---|---:|---:|---:|")
+    names = list(dict.fromkeys([*phases["before"], *phases["current"], *phases["compiled"]]))
+    for name in names:
+        b, c, a = (phases[k].get(name, float("nan")) for k in ("before", "current", "compiled"))
+        print(f"| {name} | {b:.3f} s | {c:.3f} s | {a:.3f} s |")
+    print(
+        f"| sum | {sum(phases['before'].values()):.3f} s | {sum(phases['current'].values()):.3f} s "
+        f"| {sum(phases['compiled'].values()):.3f} s |"
     )
     result = {
         "benchmark": "benchmarks/bench_forward.py",
@@ -350,6 +411,10 @@ def main() -> None:
         "cli_before": dict(cli_before, commit=cli_commit),
         "cli_speedup_vs_before": cli_before["cli_wall"] / cur["cli_wall"],
         "cli_phases_seconds": phases,
+        "compiled": comp,
+        "compiled_vs_current": {k: comp[k] / cur[k] for k in comp if isinstance(comp[k], float)},
+        "compiled_changes_max": compiled_changes,
+        "build_seconds": build_seconds,
     }
     if args.pyelastica:
         pe = pyelastica_side_by_side()

@@ -19,6 +19,7 @@ import shlex
 import shutil
 import subprocess
 import sys
+import tempfile
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,7 +31,7 @@ DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 #: Steps that take long, or need the results of one that does: (page, text in the step).
 SLOW = {
-    "README.md": ("design-lhs", "lhs.nc", "tailload simulate"),
+    "README.md": ("design-lhs", "lhs.nc", "tailload simulate", "tailload compile"),
     "docs/actuation.md": ("tailload simulate", "rod.simulate", "m1.nc"),
     "docs/reproduce.md": ("tailload reproduce", "tailload-results", "run_closed_loops", "m4.gif"),
     "docs/sweeps.md": ("lhs.nc", "bp.nc", "run_design"),
@@ -143,8 +144,12 @@ def workdir(tmp: Path) -> Path:
     return tmp
 
 
+#: The documented commands keep compiled kernels here, not in the user's cache.
+DOCS_CACHE = Path(tempfile.gettempdir()) / f"tailload-docs-cache-{os.getpid()}"
+
+
 def environment() -> dict[str, str]:
-    env = dict(os.environ, MPLBACKEND="Agg")
+    env = dict(os.environ, MPLBACKEND="Agg", TAILLOAD_CACHE_DIR=str(DOCS_CACHE))
     src = str(ROOT / "src")
     env["PYTHONPATH"] = os.pathsep.join(p for p in (src, env.get("PYTHONPATH")) if p)
     return env

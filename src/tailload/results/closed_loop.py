@@ -167,6 +167,9 @@ def close_loop(
             )
 
     def drive(tt: float) -> Array:
+        j = int(np.searchsorted(t_in, tt, side="right")) - 1
+        if j >= 0 and t_in[j] == tt:  # a time of the table: its row, as np.interp gives it
+            return table[j].copy()
         return np.array([np.interp(tt, t_in, table[:, k]) for k in range(table.shape[1])])
 
     position = settings.control == "position"
