@@ -9,7 +9,7 @@ module's functions instead, and numba is not imported at all.
 
 The module is used only when it is current: built from the kernel sources of this
 installation (:data:`KERNEL_SOURCES`, by SHA-256), for this CPU (its model and feature
-flags), this Python and this platform (:func:`fingerprint`). A call goes to it only when
+flags), this Python, this platform and this numpy (:func:`fingerprint`). A call goes to it only when
 its arguments have exactly the types an export was built for (:func:`describe`: dtype,
 dimensions, memory layout, writability and alignment of every array, through nested
 tuples); any other call goes to numba's just-in-time kernel, as without the module.
@@ -94,7 +94,7 @@ def _cpu() -> str:
 
 @functools.cache
 def fingerprint() -> str:
-    """SHA-256 of the kernel sources, the CPU, the Python and the platform (hex)."""
+    """SHA-256 of the kernel sources, the CPU, the Python, the platform and numpy (hex)."""
     h = hashlib.sha256()
     for rel in KERNEL_SOURCES:
         h.update(rel.encode())
@@ -104,6 +104,7 @@ def fingerprint() -> str:
     h.update(importlib.machinery.EXTENSION_SUFFIXES[0].encode())
     h.update(platform.machine().encode())
     h.update(platform.system().encode())
+    h.update(np.__version__.encode())  # the module is built against this numpy's C interface
     return h.hexdigest()
 
 
