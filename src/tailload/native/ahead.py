@@ -9,9 +9,9 @@ module's functions instead, and numba is not imported at all.
 
 The module is used only when it is current: built from the kernel sources of this
 installation (:data:`KERNEL_SOURCES`, by SHA-256), for this CPU (its model and feature
-flags), this Python, this platform and this numpy (:func:`fingerprint`). A call goes to it only when
-its arguments have exactly the types an export was built for (:func:`describe`: dtype,
-dimensions, memory layout, writability and alignment of every array, through nested
+flags), this Python, this platform and this numpy (:func:`fingerprint`). A call goes to it
+only when its arguments have exactly the types an export was built for (:func:`describe`:
+dtype, dimensions, memory layout, writability and alignment of every array, through nested
 tuples); any other call goes to numba's just-in-time kernel, as without the module.
 An export only calls numba's compiled kernel (with that kernel's own compiler options),
 so its results are bit for bit those of the just-in-time kernel.
