@@ -141,7 +141,7 @@ def main(args: argparse.Namespace) -> int:
         print(f"tailload: no current compiled kernels (would be {library}); run `tailload compile`")
         return 1
 
-    from tailload.native.build import BuildError, build, check_tools
+    from tailload.native.build import BuildError, build, check_tools, workspace_in
 
     if os.environ.get("TAILLOAD_NO_NUMBA"):
         print(
@@ -151,6 +151,7 @@ def main(args: argparse.Namespace) -> int:
         return 1
     try:
         check_tools()
+        workspace_in(library.parent).cleanup()  # writable: checked before the long part
     except BuildError as exc:
         print(f"tailload: error: {exc}", file=sys.stderr)
         return 1

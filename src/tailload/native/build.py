@@ -27,7 +27,7 @@ from typing import Any
 
 from tailload.native.ahead import MANIFEST_VERSION, _cpu, fingerprint, module_paths
 
-__all__ = ["BuildError", "build", "check_tools", "describe_type"]
+__all__ = ["BuildError", "build", "check_tools", "describe_type", "workspace_in"]
 
 
 class BuildError(RuntimeError):
@@ -93,6 +93,18 @@ def check_tools() -> Any:
     return CC
 
 
+def workspace_in(directory: Path) -> tempfile.TemporaryDirectory[str]:
+    """A temporary directory inside ``directory`` (created), or :class:`BuildError`."""
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        return tempfile.TemporaryDirectory(dir=directory, prefix=".build-")
+    except OSError as exc:
+        raise BuildError(
+            f"cannot write the cache directory {directory} ({exc.strerror or exc}); "
+            "set TAILLOAD_CACHE_DIR to a writable directory"
+        ) from exc
+
+
 def build(
     kernels: dict[str, Any],
     *,
@@ -126,14 +138,7 @@ def build(
     CC = check_tools()
     key = fingerprint()
     name, library, manifest = module_paths(key)
-    try:
-        library.parent.mkdir(parents=True, exist_ok=True)
-        workspace = tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-")
-    except OSError as exc:
-        raise BuildError(
-            f"cannot write the cache directory {library.parent} ({exc.strerror or exc}); "
-            "set TAILLOAD_CACHE_DIR to a writable directory"
-        ) from exc
+    workspace = workspace_in(library.parent)
     exports: dict[str, list[dict[str, str]]] = {}
     counts: dict[str, int] = {}
     with workspace as tmp:
