@@ -182,8 +182,13 @@ def test_the_kernels_digest_matches_rod_kernels():
 
 def test_small_solve_of_a_singular_matrix_gives_nan_not_a_division_error():
     """A column without a non-zero pivot: x is nan (a failed step for the callers' checks);
-    a regular system: -a^-1 b as numpy solves it."""
-    from tailload.actuated.rod_kernels import solve_small
+    a regular system: -a^-1 b as numpy solves it (numba's kernel: the plain function is
+    the subject of the uncompiled runs)."""
+    from tailload.actuated import rod_kernels
+
+    assert rod_kernels.compile_kernels()
+    solve_small = rod_kernels.solve_small
+    assert hasattr(solve_small, "py_func")  # numba's dispatcher
 
     rng = np.random.default_rng(3)
     a = rng.normal(size=(6, 6))

@@ -92,6 +92,21 @@ def test_describe_tells_apart_what_numba_tells_apart():
 
 
 def test_unsupported_values_have_no_description():
+    import collections
+    import enum
+
+    class Level(enum.IntEnum):
+        LOW = 1
+
+    pair = collections.namedtuple("pair", "a b")
+    assert ahead.describe(np.ma.masked_array(np.ones(3), mask=[0, 1, 0])) is None
+    assert ahead.describe(np.zeros(2, dtype=[("a", "f8"), ("b", "i8")])) is None
+    assert ahead.describe(np.array([1, "x"], dtype=object)) is None
+    assert ahead.describe(Level.LOW) is None
+    assert ahead.describe(pair(1.0, 2.0)) is None
+    assert ahead.describe(np.float16(1.0)) is None
+    assert describe_type(numba.typeof(pair(1.0, 2.0))) is None
+    assert describe_type(numba.typeof(np.zeros(2, dtype=[("a", "f8")]))) is None
     assert ahead.describe(None) is None
     assert ahead.describe("text") is None
     assert ahead.describe((1, None)) is None
@@ -129,7 +144,8 @@ def _fake_module(cache: Path, key: str) -> None:
     cache.mkdir(parents=True, exist_ok=True)
     library.write_bytes(b"not a shared object")
     exports = {"tailload.model.loading_kernel._run": [{"symbol": "k0", "args": "()"}]}
-    manifest.write_text(json.dumps({"version": 1, "key": key, "exports": exports}))
+    meta = {"version": ahead.MANIFEST_VERSION, "key": key, "exports": exports}
+    manifest.write_text(json.dumps(meta))
 
 
 def test_a_module_of_other_sources_or_cpu_is_not_used(cache):
@@ -144,6 +160,23 @@ def test_a_broken_module_warns_and_falls_back(cache):
         assert not ahead.loaded()
     sentinel = object()
     assert ahead.function("tailload.model.loading_kernel._run", lambda: sentinel) is sentinel
+
+
+def test_status_says_a_broken_module_is_not_current(cache, capsys):
+    from tailload.cli import main_cli
+
+    assert main_cli(["compile", "--status"]) == 1
+    assert "none built" in capsys.readouterr().out
+    _fake_module(cache, ahead.fingerprint())
+    ahead._load.cache_clear()
+    with pytest.warns(RuntimeWarning):
+        assert main_cli(["compile", "--status"]) == 1
+    assert "not current or not loadable" in capsys.readouterr().out
+    _, _, manifest = ahead.module_paths()
+    manifest.write_text("{ not json")
+    ahead._load.cache_clear()
+    with pytest.warns(RuntimeWarning):
+        assert main_cli(["compile", "--status"]) == 1
 
 
 def test_switches_turn_the_module_off(monkeypatch):
@@ -164,6 +197,13 @@ def test_the_key_covers_every_kernel_source():
         if "njit(" in p.read_text() and p.parent.name != "native"
     }
     assert compiling <= set(ahead.KERNEL_SOURCES), compiling - set(ahead.KERNEL_SOURCES)
+    from tailload.actuated import rod_kernels, rod_stepping  # noqa: F401  (registers them)
+
+    marked = {
+        str(Path(f.__code__.co_filename).resolve().relative_to(ROOT / "src" / "tailload"))
+        for f, _inline in rod_kernels._KERNELS
+    }
+    assert marked <= set(ahead.KERNEL_SOURCES), marked - set(ahead.KERNEL_SOURCES)
 
 
 def test_build_needs_a_compiler(monkeypatch):
@@ -220,6 +260,7 @@ def test_built_kernels_give_the_same_files_without_numba(tmp_path):
     commands = [
         ("simulate", ROOT / "examples" / "actuated_m1.toml", "--time-step", "0.01", "--out"),
         ("run", ROOT / "examples" / "m4.toml", "--out"),
+        ("robot", ROOT / "examples" / "robot_flight.toml", "--out"),
     ]
     for command in commands:
         outputs = []
@@ -239,3 +280,35 @@ def test_built_kernels_give_the_same_files_without_numba(tmp_path):
             )
             outputs.append(out.read_bytes())
         assert outputs[0] == outputs[1], command
+    # a module that is not the one its manifest describes is not used
+    library, _manifest = _paths(env)
+    library.write_bytes(library.read_bytes() + b"\0")
+    status = _tailload("compile", "--status", env=env, check=False)
+    assert status.returncode == 1 and "not current or not loadable" in status.stdout
+    out = tmp_path / "fallback.csv"
+    run = subprocess.run(
+        [sys.executable, "-c", _IN_PROCESS, "run", ROOT / "examples" / "m4.toml", "--out", out],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    )
+    assert run.stdout.strip().splitlines()[-1] == "NUMBA True"
+    assert "could not be loaded" in run.stderr
+    assert out.read_bytes() == (tmp_path / "run1.csv").read_bytes()
+
+
+def _paths(env):
+    """The extension file and manifest of the module built under ``env``'s cache."""
+    found = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "from tailload.native import ahead; p = ahead.module_paths(); print(p[1]); print(p[2])",
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    ).stdout.split()
+    return Path(found[0]), Path(found[1])

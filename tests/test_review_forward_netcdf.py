@@ -128,3 +128,19 @@ def test_a_failing_write_leaves_no_file_and_the_old_one(tmp_path, monkeypatch, m
     assert status != 0
     assert [p.name for p in tmp_path.iterdir()] == ["run.nc"]
     assert out.read_bytes() == b"old"
+
+
+@pytest.mark.parametrize(
+    ("times", "rule"),
+    [
+        ([0.0, 0.2, 0.1, 0.3], "strictly increasing"),
+        ([0.0, 0.1, 0.1, 0.3], "strictly increasing"),
+        ([0.0, np.nan, 0.2, 0.3], "finite"),
+    ],
+)
+def test_inputs_with_bad_times_are_refused(times, rule):
+    """np.interp would read unsorted or non-finite times silently wrong: refused instead."""
+    actuated = _case("actuated_m1.toml", time_step=0.05)
+    n_a = len(actuators(actuated.case.tail, actuated.actuation).names)
+    with pytest.raises(ValueError, match=f"inputs: .*{rule}"):
+        close_loop(actuated, inputs=(np.array(times), np.zeros((len(times), n_a))))

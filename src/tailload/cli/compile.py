@@ -19,6 +19,7 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -124,68 +125,96 @@ print(json.dumps({"digest": _digest(outputs), "loaded": ahead.loaded(), **calls}
 """
 
 
-def main(args: argparse.Namespace) -> int:
-    """Run ``tailload compile``."""
+def _status() -> int:
+    """``--status``: whether this process would use a built module (exit 0) or not (1)."""
     from tailload.native import ahead
 
-    name, library, manifest = ahead.module_paths()
-    if args.status:
-        if not ahead.enabled():
-            print("tailload: compiled kernels switched off (TAILLOAD_NO_AOT or TAILLOAD_NO_NUMBA)")
-            return 1
-        if library.is_file() and manifest.is_file():
-            meta = json.loads(manifest.read_text())
-            n = sum(len(v) for v in meta.get("exports", {}).values())
-            print(f"tailload: {n} compiled kernels, current, in {library} (built {meta['built']})")
-            return 0
-        print(f"tailload: no current compiled kernels (would be {library}); run `tailload compile`")
+    _name, library, manifest = ahead.module_paths()
+    if not ahead.enabled():
+        print("tailload: compiled kernels switched off (TAILLOAD_NO_AOT or TAILLOAD_NO_NUMBA)")
         return 1
-
-    from tailload.native.build import BuildError, build, check_tools, workspace_in
-
-    if os.environ.get("TAILLOAD_NO_NUMBA"):
+    if not ahead.loaded():
+        state = "not current or not loadable" if library.exists() else "none built"
         print(
-            "tailload: error: TAILLOAD_NO_NUMBA is set: there are no compiled kernels to build",
-            file=sys.stderr,
+            f"tailload: no current compiled kernels ({state}; expected {library}); "
+            "run `tailload compile`"
         )
         return 1
+    n = sum(len(v) for v in ahead._load().values())
+    try:
+        built = json.loads(manifest.read_text()).get("built", "?")
+    except (OSError, ValueError):  # pragma: no cover - loaded a moment ago
+        built = "?"
+    print(f"tailload: {n} compiled kernels, current, in {library} (built {built})")
+    return 0
+
+
+def _fail(message: str) -> int:
+    print(f"tailload: error: {message}", file=sys.stderr)
+    return 1
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run ``tailload compile``."""
+    if args.status:
+        return _status()
+    from tailload.native import ahead
+    from tailload.native.build import (
+        BuildError,
+        build,
+        check_tools,
+        publish,
+        remove_stale,
+        workspace_in,
+    )
+
+    if os.environ.get("TAILLOAD_NO_NUMBA"):
+        return _fail("TAILLOAD_NO_NUMBA is set: there are no compiled kernels to build")
     try:
         check_tools()
-        workspace_in(library.parent).cleanup()  # writable: checked before the long part
+        workspace = workspace_in(ahead.cache_dir())
     except BuildError as exc:
-        print(f"tailload: error: {exc}", file=sys.stderr)
-        return 1
+        return _fail(str(exc))
     os.environ["TAILLOAD_NO_AOT"] = "1"  # this process: numba's kernels, to export them
     start = time.perf_counter()
     print("tailload: running every kernel under numba (its first compilation takes minutes)")
     reference = _digest(workload())
     print(f"tailload: kernels ready in {time.perf_counter() - start:.1f} s")
-    try:
-        path, counts = build(jit_kernels(), log=lambda line: print(f"tailload: {line}"))
-    except BuildError as exc:
-        print(f"tailload: error: {exc}", file=sys.stderr)
-        return 1
-    env = {k: v for k, v in os.environ.items() if k not in ("TAILLOAD_NO_AOT",)}
-    check = subprocess.run(
-        [sys.executable, "-c", _VERIFY], capture_output=True, text=True, env=env, check=False
-    )
-    report: dict[str, Any] = {}
-    if check.returncode == 0:
-        report = json.loads(check.stdout.strip().splitlines()[-1])
-    if check.returncode != 0 or report.get("digest") != reference or not report.get("loaded"):
-        path.unlink(missing_ok=True)
-        manifest.unlink(missing_ok=True)
-        detail = check.stderr.strip().splitlines()[-1:] if check.returncode else []
-        why = detail[0] if detail else "its outputs differ from numba's kernels"
-        print(
-            f"tailload: error: the compiled module failed its check ({why}); removed",
-            file=sys.stderr,
+    with workspace as staging_name:
+        staging = Path(staging_name)
+        try:
+            counts = build(jit_kernels(), staging, log=lambda line: print(f"tailload: {line}"))
+        except BuildError as exc:
+            return _fail(str(exc))
+        # the check runs on the staged module: nothing is used before it passes
+        env = {k: v for k, v in os.environ.items() if k != "TAILLOAD_NO_AOT"}
+        env["TAILLOAD_CACHE_DIR"] = str(staging)
+        check = subprocess.run(
+            [sys.executable, "-c", _VERIFY], capture_output=True, text=True, env=env, check=False
         )
-        return 1
+        report: dict[str, Any] = {}
+        if check.returncode == 0:
+            report = json.loads(check.stdout.strip().splitlines()[-1])
+        if check.returncode != 0:
+            lines = check.stderr.strip().splitlines()
+            return _fail(f"the compiled module failed its check ({lines[-1] if lines else ''})")
+        if not report.get("loaded"):
+            return _fail("the compiled module failed its check (it did not load)")
+        if report.get("digest") != reference:
+            return _fail("the compiled module failed its check (its outputs differ from numba's)")
+        if report.get("jit") or not report.get("ahead"):
+            return _fail(
+                "the compiled module failed its check (the workload's calls did not all reach "
+                f"it: {report.get('ahead')} did, {report.get('jit')} went to numba)"
+            )
+        path = publish(staging)
+    removed = remove_stale(path.parent)
     n = sum(counts.values())
     print(
         f"tailload: {n} exports of {len(counts)} kernels in {path}; checked: the workload's "
         f"outputs are bit for bit numba's ({report['ahead']} calls compiled ahead, "
         f"{report['jit']} left to numba); total {time.perf_counter() - start:.1f} s"
     )
+    if removed:
+        print(f"tailload: removed {removed} module(s) of this installation built before")
     return 0

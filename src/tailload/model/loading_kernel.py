@@ -1557,23 +1557,3 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
         }
     )
     return _JIT_VECTOR
-    funcs: dict[str, Callable[..., Any]] = {"run": _run_vector, "layout": _joint_layout}
-    if compiled():
-        import numba
-
-        kernels()
-        jit = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
-        inline = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
-        g = globals()
-        for name in (
-            "_nodes_series",
-            "_sample_vector",
-        ):
-            g[name] = inline(g[name])
-        g["_pairwise_sum"] = numba.njit(cache=True, error_model="numpy")(g["_pairwise_sum"])
-        funcs = {
-            "run": jit(_run_vector),
-            "layout": numba.njit(cache=True, error_model="numpy")(_joint_layout),
-        }
-    _VECTOR.update(funcs)
-    return _VECTOR

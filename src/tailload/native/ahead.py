@@ -9,10 +9,13 @@ module's functions instead, and numba is not imported at all.
 
 The module is used only when it is current: built from the kernel sources of this
 installation (:data:`KERNEL_SOURCES`, by SHA-256), for this CPU (its model and feature
-flags), this Python, this platform and this numpy (:func:`fingerprint`). A call goes to it
-only when its arguments have exactly the types an export was built for (:func:`describe`:
-dtype, dimensions, memory layout, writability and alignment of every array, through nested
-tuples); any other call goes to numba's just-in-time kernel, as without the module.
+flags), this Python, this platform, this numpy and numba (:func:`fingerprint`), and the
+module file must be the one its manifest describes (SHA-256). A call goes to it only when
+its arguments have exactly the types an export was built for (:func:`describe`: dtype,
+dimensions, memory layout, writability and alignment of every array, through nested
+tuples); any other call goes to numba's just-in-time kernel, as without the module. This
+check is the only one: an export itself reads whatever it is given as the types it was
+built for.
 An export only calls numba's compiled kernel (with that kernel's own compiler options),
 so its results are bit for bit those of the just-in-time kernel.
 
@@ -25,6 +28,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import importlib.machinery
+import importlib.metadata
 import importlib.util
 import json
 import os
@@ -59,7 +63,19 @@ KERNEL_SOURCES = (
 )
 
 #: Version of the manifest written beside a built module.
-MANIFEST_VERSION = 1
+MANIFEST_VERSION = 2
+
+#: numba's settings that change the machine code it generates (part of the key).
+CODEGEN_VARIABLES = (
+    "NUMBA_OPT",
+    "NUMBA_CPU_NAME",
+    "NUMBA_CPU_FEATURES",
+    "NUMBA_BOUNDSCHECK",
+    "NUMBA_LOOP_VECTORIZE",
+    "NUMBA_SLP_VECTORIZE",
+    "NUMBA_ENABLE_AVX",
+    "NUMBA_FASTMATH",
+)
 
 _PACKAGE = Path(__file__).resolve().parents[1]
 
@@ -94,7 +110,8 @@ def _cpu() -> str:
 
 @functools.cache
 def fingerprint() -> str:
-    """SHA-256 of the kernel sources, the CPU, the Python, the platform and numpy (hex)."""
+    """SHA-256 of the kernel sources, the CPU, the Python, the platform, numpy, numba and
+    llvmlite, and numba's code-generation settings (hex)."""
     h = hashlib.sha256()
     for rel in KERNEL_SOURCES:
         h.update(rel.encode())
@@ -105,6 +122,15 @@ def fingerprint() -> str:
     h.update(platform.machine().encode())
     h.update(platform.system().encode())
     h.update(np.__version__.encode())  # the module is built against this numpy's C interface
+    h.update((_PACKAGE / "native" / "build.py").read_bytes())  # how the exports are made
+    for dist in ("numba", "llvmlite"):  # the compiler that made the machine code
+        try:
+            version = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            version = "absent"
+        h.update(f"{dist} {version}".encode())
+    for var in CODEGEN_VARIABLES:
+        h.update(f"{var}={os.environ.get(var, '')}".encode())
     return h.hexdigest()
 
 
@@ -120,35 +146,66 @@ def module_paths(key: str | None = None) -> tuple[str, Path, Path]:
     )
 
 
+#: Bits of ``ndarray.flags.num``: C-contiguous, Fortran-contiguous, aligned, writeable.
+_C, _F, _ALIGNED, _WRITEABLE = 0x1, 0x2, 0x100, 0x400
+_INTP = np.dtype(np.intp).str
+_INTP_RANGE = (int(np.iinfo(np.intp).min), int(np.iinfo(np.intp).max))
+_FLOAT = np.dtype(np.float64).str
+#: numpy scalar types described by their dtype (any other scalar goes to numba).
+_NUMPY_SCALARS = frozenset(
+    (
+        np.float64,
+        np.float32,
+        np.int64,
+        np.int32,
+        np.int16,
+        np.int8,
+        np.uint64,
+        np.uint32,
+        np.uint16,
+        np.uint8,
+    )
+)
+
+
 def describe(value: Any) -> str | None:
     """The type of an argument as numba would type it, as a string; None if not supported.
 
     Arrays: dtype, dimensions, layout (``C``, ``F``, ``A``, as numba picks it), then
     ``r`` if read-only and ``u`` if unaligned (numba types an unaligned array as an aligned
     one; no export is built for it, so such a call always runs under numba); booleans
-    ``?``; numbers by dtype (a Python ``int`` is ``int64``, a ``float`` ``float64``);
-    tuples element by element.
+    ``?``; numbers by dtype (a Python ``int`` is numba's ``intp``, a ``float``
+    ``float64``); tuples element by element. Only exact types are described: subclasses
+    (masked arrays, named tuples, integer enums), structured and object dtypes and any
+    other value give None, so that such a call runs under numba.
     """
-    if isinstance(value, np.ndarray):
-        flags = value.flags
-        layout = "C" if flags.c_contiguous else "F" if flags.f_contiguous else "A"
-        return (
-            f"{value.dtype.str}{value.ndim}{layout}"
-            f"{'' if flags.writeable else 'r'}{'' if flags.aligned else 'u'}"
-        )
-    if isinstance(value, tuple):
-        parts = [describe(v) for v in value]
-        if any(p is None for p in parts):
+    kind = type(value)
+    if kind is np.ndarray:
+        dtype = value.dtype
+        if dtype.fields is not None or dtype.subdtype is not None or dtype.hasobject:
             return None
-        return "(" + ",".join(parts) + ")"  # type: ignore[arg-type]
-    if isinstance(value, (bool, np.bool_)):
+        bits = value.flags.num
+        layout = "C" if bits & _C else "F" if bits & _F else "A"
+        return (
+            f"{dtype.str}{value.ndim}{layout}"
+            f"{'' if bits & _WRITEABLE else 'r'}{'' if bits & _ALIGNED else 'u'}"
+        )
+    if kind is tuple:
+        parts = []
+        for v in value:
+            part = describe(v)
+            if part is None:
+                return None
+            parts.append(part)
+        return "(" + ",".join(parts) + ")"
+    if kind is bool or kind is np.bool_:
         return "?"
-    if isinstance(value, int):
-        return "<i8" if -(2**63) <= value < 2**63 else None
-    if isinstance(value, float):
-        return "<f8"
-    if isinstance(value, (np.integer, np.floating)):
-        return value.dtype.str
+    if kind is int:
+        return _INTP if _INTP_RANGE[0] <= value <= _INTP_RANGE[1] else None
+    if kind is float:
+        return _FLOAT
+    if kind in _NUMPY_SCALARS:
+        return str(value.dtype.str)
     return None
 
 
@@ -212,6 +269,8 @@ def _load() -> dict[str, list[tuple[str, Callable[..., Any]]]]:
         meta = json.loads(manifest.read_text())
         if meta.get("version") != MANIFEST_VERSION or meta.get("key") != fingerprint():
             return {}
+        if hashlib.sha256(library.read_bytes()).hexdigest() != meta.get("library_sha256"):
+            raise ValueError("the module is not the one its manifest describes")
         spec = importlib.util.spec_from_file_location(name, library)
         if spec is None or spec.loader is None:
             return {}

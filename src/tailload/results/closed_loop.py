@@ -136,7 +136,8 @@ def close_loop(
     ValueError
         ``simulation.time_step`` that does not fit the trajectory (see
         :func:`tailload.actuated.rod.time_grid`) or whose results would not fit in memory;
-        ``inputs`` of the wrong shape.
+        ``inputs`` of the wrong shape, or whose times are not finite and strictly
+        increasing.
     tailload.actuated.rod.ConvergenceError
         When the forward model finds no solution of a step.
     """
@@ -165,6 +166,10 @@ def close_loop(
             raise ValueError(
                 f"inputs: need values of shape ({t_in.size}, {rod.n_actuators}), got {table.shape}"
             )
+        if t_in.ndim != 1 or t_in.size < 2 or not np.all(np.isfinite(t_in)):
+            raise ValueError("inputs: the times must be a finite one-dimensional array (>= 2)")
+        if not np.all(np.diff(t_in) > 0):
+            raise ValueError("inputs: the times must be strictly increasing")
 
     def drive(tt: float) -> Array:
         j = int(np.searchsorted(t_in, tt, side="right")) - 1
