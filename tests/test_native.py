@@ -131,6 +131,10 @@ def test_a_call_uses_an_export_only_for_its_exact_types():
     assert export(np.ones((4, 5)), 2.0, 3) == "J"  # arity
     assert calls == ["ahead"] + ["jit"] * 6
     assert (export.calls_ahead, export.calls_jit) == (1, 6)
+    assert export.resolve((np.ones((4, 5)), 2.0))() == "A"
+    assert export.resolve((np.ones((4, 5)).T, 2.0))() == "J"
+    plain = object()
+    assert ahead.resolve(plain, (1,)) is plain  # type: ignore[arg-type]
 
 
 def test_without_a_module_the_kernels_are_numbas(cache):

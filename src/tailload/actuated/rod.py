@@ -479,13 +479,18 @@ class RodModel:
         starts = np.array([0, self._grid["step_h"].size], dtype=np.int64)
         ref_rot = np.eye(3)[None]
 
+        kernel: list[Callable[..., Any]] = []
+
         def residual(xs: Array) -> Array:
             out = np.empty(xs.size)
-            x = np.ascontiguousarray(xs, dtype=float)
-            _kernel("shoot_residual")(
+            x = np.array(xs, dtype=float)  # a new writable C array: the same types every call
+            args = (
                 x, target, target, hold, k_len, ends, compliance, scales, c0, g, hist_e, hist_n,
                 grid, work, out, starts, ref_rot,
             )  # fmt: skip
+            if not kernel:  # the kernel for these argument types, looked up once
+                kernel.append(ahead.resolve(_kernel("shoot_residual"), args))
+            kernel[0](*args)
             return out
 
         residual.scale = scale_x  # type: ignore[attr-defined]

@@ -51,6 +51,7 @@ __all__ = [
     "function",
     "loaded",
     "module_paths",
+    "resolve",
 ]
 
 #: The files (under the ``tailload`` package) whose functions numba compiles: the key of
@@ -168,6 +169,19 @@ _NUMPY_SCALARS = frozenset(
 )
 
 
+_FLAG_BITS = _C | _F | _ALIGNED | _WRITEABLE
+#: :func:`describe` of arrays by (dtype's id, dimensions, flag bits), with the dtype itself
+#: (so that its id cannot be reused while the entry exists): each string is built once.
+_ARRAYS: dict[tuple[int, int, int], tuple[np.dtype[Any], str | None]] = {}
+
+
+def _array_code(dtype: np.dtype[Any], ndim: int, bits: int) -> str | None:
+    if dtype.fields is not None or dtype.subdtype is not None or dtype.hasobject:
+        return None
+    layout = "C" if bits & _C else "F" if bits & _F else "A"
+    return f"{dtype.str}{ndim}{layout}{'' if bits & _WRITEABLE else 'r'}{'' if bits & _ALIGNED else 'u'}"
+
+
 def describe(value: Any) -> str | None:
     """The type of an argument as numba would type it, as a string; None if not supported.
 
@@ -182,14 +196,11 @@ def describe(value: Any) -> str | None:
     kind = type(value)
     if kind is np.ndarray:
         dtype = value.dtype
-        if dtype.fields is not None or dtype.subdtype is not None or dtype.hasobject:
-            return None
-        bits = value.flags.num
-        layout = "C" if bits & _C else "F" if bits & _F else "A"
-        return (
-            f"{dtype.str}{value.ndim}{layout}"
-            f"{'' if bits & _WRITEABLE else 'r'}{'' if bits & _ALIGNED else 'u'}"
-        )
+        key = (id(dtype), value.ndim, value.flags.num & _FLAG_BITS)
+        entry = _ARRAYS.get(key)
+        if entry is None or entry[0] is not dtype:  # (the entry keeps its dtype alive)
+            entry = _ARRAYS[key] = (dtype, _array_code(dtype, key[1], key[2]))
+        return entry[1]
     if kind is tuple:
         parts = []
         for v in value:
@@ -250,8 +261,27 @@ class Ahead:
         self.calls_jit += 1
         return self._fallback(*args)
 
+    def resolve(self, args: tuple[Any, ...]) -> Callable[..., Any]:
+        """The function a call with ``args`` goes to: the export for their types, or numba's.
+
+        For a caller that repeats calls with arguments of the same types by construction
+        (fresh arrays made the same way, the same other objects), to skip :func:`describe`
+        on every call.
+        """
+        export = self.exports.get(describe_arguments(args))  # type: ignore[arg-type]
+        if export is not None:
+            return export
+        if self._fallback is None:
+            self._fallback = self._jitted()
+        return self._fallback
+
     def __repr__(self) -> str:
         return f"Ahead({self.name!r}, {len(self.exports)} exports)"
+
+
+def resolve(kernel: Callable[..., Any], args: tuple[Any, ...]) -> Callable[..., Any]:
+    """:meth:`Ahead.resolve` of ``kernel`` if it is an :class:`Ahead`, else ``kernel``."""
+    return kernel.resolve(args) if isinstance(kernel, Ahead) else kernel
 
 
 @functools.cache
