@@ -199,6 +199,8 @@ def describe(value: Any) -> str | None:
         key = (id(dtype), value.ndim, value.flags.num & _FLAG_BITS)
         entry = _ARRAYS.get(key)
         if entry is None or entry[0] is not dtype:  # (the entry keeps its dtype alive)
+            if len(_ARRAYS) >= 4096:  # dtypes made afresh again and again: start over
+                _ARRAYS.clear()
             entry = _ARRAYS[key] = (dtype, _array_code(dtype, key[1], key[2]))
         return entry[1]
     if kind is tuple:
