@@ -55,6 +55,8 @@ from typing import Any
 
 import numpy as np
 
+from machine import machine
+
 ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "examples" / "actuated_m1.toml"
 
@@ -397,12 +399,7 @@ def main() -> None:
         "case": str(CASE.relative_to(ROOT)),
         "baseline_commit": commit,
         "repeat": repeat,
-        "machine": {
-            "cores": os.cpu_count(),
-            "python": sys.version.split()[0],
-            "load_average_start": list(load_start),
-            "load_average_end": list(os.getloadavg()),
-        },
+        "machine": machine(load_start),
         "previous": prev,
         "current": cur,
         "ratio": {k: cur[k] / prev[k] for k in cur if isinstance(cur[k], float)},

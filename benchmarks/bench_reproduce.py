@@ -31,6 +31,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from machine import machine
+
 ROOT = Path(__file__).resolve().parents[1]
 
 #: One reproduction in one process (``workers=1``).
@@ -125,12 +127,7 @@ def main() -> None:
     record = {
         "benchmark": "benchmarks/bench_reproduce.py",
         "repeat": repeat,
-        "machine": {
-            "cores": os.cpu_count(),
-            "python": sys.version.split()[0],
-            "load_average_start": list(load_start),
-            "load_average_end": list(os.getloadavg()),
-        },
+        "machine": machine(load_start),
         "files": n_files,
         "same_files_as_one_process": same,
         "report_title": headline,

@@ -27,6 +27,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from machine import machine
+
 ROOT = Path(__file__).resolve().parents[1]
 EX = ROOT / "examples"
 
@@ -117,12 +119,7 @@ def main() -> None:
     result = {
         "benchmark": "benchmarks/bench_startup.py",
         "repeat": repeat,
-        "machine": {
-            "cores": os.cpu_count(),
-            "python": sys.version.split()[0],
-            "load_average_start": list(load_start),
-            "load_average_end": list(os.getloadavg()),
-        },
+        "machine": machine(load_start),
         "build_seconds": build,
         "python_numpy_floor_seconds": floor,
         "commands": rows,

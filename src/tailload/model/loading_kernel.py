@@ -981,33 +981,49 @@ def kernels() -> dict[str, Callable[..., Any]]:
     module built by ``tailload compile`` (:mod:`tailload.native.ahead`) its exports run
     instead, without numba.
     """
-    if _COMPILED:
-        return _COMPILED
-    funcs: dict[str, Callable[..., Any]] = {"run": _run, "run_moving": _run_moving}
-    if compiled():
-        funcs = {
-            key: ahead.function(f"{__name__}.{f.__name__}", _jit_getter(key))
-            for key, f in funcs.items()
-        }
-    _COMPILED.update(funcs)
-    return _COMPILED
+    return _filled(_COMPILED, {"run": _run, "run_moving": _run_moving}, jit_kernels)
 
 
-def _jit_getter(key: str) -> Callable[[], Callable[..., Any]]:
-    return lambda: jit_kernels()[key]
+def _filled(
+    table: dict[str, Callable[..., Any]],
+    plain: dict[str, Callable[..., Any]],
+    jitted: Callable[[], dict[str, Callable[..., Any]]],
+) -> dict[str, Callable[..., Any]]:
+    """``table``, filled on first use: the functions of ``plain`` as plain Python, or (when
+    compiled) each as built ahead of time or numba's (``jitted()[key]``, on first need)."""
+    if not table:
+        if compiled():
+            plain = {
+                key: ahead.function(f"{__name__}.{f.__name__}", _entry(jitted, key))
+                for key, f in plain.items()
+            }
+        table.update(plain)
+    return table
+
+
+def _entry(
+    jitted: Callable[[], dict[str, Callable[..., Any]]], key: str
+) -> Callable[[], Callable[..., Any]]:
+    return lambda: jitted()[key]
 
 
 _JIT: dict[str, Callable[..., Any]] = {}
+
+
+def _decorators() -> tuple[Callable[..., Any], Callable[..., Any]]:
+    """numba's ``njit`` for the loops (cached, contractions, numpy's error model) and for
+    the helpers they inline."""
+    import numba
+
+    options: dict[str, Any] = {"cache": True, "fastmath": {"contract"}, "error_model": "numpy"}
+    return numba.njit(**options), numba.njit(**options, inline="always")
 
 
 def jit_kernels() -> dict[str, Callable[..., Any]]:
     """:func:`kernels` as numba's just-in-time dispatchers (what ``tailload compile`` builds)."""
     if _JIT:
         return _JIT
-    import numba
-
-    jit = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
-    inline = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+    jit, inline = _decorators()
     g = globals()
     for name in (
         "_series",
@@ -1515,20 +1531,7 @@ def vector_kernels() -> dict[str, Callable[..., Any]]:
     As :func:`kernels` (built ahead of time or just in time); the layout is compiled
     without contractions (the roundings of numpy's operations).
     """
-    if _VECTOR:
-        return _VECTOR
-    funcs: dict[str, Callable[..., Any]] = {"run": _run_vector, "layout": _joint_layout}
-    if compiled():
-        funcs = {
-            key: ahead.function(f"{__name__}.{f.__name__}", _vector_getter(key))
-            for key, f in funcs.items()
-        }
-    _VECTOR.update(funcs)
-    return _VECTOR
-
-
-def _vector_getter(key: str) -> Callable[[], Callable[..., Any]]:
-    return lambda: jit_vector_kernels()[key]
+    return _filled(_VECTOR, {"run": _run_vector, "layout": _joint_layout}, jit_vector_kernels)
 
 
 _JIT_VECTOR: dict[str, Callable[..., Any]] = {}
@@ -1541,8 +1544,7 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
     import numba
 
     jit_kernels()  # the helpers above become inline functions
-    jit = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
-    inline = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+    jit, inline = _decorators()
     g = globals()
     for name in (
         "_nodes_series",
