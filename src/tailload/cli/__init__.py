@@ -90,7 +90,12 @@ def main_cli(argv: Sequence[str] | None = None) -> int:
     # keep unneeded libraries out of the process (see results.files.without_dask)
     args._own_process = argv is None
     status = _run(args)
-    if args._own_process and getattr(args._module, "QUICK_EXIT", False):
+    if args._own_process and (
+        getattr(args._module, "QUICK_EXIT", False) or getattr(args, "_interrupted", False)
+    ):
+        # an interrupted command has cleaned up and said so: a teardown interrupted again
+        # (the signal can land inside a half-done import of numba's) must not turn its
+        # exit status into death by the signal
         _quick_exit(status)
     return status
 
@@ -139,5 +144,6 @@ def _run(args: argparse.Namespace) -> int:
         print(f"tailload: error:{name} {exc.strerror or exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt as exc:  # Ctrl-C (130), or SIGTERM raised as Terminated (143)
+        args._interrupted = True
         print(f"tailload: {str(exc) or 'interrupted'}", file=sys.stderr)
         return int(getattr(exc, "exit_status", 130))
