@@ -91,7 +91,7 @@ def _digest(arrays: list[np.ndarray]) -> str:
 
 def jit_kernels() -> dict[str, Any]:
     """Every kernel with an export, as numba's dispatcher, by qualified name."""
-    from tailload.actuated import rod_kernels, rod_stepping
+    from tailload.actuated import rod, rod_kernels
     from tailload.model import loading_kernel
     from tailload.sweeps import metrics
 
@@ -100,10 +100,7 @@ def jit_kernels() -> dict[str, Any]:
         *loading_kernel.jit_kernels().values(),
         *loading_kernel.jit_vector_kernels().values(),
         *metrics.jit_loops(),
-        rod_stepping.advance,
-        rod_stepping.record,
-        rod_stepping.actuator_base_wrench,
-        rod_kernels.shoot_residual,
+        *(getattr(module, name) for name, module in rod._ROD_KERNELS.items()),
     ]
     return {f"{d.py_func.__module__}.{d.py_func.__name__}": d for d in found}
 
@@ -115,7 +112,7 @@ import json, sys
 from tailload.cli.compile import _digest, workload
 from tailload.native import ahead
 outputs = workload()
-calls = {"ahead": 0, "jit": 0, "numba_context": False}
+calls = {"ahead": 0, "jit": 0}
 import gc
 for obj in gc.get_objects():
     if isinstance(obj, ahead.Ahead):
