@@ -47,9 +47,13 @@ STAGES = 4
 
 #: Every kernel function of this module and of :mod:`tailload.actuated.rod_stepping`
 #: with whether numba inlines it into its callers, in the order they are defined.
-_KERNELS: list[tuple[Callable[..., Any], bool]] = []
+_KERNELS: list[tuple[Callable[..., Any], bool | str]] = []
 
 _STATE = {"compiled": False}
+
+#: numba's (internal) option compiling a function without reference counting of its
+#: arrays: for :func:`jit_borrowing`.
+_NO_REFERENCE_COUNTING: dict[str, Any] = {"_nrt": False}
 
 
 def jit(f: F) -> F:
@@ -66,6 +70,18 @@ def jit_inline(f: F) -> F:
     """:func:`jit` for the small functions called at every evaluation point: numba inlines
     them into their callers (no call overhead, no reference counting of their arrays)."""
     _KERNELS.append((f, True))
+    return f
+
+
+def jit_borrowing(f: F) -> F:
+    """:func:`jit` for a kernel that only reads and writes arrays its caller owns.
+
+    numba compiles it without reference counting (every array it touches lives in its
+    caller for the whole call), so it must allocate nothing: numba refuses to compile
+    an allocation there. The small functions it calls are inlined into it and counted
+    in neither.
+    """
+    _KERNELS.append((f, "borrowing"))
     return f
 
 
@@ -87,9 +103,12 @@ def compile_kernels() -> bool:
         import numba
     except ImportError:  # pragma: no cover - numba is optional
         return False
-    plain = numba.njit(cache=True)
-    inline = numba.njit(cache=True, inline="always")
-    swap = {id(f): (inline if inl else plain)(f) for f, inl in _KERNELS}
+    kinds = {
+        False: numba.njit(cache=True),
+        True: numba.njit(cache=True, inline="always"),
+        "borrowing": numba.njit(cache=True, **_NO_REFERENCE_COUNTING),
+    }
+    swap = {id(f): kinds[kind](f) for f, kind in _KERNELS}
     namespaces = {id(f.__globals__): f.__globals__ for f, _ in _KERNELS}
     for namespace in namespaces.values():
         for attr, value in list(namespace.items()):
@@ -201,14 +220,14 @@ def solve_small(a, b, x):  # pragma: no cover - jitted
 
 @jit_inline
 def strains(
-    nb0, nb1, nb2, mb0, mb1, mb2, e, c0, hist_e, kse, kbt, bse, bbt, active, rpos, tau
+    nb0, nb1, nb2, mb0, mb1, mb2, e, c0, hist_e, kse, kbt, bse, bbt, active, rpos, tau, nwork
 ):  # pragma: no cover
     """Strains ``(v, u)`` (body frame, six floats) of the body-frame total wrench ``(nb, mb)``.
 
     ``(K_se + c0 B_se) v + sum_k tau_k t_k = nb + K_se e3 - B_se v^h`` and
     ``(K_bt + c0 B_bt) u + sum_k r_k x tau_k t_k = mb - B_bt u^h``: a fixed-point
     iteration on the tangents ``t_k``, Newton's method on ``(v, u)`` where that does
-    not converge in 30 iterations.
+    not converge in 30 iterations (its work arrays ``nwork``: :func:`scratch`).
     """
     dv0 = kse[e, 0] + c0 * bse[e, 0]
     dv1 = kse[e, 1] + c0 * bse[e, 1]
@@ -276,11 +295,10 @@ def strains(
     if not converged:
         # ... and Newton on (v, u): (K + c0 B) v - c_v + T_n(v, u) = 0, same for u with T_m;
         # d t_k / d q = (I - t t^T) / |q|, d q / d(v, u) = [I, -hat(r)]
-        jm = np.empty((6, 6))
-        rv = np.empty(6)
-        bq = np.zeros((3, 6))
-        pm = np.empty((3, 3))
-        dz = np.empty(6)
+        jm, rv, bq, pm, dz = nwork
+        for a in range(3):
+            for b in range(6):
+                bq[a, b] = 0.0
         for _ in range(50):
             rv[0] = dv0 * v0 - cv0
             rv[1] = dv1 * v1 - cv1
@@ -347,7 +365,7 @@ def strains(
 
 
 @jit_inline
-def rhs(y, rot, e, c0, g, hist_e, grid, tau, dy, uvt, d_len):  # pragma: no cover - jitted
+def rhs(y, rot, e, c0, g, hist_e, grid, tau, dy, uvt, d_len, nwork):  # pragma: no cover
     """Derivatives of ``y = (p, n, m, w)`` (12,) at evaluation point ``e``: ``dy`` (12,).
 
     Also ``uvt = (u, v, p_t)`` (9,): the strains (body frame) and the velocity (base
@@ -362,7 +380,7 @@ def rhs(y, rot, e, c0, g, hist_e, grid, tau, dy, uvt, d_len):  # pragma: no cove
     mb1 = rot[0, 1] * m0 + rot[1, 1] * m1 + rot[2, 1] * m2
     mb2 = rot[0, 2] * m0 + rot[1, 2] * m1 + rot[2, 2] * m2
     v0, v1, v2, u0, u1, u2 = strains(
-        nb0, nb1, nb2, mb0, mb1, mb2, e, c0, hist_e, kse, kbt, bse, bbt, active, rpos, tau
+        nb0, nb1, nb2, mb0, mb1, mb2, e, c0, hist_e, kse, kbt, bse, bbt, active, rpos, tau, nwork
     )
     uvt[0], uvt[1], uvt[2] = u0, u1, u2
     uvt[3], uvt[4], uvt[5] = v0, v1, v2
@@ -433,7 +451,11 @@ def body_jump(y, rot, j, c0, g, hist_n, mass_n, inertia_n):  # pragma: no cover 
 
 
 def scratch(n_a):
-    """Work space of :func:`rk_step` for ``n_a`` actuators (allocated once a shot)."""
+    """Work space of :func:`shoot` for ``n_a`` actuators (allocated once a shot).
+
+    The stages' rates and states of :func:`rk_step`, the running state ``y`` (12,) and
+    rotation (3, 3), and the work arrays of the strains' Newton fallback (:func:`strains`).
+    """
     return (
         np.empty((4, 12)),
         np.empty((4, 3)),
@@ -445,13 +467,16 @@ def scratch(n_a):
         np.empty(n_a),
         np.empty(12),
         np.empty(3),
+        np.empty(12),
+        np.empty((3, 3)),
+        (np.empty((6, 6)), np.empty(6), np.empty((3, 6)), np.empty((3, 3)), np.empty(6)),
     )
 
 
 scratch = jit(scratch)
 
 
-@jit
+@jit_inline
 def rk_step(k, y, rot, length, c0, g, hist_e, grid, tau, out_e, space, work):  # pragma: no cover
     """Advance ``y = (p, n, m, w)`` (12,), ``rot`` and the actuator ``length`` over step ``k``.
 
@@ -466,7 +491,7 @@ def rk_step(k, y, rot, length, c0, g, hist_e, grid, tau, out_e, space, work):  #
     h = grid[0][k]
     step_node = grid[11]
     n_a = tau.shape[0]
-    ks, ka, kl, ys, rs, a, uvt, dl, dy, ka_i = space
+    ks, ka, kl, ys, rs, a, uvt, dl, dy, ka_i, _y, _rot, nwork = space
     frac = (0.0, 0.5, 0.5, 1.0)
     for i in range(4):
         if i == 0:
@@ -483,7 +508,7 @@ def rk_step(k, y, rot, length, c0, g, hist_e, grid, tau, out_e, space, work):  #
                 a[c] = f * ka[i - 1, c]
             rotate_exp(rot, a[0], a[1], a[2], rs)
         e = 4 * k + i
-        rhs(ys, rs, e, c0, g, hist_e, grid, tau, dy, uvt, dl)
+        rhs(ys, rs, e, c0, g, hist_e, grid, tau, dy, uvt, dl, nwork)
         u = uvt[0:3]
         for c in range(12):
             ks[i, c] = dy[c]
@@ -522,7 +547,7 @@ def rk_step(k, y, rot, length, c0, g, hist_e, grid, tau, out_e, space, work):  #
             rot[r, c] = rs[r, c]
 
 
-@jit
+@jit_inline
 def _store_node(j, y, rot, out_p, out_r, out_n, out_m, out_w):  # pragma: no cover - jitted
     for c in range(3):
         out_p[j, c] = y[c]
@@ -533,9 +558,9 @@ def _store_node(j, y, rot, out_p, out_r, out_n, out_m, out_w):  # pragma: no cov
             out_r[j, c, d] = rot[c, d]
 
 
-@jit
+@jit_borrowing
 def shoot(
-    seg_y, seg_rot, tau, c0, g, hist_e, hist_n, grid, work, starts, end_y, end_rot
+    seg_y, seg_rot, tau, c0, g, hist_e, hist_n, grid, work, starts, end_y, end_rot, space
 ):  # pragma: no cover
     """Integrate base to tip, one shooting segment at a time.
 
@@ -545,28 +570,34 @@ def shoot(
     ``end_y[k]``, ``end_rot[k]`` (the proximal side of its last node). Nodes and
     evaluation points are stored in ``work``, the actuator path lengths summed, and
     the tip wrench (after the last node's body) left in ``work[7]``. One segment
-    starting from ``(0, n(0), m(0), 0)`` and ``I`` is plain shooting.
+    starting from ``(0, n(0), m(0), 0)`` and ``I`` is plain shooting. ``space`` is
+    :func:`scratch`: this loop allocates nothing and counts no references (it runs
+    for every shot; its caller owns every array).
     """
     mass_n, inertia_n = grid[9], grid[10]
     out_p, out_r, out_n, out_m, out_w, out_e, out_len, res = work
     n_seg = starts.shape[0] - 1
-    y = np.empty(12)
-    rot = np.empty((3, 3))
+    y, rot = space[10], space[11]
     for k in range(tau.shape[0]):
         out_len[k] = 0.0
-    space = scratch(tau.shape[0])
     step_node = grid[11]
     for k in range(n_seg):
-        y[:] = seg_y[k]
-        rot[:, :] = seg_rot[k]
+        for c in range(12):
+            y[c] = seg_y[k, c]
+        for r in range(3):
+            for c in range(3):
+                rot[r, c] = seg_rot[k, r, c]
         for st in range(starts[k], starts[k + 1]):
             # the step's first node: store (proximal side), cross its body, integrate
             j = step_node[st]
             _store_node(j, y, rot, out_p, out_r, out_n, out_m, out_w)
             body_jump(y, rot, j, c0, g, hist_n, mass_n, inertia_n)
             rk_step(st, y, rot, out_len, c0, g, hist_e, grid, tau, out_e, space, work)
-        end_y[k] = y
-        end_rot[k] = rot
+        for c in range(12):
+            end_y[k, c] = y[c]
+        for r in range(3):
+            for c in range(3):
+                end_rot[k, r, c] = rot[r, c]
     j = step_node[starts[n_seg]]
     _store_node(j, y, rot, out_p, out_r, out_n, out_m, out_w)
     body_jump(y, rot, j, c0, g, hist_n, mass_n, inertia_n)
@@ -640,7 +671,8 @@ def shoot_residual(
             tau[k] = xs[6 + k] * f_scale
     else:
         tau = tau_fixed
-    shoot(seg_y, seg_rot, tau, c0, g, hist_e, hist_n, grid, work, starts, end_y, end_rot)
+    space = scratch(tau.shape[0])
+    shoot(seg_y, seg_rot, tau, c0, g, hist_e, hist_n, grid, work, starts, end_y, end_rot, space)
     res, out_len = work[7], work[6]
     for c in range(3):
         out[c] = res[c] / f_scale
