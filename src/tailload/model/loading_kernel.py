@@ -462,7 +462,8 @@ def _sample(k, lay, ws, out, tip_v, t):
             fnew[15 + c] = gl[3 + c]
             fnew[18 + c] = gl[6 + c]
             fnew[21 + c] = gl[9 + c]
-        fr[:] = fnew
+        for c in range(fr.shape[0]):
+            fr[c] = fnew[c]
     # integrals beyond every piece start, from the tip
     for p in range(n_pieces - 1, -1, -1):
         for c in range(8):
@@ -657,7 +658,8 @@ def _sample_moving(k, lay, ws, out, tip_v, t, bm):
             fnew[15 + c] = gl[3 + c]
             fnew[18 + c] = gl[6 + c]
             fnew[21 + c] = gl[9 + c]
-        fr[:] = fnew
+        for c in range(fr.shape[0]):
+            fr[c] = fnew[c]
     # integrals beyond every piece start, from the tip
     for p in range(n_pieces - 1, -1, -1):
         for c in range(9):
@@ -853,6 +855,51 @@ def _finite(block):
     return n_bad == 0
 
 
+def _edges(dur):
+    """Start times of the spans of durations ``dur`` [s] and the end (n_span + 1,)."""
+    edges = np.empty(dur.shape[0] + 1)
+    edges[0] = 0.0
+    for j in range(dur.shape[0]):
+        edges[j + 1] = edges[j] + dur[j]
+    return edges
+
+
+def _curvatures(t, times, state, edges, dur, wp, k):
+    """Curvature state of sample ``t`` into ``k (3, n_seg, 2)``: curvature [1/m], rate
+    [1/(m s)], acceleration [1/(m s^2)] of every segment's two components.
+
+    With waypoints (``dur`` not empty), from the rest-to-rest quintic of the span holding
+    ``times[t]`` [s] between waypoints ``wp (n_seg, n_span + 1, 2)``; otherwise read from
+    ``state (3, n_t, n_seg, 2)``.
+    """
+    n_span = dur.shape[0]
+    n_seg = k.shape[1]
+    if n_span > 0:
+        tt = times[t]
+        # span = searchsorted(edges, t, side="right") - 1, clipped to [0, n_span - 1]
+        span = np.searchsorted(edges, tt, side="right") - 1
+        span = min(max(span, 0), n_span - 1)
+        tau = min(max((tt - edges[span]) / dur[span], 0.0), 1.0)
+        tau2 = tau * tau
+        h = tau2 * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
+        dh = 30.0 * tau2 * (1.0 + tau * (-2.0 + tau))
+        ddh = 60.0 * tau * (1.0 + tau * (-3.0 + 2.0 * tau))
+        inv_t = 1.0 / dur[span]
+        for i in range(n_seg):
+            for c in range(2):
+                q0 = wp[i, span, c]
+                dq = wp[i, span + 1, c] - q0
+                k[0, i, c] = q0 + dq * h
+                k[1, i, c] = dq * dh * inv_t
+                k[2, i, c] = dq * ddh * inv_t * inv_t
+    else:
+        for i in range(n_seg):
+            for c in range(2):
+                k[0, i, c] = state[0, t, i, c]
+                k[1, i, c] = state[1, t, i, c]
+                k[2, i, c] = state[2, t, i, c]
+
+
 def _run(times, state, ints, floats, out, tip_v):
     """Loads at every sample into ``out (n_t, 6, n_s, 3)`` and the tip velocity ``tip_v``.
 
@@ -864,41 +911,17 @@ def _run(times, state, ints, floats, out, tip_v):
     loads are not finite (a motion too fast to represent), or -1.
     """
     lay, ws, dur, wp = _unpack(ints, floats)
-    n_span = dur.shape[0]
-    waypoints = n_span > 0
-    n_t = times.shape[0] if waypoints else state.shape[1]
-    n_seg = ints[0]
-    edges = np.empty(n_span + 1)
-    edges[0] = 0.0
-    for j in range(n_span):
-        edges[j + 1] = edges[j] + dur[j]
-    k = np.empty((3, n_seg, 2))
+    edges, k = _edges(dur), np.empty((3, ints[0], 2))
+    return _samples(times, state, lay, ws, dur, wp, edges, k, out, tip_v)
+
+
+def _samples(times, state, lay, ws, dur, wp, edges, k, out, tip_v):
+    """The sample loop of :func:`_run` (compiled without reference counting: it
+    allocates nothing, every array belongs to its caller)."""
+    n_t = times.shape[0] if dur.shape[0] > 0 else state.shape[1]
     bad = -1
     for t in range(n_t):
-        if waypoints:
-            tt = times[t]
-            # span = searchsorted(edges, t, side="right") - 1, clipped to [0, n_span - 1]
-            span = np.searchsorted(edges, tt, side="right") - 1
-            span = min(max(span, 0), n_span - 1)
-            tau = min(max((tt - edges[span]) / dur[span], 0.0), 1.0)
-            tau2 = tau * tau
-            h = tau2 * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
-            dh = 30.0 * tau2 * (1.0 + tau * (-2.0 + tau))
-            ddh = 60.0 * tau * (1.0 + tau * (-3.0 + 2.0 * tau))
-            inv_t = 1.0 / dur[span]
-            for i in range(n_seg):
-                for c in range(2):
-                    q0 = wp[i, span, c]
-                    dq = wp[i, span + 1, c] - q0
-                    k[0, i, c] = q0 + dq * h
-                    k[1, i, c] = dq * dh * inv_t
-                    k[2, i, c] = dq * ddh * inv_t * inv_t
-        else:
-            for i in range(n_seg):
-                for c in range(2):
-                    k[0, i, c] = state[0, t, i, c]
-                    k[1, i, c] = state[1, t, i, c]
-                    k[2, i, c] = state[2, t, i, c]
+        _curvatures(t, times, state, edges, dur, wp, k)
         ws[2][:, :] = 0.0
         _sample(k, lay, ws, out, tip_v, t)
         if bad < 0 and not _finite(out[t]):  # checked while the sample is in cache
@@ -923,41 +946,17 @@ def _run_moving(times, state, ints, floats, base, out, tip_v):
         ws0[3],
         ws0[4],
     )
-    n_span = dur.shape[0]
-    waypoints = n_span > 0
-    n_t = times.shape[0] if waypoints else state.shape[1]
-    n_seg = ints[0]
-    edges = np.empty(n_span + 1)
-    edges[0] = 0.0
-    for j in range(n_span):
-        edges[j + 1] = edges[j] + dur[j]
-    k = np.empty((3, n_seg, 2))
+    edges, k = _edges(dur), np.empty((3, ints[0], 2))
+    return _samples_moving(times, state, lay, ws, dur, wp, edges, k, out, tip_v, base)
+
+
+def _samples_moving(times, state, lay, ws, dur, wp, edges, k, out, tip_v, base):
+    """The sample loop of :func:`_run_moving` (compiled without reference counting: it
+    allocates nothing, every array belongs to its caller)."""
+    n_t = times.shape[0] if dur.shape[0] > 0 else state.shape[1]
     bad = -1
     for t in range(n_t):
-        if waypoints:
-            tt = times[t]
-            # span = searchsorted(edges, t, side="right") - 1, clipped to [0, n_span - 1]
-            span = np.searchsorted(edges, tt, side="right") - 1
-            span = min(max(span, 0), n_span - 1)
-            tau = min(max((tt - edges[span]) / dur[span], 0.0), 1.0)
-            tau2 = tau * tau
-            h = tau2 * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
-            dh = 30.0 * tau2 * (1.0 + tau * (-2.0 + tau))
-            ddh = 60.0 * tau * (1.0 + tau * (-3.0 + 2.0 * tau))
-            inv_t = 1.0 / dur[span]
-            for i in range(n_seg):
-                for c in range(2):
-                    q0 = wp[i, span, c]
-                    dq = wp[i, span + 1, c] - q0
-                    k[0, i, c] = q0 + dq * h
-                    k[1, i, c] = dq * dh * inv_t
-                    k[2, i, c] = dq * ddh * inv_t * inv_t
-        else:
-            for i in range(n_seg):
-                for c in range(2):
-                    k[0, i, c] = state[0, t, i, c]
-                    k[1, i, c] = state[1, t, i, c]
-                    k[2, i, c] = state[2, t, i, c]
+        _curvatures(t, times, state, edges, dur, wp, k)
         ws[2][:, :] = 0.0
         _sample_moving(k, lay, ws, out, tip_v, t, base[t])
         if bad < 0 and not _finite(out[t]):  # checked while the sample is in cache
@@ -1010,22 +1009,26 @@ def _entry(
 _JIT: dict[str, Callable[..., Any]] = {}
 
 
-def _decorators() -> tuple[Callable[..., Any], Callable[..., Any]]:
-    """numba's ``njit`` for the loops (cached, contractions, numpy's error model) and for
-    the helpers they inline."""
+def _decorators() -> tuple[Callable[..., Any], Callable[..., Any], Callable[..., Any]]:
+    """numba's ``njit`` for the loops (cached, contractions, numpy's error model), for
+    the helpers they inline, and for the sample loops, which allocate nothing: compiled
+    without reference counting (numba's internal ``_nrt`` option)."""
     import numba
 
     options: dict[str, Any] = {"cache": True, "fastmath": {"contract"}, "error_model": "numpy"}
-    return numba.njit(**options), numba.njit(**options, inline="always")
+    borrowing: dict[str, Any] = {**options, "_nrt": False}
+    return numba.njit(**options), numba.njit(**options, inline="always"), numba.njit(**borrowing)
 
 
 def jit_kernels() -> dict[str, Callable[..., Any]]:
     """:func:`kernels` as numba's just-in-time dispatchers (what ``tailload compile`` builds)."""
     if _JIT:
         return _JIT
-    jit, inline = _decorators()
+    jit, inline, borrowing = _decorators()
     g = globals()
     for name in (
+        "_edges",
+        "_curvatures",
         "_series",
         "_angle_functions",
         "_local",
@@ -1043,6 +1046,8 @@ def jit_kernels() -> dict[str, Callable[..., Any]]:
         "_node_integrands",
     ):
         g[name] = inline(g[name])
+    for name in ("_samples", "_samples_moving"):
+        g[name] = borrowing(g[name])
     _JIT.update({"run": jit(_run), "run_moving": jit(_run_moving)})
     return _JIT
 
@@ -1217,7 +1222,8 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals):
             fnew[15 + c] = gl[3 + c]
             fnew[18 + c] = gl[6 + c]
             fnew[21 + c] = gl[9 + c]
-        fr[:] = fnew
+        for c in range(fr.shape[0]):
+            fr[c] = fnew[c]
     # integrals beyond every piece start, from the tip
     for p in range(n_pieces - 1, -1, -1):
         for c in range(8):
@@ -1277,41 +1283,17 @@ def _run_vector(times, state, ints, floats, out, tip_v):
     """:func:`_run` (same arguments, results and return value) with :func:`_sample_vector`."""
     lay, ws, dur, wp = _unpack(ints, floats)
     vals = np.empty((8, max(ints[1], 1)))
-    n_span = dur.shape[0]
-    waypoints = n_span > 0
-    n_t = times.shape[0] if waypoints else state.shape[1]
-    n_seg = ints[0]
-    edges = np.empty(n_span + 1)
-    edges[0] = 0.0
-    for j in range(n_span):
-        edges[j + 1] = edges[j] + dur[j]
-    k = np.empty((3, n_seg, 2))
+    edges, k = _edges(dur), np.empty((3, ints[0], 2))
+    return _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, tip_v, vals)
+
+
+def _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, tip_v, vals):
+    """The sample loop of :func:`_run_vector` (compiled without reference counting: it
+    allocates nothing, every array belongs to its caller)."""
+    n_t = times.shape[0] if dur.shape[0] > 0 else state.shape[1]
     bad = -1
     for t in range(n_t):
-        if waypoints:
-            tt = times[t]
-            # span = searchsorted(edges, t, side="right") - 1, clipped to [0, n_span - 1]
-            span = np.searchsorted(edges, tt, side="right") - 1
-            span = min(max(span, 0), n_span - 1)
-            tau = min(max((tt - edges[span]) / dur[span], 0.0), 1.0)
-            tau2 = tau * tau
-            h = tau2 * tau * (10.0 + tau * (-15.0 + 6.0 * tau))
-            dh = 30.0 * tau2 * (1.0 + tau * (-2.0 + tau))
-            ddh = 60.0 * tau * (1.0 + tau * (-3.0 + 2.0 * tau))
-            inv_t = 1.0 / dur[span]
-            for i in range(n_seg):
-                for c in range(2):
-                    q0 = wp[i, span, c]
-                    dq = wp[i, span + 1, c] - q0
-                    k[0, i, c] = q0 + dq * h
-                    k[1, i, c] = dq * dh * inv_t
-                    k[2, i, c] = dq * ddh * inv_t * inv_t
-        else:
-            for i in range(n_seg):
-                for c in range(2):
-                    k[0, i, c] = state[0, t, i, c]
-                    k[1, i, c] = state[1, t, i, c]
-                    k[2, i, c] = state[2, t, i, c]
+        _curvatures(t, times, state, edges, dur, wp, k)
         ws[2][:, :] = 0.0
         _sample_vector(k, lay, ws, out, tip_v, t, vals)
         if bad < 0 and not _finite(out[t]):  # checked while the sample is in cache
@@ -1544,13 +1526,14 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
     import numba
 
     jit_kernels()  # the helpers above become inline functions
-    jit, inline = _decorators()
+    jit, inline, borrowing = _decorators()
     g = globals()
     for name in (
         "_nodes_series",
         "_sample_vector",
     ):
         g[name] = inline(g[name])
+    g["_samples_vector"] = borrowing(g["_samples_vector"])
     g["_pairwise_sum"] = numba.njit(cache=True, error_model="numpy")(g["_pairwise_sum"])
     _JIT_VECTOR.update(
         {
