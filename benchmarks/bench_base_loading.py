@@ -55,6 +55,7 @@ import pinocchio as pin  # noqa: E402
 import scipy  # noqa: E402
 
 import tailload  # noqa: E402
+from machine import bytecode  # noqa: E402
 from peers.cases import bodies, density_jump, m4  # noqa: E402
 from peers.ivp import base_loading_ivp  # noqa: E402
 from peers.pinocchio_chain import build_chain, chain_base_loading  # noqa: E402
@@ -583,6 +584,7 @@ def main() -> int:
     global _clock
     if args.wall:
         _clock = time.perf_counter
+    bytecode(ROOT / "src")  # the fresh processes' imports, as after a first run
     res = run(quick=args.quick)
     print(table(res))
     if not args.quick:

@@ -55,7 +55,7 @@ from typing import Any
 
 import numpy as np
 
-from machine import machine
+from machine import baseline_tree, bytecode, machine
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "examples" / "actuated_m1.toml"
@@ -175,15 +175,6 @@ def cli_phases(src: Path, tmp: Path, quiet: bool, aot: Path | None = None) -> di
     return marks
 
 
-def baseline_tree(commit: str, into: Path) -> Path:
-    """The ``src`` tree of ``commit``, extracted with ``git archive`` (the worktree untouched)."""
-    archive = subprocess.run(
-        ["git", "-C", str(ROOT), "archive", commit, "src"], capture_output=True, check=True
-    ).stdout
-    subprocess.run(["tar", "-x", "-C", str(into)], input=archive, check=True)
-    return into / "src"
-
-
 def environment(src: Path, aot: Path | None = None) -> dict[str, str]:
     """The tree ``src`` on the path; kernels just in time, or from the module built in ``aot``."""
     env = dict(os.environ, PYTHONPATH=str(src), MPLBACKEND="Agg")
@@ -290,7 +281,7 @@ def main() -> None:
     tips = {}
     with tempfile.TemporaryDirectory() as name:
         tmp = Path(name)
-        trees = {"previous": baseline_tree(commit, tmp), "current": ROOT / "src"}
+        trees = {"previous": baseline_tree(commit, tmp), "current": bytecode(ROOT / "src")}
         for label, src in trees.items():
             rows[label], tips[label] = in_process(src, repeat, tmp)
             rows[label].update(cli(src, repeat, tmp))

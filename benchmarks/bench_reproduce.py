@@ -31,7 +31,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from machine import machine
+from machine import bytecode, machine
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -111,6 +111,7 @@ def main() -> None:
     args = parser.parse_args()
     repeat = 1 if args.quick else max(1, args.repeat)
     load_start = os.getloadavg()
+    bytecode(ROOT / "src")
     with tempfile.TemporaryDirectory(prefix="tailload-bench-reproduce-") as tmp:
         base = Path(tmp)
         subprocess.run(_command(base / "warm"), check=True, env=_env(), capture_output=True)

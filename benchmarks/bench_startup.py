@@ -27,7 +27,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from machine import machine
+from machine import bytecode, machine
 
 ROOT = Path(__file__).resolve().parents[1]
 EX = ROOT / "examples"
@@ -66,6 +66,7 @@ def main() -> None:
     args = parser.parse_args()
     repeat = 1 if args.quick else args.repeat
     load_start = os.getloadavg()
+    bytecode(ROOT / "src")
     tailload = [sys.executable, "-m", "tailload.cli"]
     rows = []
     with tempfile.TemporaryDirectory() as name:

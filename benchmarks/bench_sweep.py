@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import simpson
 
+from machine import baseline_tree, bytecode
 from tailload.cases.tail_case import parse_case
 from tailload.model.kinematics import compute_kinematics
 from tailload.model.loading_reference import internal_loading_reference
@@ -173,17 +174,6 @@ def run(design, record: dict | None = None, **kwargs):
     return t, ds, info
 
 
-def baseline_tree(commit: str, into: Path) -> Path:
-    """The ``src`` tree of ``commit``, extracted with ``git archive`` (the worktree untouched)."""
-    import subprocess
-
-    archive = subprocess.run(
-        ["git", "-C", str(ROOT), "archive", commit, "src"], capture_output=True, check=True
-    ).stdout
-    subprocess.run(["tar", "-x", "-C", str(into)], input=archive, check=True)
-    return into / "src"
-
-
 def command_line(
     size: int, workers: int, src: Path | None = None, scheduler: str | None = None
 ) -> dict:
@@ -286,7 +276,7 @@ def compare_commands(res: dict, n: int, workers: int, baseline: str, dask: bool)
     """The whole command, this tree against ``baseline``, interleaved, best of 2; local
     processes and (with ``dask``) a 2-worker LocalCluster per tree; the outputs compared."""
     with tempfile.TemporaryDirectory() as name, contextlib.ExitStack() as stack:
-        trees = {"baseline": baseline_tree(baseline, Path(name)), "current": ROOT / "src"}
+        trees = {"baseline": baseline_tree(baseline, Path(name)), "current": bytecode(ROOT / "src")}
         modes: dict[str, dict[str, str | None]] = {"command": dict.fromkeys(trees)}
         if dask:
             modes["command_dask"] = {
