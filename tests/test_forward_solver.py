@@ -207,3 +207,40 @@ def test_small_solve_of_a_singular_matrix_gives_nan_not_a_division_error():
     dependent[:, 2] = 0.0
     solve_small(dependent, b.copy(), x)
     assert np.isnan(x).all()
+
+
+def test_the_shot_and_the_sample_loops_run_without_reference_counting():
+    """The per-shot and per-sample loops are numba's no-reference-counting builds (what
+    makes them fast), and such a build refuses to allocate instead of leaking."""
+    import numba
+
+    from tailload.actuated import rod_kernels
+    from tailload.model import loading_kernel
+
+    assert rod_kernels.compile_kernels()
+    loading_kernel.jit_kernels()
+    loading_kernel.jit_vector_kernels()
+    loops = (
+        rod_kernels.shoot,
+        loading_kernel._samples,
+        loading_kernel._samples_moving,
+        loading_kernel._samples_vector,
+    )
+    for loop in loops:
+        assert loop.targetoptions.get("_nrt") is False, loop
+    for plain in (rod_kernels.shoot_residual, loading_kernel._JIT["run"]):
+        assert plain.targetoptions.get("_nrt", True) is not False
+
+    def allocates(x):
+        work = np.empty(x.shape[0])
+        x[0] = work[0]
+
+    def copies(x, y):  # a slice copy may need a temporary (overlap): an allocation too
+        x[:] = y
+
+    borrowing = numba.njit(**rod_kernels._NO_REFERENCE_COUNTING)
+    refused = "NRT required|Only accept returning of array passed"
+    with pytest.raises(numba.core.errors.NumbaError, match=refused):
+        borrowing(allocates)(np.ones(3))
+    with pytest.raises(numba.core.errors.NumbaError, match=refused):
+        borrowing(copies)(np.ones(3), np.zeros(3))
