@@ -209,6 +209,7 @@ def test_small_solve_of_a_singular_matrix_gives_nan_not_a_division_error():
     assert np.isnan(x).all()
 
 
+@pytest.mark.skipif(bool(os.environ.get("TAILLOAD_NO_NUMBA")), reason="numba's builds")
 def test_the_shot_and_the_sample_loops_run_without_reference_counting():
     """The per-shot and per-sample loops are numba's no-reference-counting builds (what
     makes them fast), and such a build refuses to allocate instead of leaking."""
@@ -244,3 +245,40 @@ def test_the_shot_and_the_sample_loops_run_without_reference_counting():
         borrowing(allocates)(np.ones(3))
     with pytest.raises(numba.core.errors.NumbaError, match=refused):
         borrowing(copies)(np.ones(3), np.zeros(3))
+
+
+@pytest.mark.skipif(bool(os.environ.get("TAILLOAD_NO_NUMBA")), reason="numba's builds")
+def test_the_loops_without_reference_counting_call_only_inlined_functions():
+    """numba refuses an allocation written in such a loop or inlined into it, not one made by
+    a separately compiled function it calls (which would leak): every compiled function
+    these loops call, and every one those call, is inlined into them."""
+    from numba.core.registry import CPUDispatcher
+
+    from tailload.actuated import rod_kernels
+    from tailload.model import loading_kernel
+
+    assert rod_kernels.compile_kernels()
+    loading_kernel.jit_kernels()
+    loading_kernel.jit_vector_kernels()
+
+    def callees(kernel):
+        names = kernel.py_func.__code__.co_names
+        found = (kernel.py_func.__globals__.get(name) for name in names)
+        return [f for f in found if isinstance(f, CPUDispatcher)]
+
+    loops = (
+        rod_kernels.shoot,
+        loading_kernel._samples,
+        loading_kernel._samples_moving,
+        loading_kernel._samples_vector,
+    )
+    for loop in loops:
+        seen, todo = set(), callees(loop)
+        assert todo, loop  # the walk finds the helpers
+        while todo:
+            f = todo.pop()
+            if id(f) in seen:
+                continue
+            seen.add(id(f))
+            assert f.targetoptions.get("inline") == "always", (loop, f)
+            todo.extend(callees(f))

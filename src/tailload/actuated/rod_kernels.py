@@ -78,8 +78,9 @@ def jit_borrowing(f: F) -> F:
 
     numba compiles it without reference counting (every array it touches lives in its
     caller for the whole call), so it must allocate nothing: numba refuses to compile
-    an allocation there. The small functions it calls are inlined into it and counted
-    in neither.
+    an allocation written in it or in a function inlined into it, but not one made by a
+    separately compiled function it calls, which would leak. Every function it calls is
+    therefore inlined (:func:`jit_inline`).
     """
     _KERNELS.append((f, "borrowing"))
     return f
@@ -179,7 +180,7 @@ def dexp_inverse(a, x, out):  # pragma: no cover - jitted
     out[2] = x[2] + 0.5 * b2 + c * d2
 
 
-@jit
+@jit_inline
 def solve_small(a, b, x):  # pragma: no cover - jitted
     """``x = -a^-1 b`` by Gaussian elimination with partial pivoting (a, b overwritten).
 

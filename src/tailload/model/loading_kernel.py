@@ -21,8 +21,12 @@ direction (``docs/conventions.md``, "Moving base").
 The functions are plain Python; :func:`kernels` compiles them with numba
 (``cache=True``: the machine code is kept in ``__pycache__`` and reloaded by later
 processes) on first use, allowing fused multiply-adds (results then differ from the
-uncompiled loop and from :mod:`tailload.model.loading_reference` by round-off only). With the environment variable ``TAILLOAD_NO_NUMBA=1`` they
-run uncompiled (slow; for debugging only).
+uncompiled loop and from :mod:`tailload.model.loading_reference` by round-off only). With
+the environment variable ``TAILLOAD_NO_NUMBA=1`` they run uncompiled (slow; for debugging
+only). The loops over samples (:func:`_samples` and its two siblings) are compiled without
+numba's reference counting, which would otherwise count atomically every array each sample
+hands to the inlined helpers (a quarter to a third of the loop's time): they allocate nothing, the
+entry points :func:`_run`, :func:`_run_moving`, :func:`_run_vector` own their arrays.
 
 Layout arrays (built once per tail, curvature bound and section set by
 :func:`tailload.model.loading._layout`):
