@@ -209,6 +209,22 @@ def test_small_solve_of_a_singular_matrix_gives_nan_not_a_division_error():
     assert np.isnan(x).all()
 
 
+def _loops_without_reference_counting():
+    """numba's builds of the shot and of the three sample loops (all kernels compiled)."""
+    from tailload.actuated import rod_kernels
+    from tailload.model import loading_kernel
+
+    assert rod_kernels.compile_kernels()
+    loading_kernel.jit_kernels()
+    loading_kernel.jit_vector_kernels()
+    return (
+        rod_kernels.shoot,
+        loading_kernel._samples,
+        loading_kernel._samples_moving,
+        loading_kernel._samples_vector,
+    )
+
+
 @pytest.mark.skipif(bool(os.environ.get("TAILLOAD_NO_NUMBA")), reason="numba's builds")
 def test_the_shot_and_the_sample_loops_run_without_reference_counting():
     """The per-shot and per-sample loops are numba's no-reference-counting builds (what
@@ -218,15 +234,7 @@ def test_the_shot_and_the_sample_loops_run_without_reference_counting():
     from tailload.actuated import rod_kernels
     from tailload.model import loading_kernel
 
-    assert rod_kernels.compile_kernels()
-    loading_kernel.jit_kernels()
-    loading_kernel.jit_vector_kernels()
-    loops = (
-        rod_kernels.shoot,
-        loading_kernel._samples,
-        loading_kernel._samples_moving,
-        loading_kernel._samples_vector,
-    )
+    loops = _loops_without_reference_counting()
     for loop in loops:
         assert loop.targetoptions.get("_nrt") is False, loop
     for plain in (rod_kernels.shoot_residual, loading_kernel._JIT["run"]):
@@ -254,25 +262,12 @@ def test_the_loops_without_reference_counting_call_only_inlined_functions():
     these loops call, and every one those call, is inlined into them."""
     from numba.core.registry import CPUDispatcher
 
-    from tailload.actuated import rod_kernels
-    from tailload.model import loading_kernel
-
-    assert rod_kernels.compile_kernels()
-    loading_kernel.jit_kernels()
-    loading_kernel.jit_vector_kernels()
-
     def callees(kernel):
         names = kernel.py_func.__code__.co_names
         found = (kernel.py_func.__globals__.get(name) for name in names)
         return [f for f in found if isinstance(f, CPUDispatcher)]
 
-    loops = (
-        rod_kernels.shoot,
-        loading_kernel._samples,
-        loading_kernel._samples_moving,
-        loading_kernel._samples_vector,
-    )
-    for loop in loops:
+    for loop in _loops_without_reference_counting():
         seen, todo = set(), callees(loop)
         assert todo, loop  # the walk finds the helpers
         while todo:
