@@ -277,11 +277,12 @@ def main() -> None:
     commit = args.baseline or BASELINE
     cli_commit = args.cli_baseline or commit
     load_start = os.getloadavg()
+    bytecode(ROOT / "src")
     rows: dict[str, dict[str, float]] = {}
     tips = {}
     with tempfile.TemporaryDirectory() as name:
         tmp = Path(name)
-        trees = {"previous": baseline_tree(commit, tmp), "current": bytecode(ROOT / "src")}
+        trees = {"previous": baseline_tree(commit, tmp), "current": ROOT / "src"}
         for label, src in trees.items():
             rows[label], tips[label] = in_process(src, repeat, tmp)
             rows[label].update(cli(src, repeat, tmp))

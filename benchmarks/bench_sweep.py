@@ -276,7 +276,7 @@ def compare_commands(res: dict, n: int, workers: int, baseline: str, dask: bool)
     """The whole command, this tree against ``baseline``, interleaved, best of 2; local
     processes and (with ``dask``) a 2-worker LocalCluster per tree; the outputs compared."""
     with tempfile.TemporaryDirectory() as name, contextlib.ExitStack() as stack:
-        trees = {"baseline": baseline_tree(baseline, Path(name)), "current": bytecode(ROOT / "src")}
+        trees = {"baseline": baseline_tree(baseline, Path(name)), "current": ROOT / "src"}
         modes: dict[str, dict[str, str | None]] = {"command": dict.fromkeys(trees)}
         if dask:
             modes["command_dask"] = {
@@ -354,6 +354,7 @@ def main() -> None:
     n = args.cases
     workers = default_workers()
     load0 = os.getloadavg()
+    bytecode(ROOT / "src")  # also the worker processes' imports
     print(f"machine: {os.cpu_count()} cores, {workers} usable; load average {load0[0]:.2f}")
     res: dict = {
         "benchmark": "benchmarks/bench_sweep.py",
