@@ -322,6 +322,28 @@ def test_progress_callback_counts_every_sample():
     assert seen == [(1000, 2500), (2000, 2500), (2500, 2500)]
 
 
+def test_progress_reports_do_not_change_the_loads():
+    """With progress reports the samples run chunk by chunk; without, in one call: the
+    same numbers, fixed and moving base."""
+    from tailload import BaseMotion
+
+    tail, traj = _general_case()
+    t = np.linspace(0, 1.2, 2500)
+    spin = BaseMotion(angular_velocity=[0.3, -0.2, 1.1], gravity=[-9.0, 1.0, 2.0])
+    for motion in (None, spin):
+        whole = base_loading(tail, traj, t, base_motion=motion)
+        parts = base_loading(
+            tail,
+            traj,
+            t,
+            options=QuadratureOptions(chunk=700),
+            progress=lambda d, n: None,
+            base_motion=motion,
+        )
+        for a, b in ((whole.gravity, parts.gravity), (whole.inertia, parts.inertia)):
+            assert np.array_equal(a.force, b.force) and np.array_equal(a.moment, b.moment)
+
+
 def test_unbounded_bending_is_refused():
     """A bend beyond MAX_BEND_ANGLE would need unbounded quadrature pieces: a named error."""
     from tailload import FunctionTrajectory
@@ -431,3 +453,29 @@ def test_uncompiled_loop_gives_the_same_loads(plain_and_compiled):
     plain, compiled = (np.array(x) for x in plain_and_compiled(code))
     scale = np.abs(compiled).max()
     np.testing.assert_allclose(plain, compiled, rtol=0, atol=1e-15 * scale)
+
+
+@pytest.mark.parametrize("n", [1, 5, 32, 33, 2000])
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, "both"])
+def test_non_finite_times_are_refused_at_every_size(n, bad):
+    """A NaN or infinite time is refused whether the times are few (summed as Python
+    floats) or many (a numpy sum), also when an inf and a -inf cancel to NaN."""
+    tail, trajectory = Tail.uniform(length=0.5, mass=2.25), _static([[3.0, 1.0]])
+    t = np.linspace(0.0, 1.0, n)
+    if bad == "both":
+        if n == 1:
+            pytest.skip("needs two times")
+        t[0], t[-1] = np.inf, -np.inf
+    else:
+        t[n // 2] = bad
+    with pytest.raises(ValueError, match=r"^t: must be finite"):
+        base_loading(tail, trajectory, t)
+
+
+def test_times_whose_sum_overflows_are_accepted():
+    """Finite times whose sum overflows pass the finiteness test (the full check runs)."""
+    tail, trajectory = Tail.uniform(length=0.5, mass=2.25), _static([[3.0, 1.0]])
+    for t in ([1e308, 1e308, 0.5], np.full(40, 1e308)):
+        load = base_loading(tail, trajectory, t)
+        held = base_loading(tail, trajectory, [0.5])  # a static shape: the same loads
+        assert np.array_equal(load.total.force, np.repeat(held.total.force, len(t), axis=0))

@@ -38,6 +38,7 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from types import ModuleType
 from typing import NoReturn
 
 import numpy as np
@@ -204,12 +205,23 @@ def _max_curvature(trajectory: Trajectory, t: Array, chunks: list[slice]) -> Arr
 
 def _check_times(tail: Tail, trajectory: Trajectory, t: ArrayLike) -> Array:
     check_trajectory(tail, trajectory)
-    t_arr = np.ascontiguousarray(np.atleast_1d(np.asarray(t, dtype=float)))
+    t_arr = np.ascontiguousarray(t, dtype=np.float64)  # at least one-dimensional
     if t_arr.ndim != 1:
         raise ValueError(f"t: must be one-dimensional, got shape {t_arr.shape}")
-    if not np.isfinite(t_arr.sum()) and not np.all(np.isfinite(t_arr)):
+    # a finite sum proves every time finite (an overflowing sum falls to the full test);
+    # a few times are summed as Python floats, faster than a numpy reduction
+    if t_arr.shape[0] <= _FEW:
+        total = sum(t_arr.tolist())
+    else:
+        with np.errstate(over="ignore", invalid="ignore"):  # inf - inf, overflow: tested below
+            total = t_arr.sum()
+    if not math.isfinite(total) and not np.all(np.isfinite(t_arr)):
         raise ValueError("t: must be finite (no NaN or infinity)")
     return t_arr
+
+
+#: Up to this many times, a call sums them as Python floats (see :func:`_check_times`).
+_FEW = 32
 
 
 def _chunks(n: int, size: int) -> list[slice]:
@@ -275,8 +287,7 @@ def _layout(tail: Tail, k_max: Array, s_arr: Array, options: QuadratureOptions) 
     of degree ``2 nodes - 1`` integrates the smooth integrand to round-off over any
     part of a piece, as the Gauss rule over the whole piece).
     """
-    from tailload.model.loading_kernel import pack, partial_weights
-
+    pack, partial_weights = _kernel_module().pack, _kernel_module().partial_weights
     pieces = _pieces(tail, k_max, options)
     n_p = len(pieces)
     joints = tail.joints
@@ -393,12 +404,23 @@ class _Prepared:
 _RECENT: list[tuple[Tail, Trajectory, QuadratureOptions, bytes, _Prepared]] = []
 
 
+@functools.cache
+def _kernel_module() -> ModuleType:
+    """:mod:`tailload.model.loading_kernel`, imported on first use.
+
+    Not at the top: it brings the machinery of ahead-of-time modules, which a process
+    that only builds tails and trajectories never needs; and an import statement inside
+    a function costs more per call than this cached lookup.
+    """
+    from tailload.model import loading_kernel
+
+    return loading_kernel
+
+
 def _prepare(
     tail: Tail, trajectory: Trajectory, t_arr: Array, s_arr: Array, options: QuadratureOptions
 ) -> _Prepared:
     """The packed arrays of a call, from the last ones when tail, motion and sections recur."""
-    from tailload.model.loading_kernel import with_waypoints
-
     waypoints = type(trajectory) is WaypointTrajectory
     key = s_arr.tobytes()
     if waypoints:
@@ -412,7 +434,7 @@ def _prepare(
     layout = _layout_cached(tail, np.ascontiguousarray(k_max).tobytes(), key, options)
     if not waypoints:
         return _Prepared(layout.ints, layout.floats, False)
-    ints, floats = with_waypoints(
+    ints, floats = _kernel_module().with_waypoints(
         layout.ints,
         layout.floats,
         np.asarray(trajectory.durations, dtype=np.float64),  # type: ignore[attr-defined]
@@ -439,18 +461,24 @@ def _loads(
     force [N], total moment [N m]. With a base motion the moving-base loop runs (the
     tip velocity is then still the one relative to the base frame).
     """
-    from tailload.model.loading_kernel import kernels
-
     n_t, n_s = t_arr.shape[0], s_arr.shape[0]
     base = _base_samples(base_motion, t_arr, tail)
     prep = _prepare(tail, trajectory, t_arr, s_arr, options)
     out = np.empty((n_t, 6, n_s, 3))
     tip = np.empty((n_t, 3))
-    run = kernels()["run"]
-    run_moving = kernels()["run_moving"]
+    compiled = _kernel_module().kernels()
+    run = compiled["run"]
+    run_moving = compiled["run_moving"]
+    if prep.waypoints and progress is None:  # one call over all samples, nothing to slice
+        if base is None:
+            bad = run(t_arr, _NO_STATE, prep.ints, prep.floats, out, tip)
+        else:
+            bad = run_moving(t_arr, _NO_STATE, prep.ints, prep.floats, base, out, tip)
+        if bad >= 0:  # the compiled loop gives inf or nan, silently, for a motion too fast
+            _too_fast(trajectory, t_arr, bad)
+        return out, tip
     # a waypoint trajectory is evaluated inside the loop; any other one chunk by chunk
-    every = progress is not None or not prep.waypoints
-    chunks = _chunks(n_t, options.chunk) if every else [slice(0, n_t)]
+    chunks = _chunks(n_t, options.chunk)
     bad = -1
     for sl in chunks:
         if prep.waypoints:
@@ -688,11 +716,10 @@ def joint_loading_pass(
         The internal loads at the ``n_seg`` joints, ``(n_t, n_seg, 3)`` [N], [N m], and the
         tip velocity ``(n_t, 3)`` [m/s], base frame.
     """
-    from tailload.model.loading_kernel import compiled, vector_kernels
-
+    kernels = _kernel_module()
     options = options or _DEFAULT_OPTIONS
     joints = tail.joints
-    if type(trajectory) is not WaypointTrajectory or not compiled():
+    if type(trajectory) is not WaypointTrajectory or not kernels.compiled():
         return loading_pass(tail, trajectory, t, joints[:-1], options=options)
     t_arr = _check_times(tail, trajectory, t)
     k_max = np.asarray(trajectory.max_curvature(), dtype=np.float64)
@@ -703,7 +730,7 @@ def joint_loading_pass(
     )
     bodies = sorted(tail.bodies, key=lambda b: b.s)  # stable, as the general layout's argsort
     gl_x, gl_w = _gauss_legendre(options.nodes)
-    kernel = vector_kernels()
+    kernel = kernels.vector_kernels()
     ints, floats = kernel["layout"](
         float(tail.gravity),
         0.25 * tail.radius**2,

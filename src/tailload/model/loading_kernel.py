@@ -984,7 +984,7 @@ def kernels() -> dict[str, Callable[..., Any]]:
     module built by ``tailload compile`` (:mod:`tailload.native.ahead`) its exports run
     instead, without numba.
     """
-    return _filled(_COMPILED, {"run": _run, "run_moving": _run_moving}, jit_kernels)
+    return _COMPILED or _filled(_COMPILED, {"run": _run, "run_moving": _run_moving}, jit_kernels)
 
 
 def _filled(
@@ -1517,7 +1517,9 @@ def vector_kernels() -> dict[str, Callable[..., Any]]:
     As :func:`kernels` (built ahead of time or just in time); the layout is compiled
     without contractions (the roundings of numpy's operations).
     """
-    return _filled(_VECTOR, {"run": _run_vector, "layout": _joint_layout}, jit_vector_kernels)
+    return _VECTOR or _filled(
+        _VECTOR, {"run": _run_vector, "layout": _joint_layout}, jit_vector_kernels
+    )
 
 
 _JIT_VECTOR: dict[str, Callable[..., Any]] = {}
