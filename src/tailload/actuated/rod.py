@@ -26,8 +26,9 @@ unit tangent ``t_k = (v + u x r_k) / |v + u x r_k|`` (body frame) and
 (the total-wrench form: the tendon's distributed and terminal loads of Rucker &
 Webster's Eqs. 15-17 become internal, so ``n`` and ``m`` are continuous where an
 actuator ends). The pair is solved for ``(v, u)`` by a fixed-point iteration on
-the tangents, and by Newton's method where that does not converge in 30 iterations
-(strong coupling, ``sum tau r^2`` near ``G J``). A body at ``s_b`` makes ``n`` jump by ``m_b (p_tt + g x)`` and
+the tangents (relaxed in shear and torsion, started from the previous evaluation
+point's tendon loads: ``tailload.actuated.rod_kernels.strains``), and by Newton's
+method where that does not converge in 30 iterations. A body at ``s_b`` makes ``n`` jump by ``m_b (p_tt + g x)`` and
 ``m`` by ``R (J_b w_t + w x J_b w)`` (the same jumps as ``tailload.model.loading``).
 
 Time: the implicit BDF-alpha discretisation of Till, Aloi & Rucker (IJRR 38(6),

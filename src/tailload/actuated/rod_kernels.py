@@ -226,9 +226,22 @@ def strains(
     """Strains ``(v, u)`` (body frame, six floats) of the body-frame total wrench ``(nb, mb)``.
 
     ``(K_se + c0 B_se) v + sum_k tau_k t_k = nb + K_se e3 - B_se v^h`` and
-    ``(K_bt + c0 B_bt) u + sum_k r_k x tau_k t_k = mb - B_bt u^h``: a fixed-point
-    iteration on the tangents ``t_k``, Newton's method on ``(v, u)`` where that does
-    not converge in 30 iterations (its work arrays ``nwork``: :func:`scratch`).
+    ``(K_bt + c0 B_bt) u + sum_k r_k x tau_k t_k = mb - B_bt u^h`` (``t_k`` the unit
+    tangent of actuator ``k``, of ``q_k = v + u x r_k``), solved by a fixed-point
+    iteration on the tangents, Newton's method on ``(v, u)`` where that does not
+    converge in 30 iterations (its work arrays ``nwork``: :func:`scratch`).
+
+    The iteration is relaxed by the part of the tangents' Jacobian that does not vanish
+    with the tangents' tilt: with ``f_k = tau_k / |q_k|``, the shear rows ``v_0``,
+    ``v_1`` add ``S = sum_k f_k`` times the change of their unknown to both sides, the
+    torsion row ``u_2`` ``sum_k f_k |r_k|^2`` times its change plus the coupling to the
+    new shears, ``sum_k f_k (r_ky dv_0 - r_kx dv_1)``. This leaves the solution
+    unchanged and turns the slow contraction of shear and torsion (about 0.1 per
+    iteration with cables of 2 kN) into a fast one. It stops when the step is below
+    ``1e-15 (1 + |v|_1 + |u|_1)``. It starts, when the previous evaluation point of
+    the shot had the same actuators active, from the previous point's tendon loads and
+    relaxation (kept in ``nwork[5]``): one relaxed update from its strains, the tangents
+    varying slowly along the rod; from the tendon-free strains otherwise.
     """
     dv0 = kse[e, 0] + c0 * bse[e, 0]
     dv1 = kse[e, 1] + c0 * bse[e, 1]
@@ -243,15 +256,32 @@ def strains(
     cu1 = mb1 - bbt[e, 1] * hist_e[2, e, 1]
     cu2 = mb2 - bbt[e, 2] * hist_e[2, e, 2]
     n_act = tau.shape[0]
-    v0, v1, v2 = cv0 / dv0, cv1 / dv1, cv2 / dv2
-    u0, u1, u2 = cu0 / du0, cu1 / du1, cu2 / du2
+    last = nwork[5]
+    warm = e > 0 and last[16] == e - 1  # last[16]: the point it holds, -1 for none
     any_active = False
     for k in range(n_act):
         if active[e, k] and tau[k] != 0.0:
             any_active = True
+        if warm and active[e, k] != active[e - 1, k]:
+            warm = False
+    last[16] = -1.0  # set again below once the fixed point converges
+    if warm and any_active:
+        # the previous point's tendon loads (and relaxation) at its strains
+        sf, sx, sy, sr = last[6], last[7], last[8], last[9]
+        v0 = (cv0 - last[0] + sf * last[10]) / (dv0 + sf)
+        v1 = (cv1 - last[1] + sf * last[11]) / (dv1 + sf)
+        v2 = (cv2 - last[2]) / dv2
+        u0 = (cu0 - last[3]) / du0
+        u1 = (cu1 - last[4]) / du1
+        u2 = (cu2 - last[5] + sr * last[15] + sy * (v0 - last[10]) - sx * (v1 - last[11])) / (
+            du2 + sr
+        )
+    else:
+        v0, v1, v2 = cv0 / dv0, cv1 / dv1, cv2 / dv2
+        u0, u1, u2 = cu0 / du0, cu1 / du1, cu2 / du2
     converged = not any_active
     if any_active:
-        # fixed point on the tangents (fast when the tendons' coupling is weak) ...
+        # relaxed fixed point on the tangents (fast when the tendons' tilt is small) ...
         for _ in range(30):
             tn0 = 0.0
             tn1 = 0.0
@@ -259,6 +289,10 @@ def strains(
             tm0 = 0.0
             tm1 = 0.0
             tm2 = 0.0
+            sf = 0.0  # sum f_k, sum f_k r_k and sum f_k |r_k|^2: the relaxation
+            sx = 0.0
+            sy = 0.0
+            sr = 0.0
             for k in range(n_act):
                 if not active[e, k]:
                     continue
@@ -274,12 +308,16 @@ def strains(
                 tm0 += ry * t2  # r x t
                 tm1 += -rx * t2
                 tm2 += rx * t1 - ry * t0
-            nv0 = (cv0 - tn0) / dv0
-            nv1 = (cv1 - tn1) / dv1
+                sf += f
+                sx += f * rx
+                sy += f * ry
+                sr += f * (rx * rx + ry * ry)
+            nv0 = (cv0 - tn0 + sf * v0) / (dv0 + sf)
+            nv1 = (cv1 - tn1 + sf * v1) / (dv1 + sf)
             nv2 = (cv2 - tn2) / dv2
             nu0 = (cu0 - tm0) / du0
             nu1 = (cu1 - tm1) / du1
-            nu2 = (cu2 - tm2) / du2
+            nu2 = (cu2 - tm2 + sr * u2 + sy * (nv0 - v0) - sx * (nv1 - v1)) / (du2 + sr)
             step = (
                 abs(nv0 - v0)
                 + abs(nv1 - v1)
@@ -292,11 +330,17 @@ def strains(
             v0, v1, v2, u0, u1, u2 = nv0, nv1, nv2, nu0, nu1, nu2
             if step <= 1e-15 * (1.0 + size):
                 converged = True
+                last[0], last[1], last[2] = tn0, tn1, tn2
+                last[3], last[4], last[5] = tm0, tm1, tm2
+                last[6], last[7], last[8], last[9] = sf, sx, sy, sr
+                last[10], last[11], last[12] = v0, v1, v2
+                last[13], last[14], last[15] = u0, u1, u2
+                last[16] = e
                 break
     if not converged:
         # ... and Newton on (v, u): (K + c0 B) v - c_v + T_n(v, u) = 0, same for u with T_m;
         # d t_k / d q = (I - t t^T) / |q|, d q / d(v, u) = [I, -hat(r)]
-        jm, rv, bq, pm, dz = nwork
+        jm, rv, bq, pm, dz, _last = nwork
         for a in range(3):
             for b in range(6):
                 bq[a, b] = 0.0
@@ -455,8 +499,11 @@ def scratch(n_a):
     """Work space of :func:`shoot` for ``n_a`` actuators (allocated once a shot).
 
     The stages' rates and states of :func:`rk_step`, the running state ``y`` (12,) and
-    rotation (3, 3), and the work arrays of the strains' Newton fallback (:func:`strains`).
+    rotation (3, 3), and the work arrays of :func:`strains`: its Newton fallback's, and
+    the (17,) array where each evaluation point leaves its start to the next (none yet).
     """
+    last = np.empty(17)
+    last[16] = -1.0
     return (
         np.empty((4, 12)),
         np.empty((4, 3)),
@@ -470,7 +517,7 @@ def scratch(n_a):
         np.empty(3),
         np.empty(12),
         np.empty((3, 3)),
-        (np.empty((6, 6)), np.empty(6), np.empty((3, 6)), np.empty((3, 3)), np.empty(6)),
+        (np.empty((6, 6)), np.empty(6), np.empty((3, 6)), np.empty((3, 3)), np.empty(6), last),
     )
 
 
