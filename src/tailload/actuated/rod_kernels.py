@@ -235,13 +235,15 @@ def strains(
     with the tangents' tilt: with ``f_k = tau_k / |q_k|``, the shear rows ``v_0``,
     ``v_1`` add ``S = sum_k f_k`` times the change of their unknown to both sides, the
     torsion row ``u_2`` ``sum_k f_k |r_k|^2`` times its change plus the coupling to the
-    new shears, ``sum_k f_k (r_ky dv_0 - r_kx dv_1)``. This leaves the solution
-    unchanged and turns the slow contraction of shear and torsion (about 0.1 per
-    iteration with cables of 2 kN) into a fast one. It stops when the step is below
-    ``1e-15 (1 + |v|_1 + |u|_1)``. It starts, when the previous evaluation point of
-    the shot had the same actuators active, from the previous point's tendon loads and
-    relaxation (kept in ``nwork[5]``): one relaxed update from its strains, the tangents
-    varying slowly along the rod; from the tendon-free strains otherwise.
+    new shears, ``sum_k f_k (r_ky dv_0 - r_kx dv_1)`` (the two sums kept above minus
+    half the stiffness of their rows: rods pushing near torsional buckling). This
+    leaves the solution unchanged and turns the slow contraction of shear and torsion
+    (about 0.1 per iteration with cables of 2 kN) into a fast one. It stops when the
+    step is below ``1e-15 (1 + |v|_1 + |u|_1)`` (``v`` dimensionless, ``u`` in 1/m).
+    It starts, when the previous evaluation point of the shot had the same actuators
+    active, from the previous point's tendon loads and relaxation (kept in
+    ``nwork[5]``): one relaxed update from its strains, the tangents varying slowly
+    along the rod; from the tendon-free strains otherwise.
     """
     dv0 = kse[e, 0] + c0 * bse[e, 0]
     dv1 = kse[e, 1] + c0 * bse[e, 1]
@@ -312,6 +314,11 @@ def strains(
                 sx += f * rx
                 sy += f * ry
                 sr += f * (rx * rx + ry * ry)
+            # pushing rods make these negative: the denominators stay above half the stiffness
+            if sf < -0.5 * min(dv0, dv1):
+                sf = -0.5 * min(dv0, dv1)
+            if sr < -0.5 * du2:
+                sr = -0.5 * du2
             nv0 = (cv0 - tn0 + sf * v0) / (dv0 + sf)
             nv1 = (cv1 - tn1 + sf * v1) / (dv1 + sf)
             nv2 = (cv2 - tn2) / dv2
