@@ -1097,6 +1097,33 @@ def _nodes_series(curv, fr, c_rot, node_sigma, j0, j1, vals):
         o7[q] = v[7]
 
 
+def _piece_sums(node_weight, node_piece, vals, j0, j1, sums):
+    """``sums[p, c] += node_weight[j] * vals[c, j]`` for nodes ``j0 .. j1 - 1``, node by node.
+
+    The sums of a run of nodes in one piece are held in registers and stored when the
+    piece changes (the same additions, in the same order, as adding into ``sums`` at every
+    node, without a store and reload between them).
+    """
+    j = j0
+    while j < j1:
+        pc = node_piece[j]
+        s0, s1, s2, s3 = sums[pc, 0], sums[pc, 1], sums[pc, 2], sums[pc, 3]
+        s4, s5, s6, s7 = sums[pc, 4], sums[pc, 5], sums[pc, 6], sums[pc, 7]
+        while j < j1 and node_piece[j] == pc:
+            w = node_weight[j]
+            s0 += w * vals[0, j]
+            s1 += w * vals[1, j]
+            s2 += w * vals[2, j]
+            s3 += w * vals[3, j]
+            s4 += w * vals[4, j]
+            s5 += w * vals[5, j]
+            s6 += w * vals[6, j]
+            s7 += w * vals[7, j]
+            j += 1
+        sums[pc, 0], sums[pc, 1], sums[pc, 2], sums[pc, 3] = s0, s1, s2, s3
+        sums[pc, 4], sums[pc, 5], sums[pc, 6], sums[pc, 7] = s4, s5, s6, s7
+
+
 def _sample_vector(k, lay, ws, out, tip_v, t, vals):
     """:func:`_sample`, each segment's nodes in :func:`_nodes_series` when they allow it.
 
@@ -1157,17 +1184,7 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals):
                 v = _node_integrands(fr, _local(k, i, node_sigma[j]), c_rot)
                 for c in range(8):
                     vals[c, j] = v[c]
-        for j in range(j0, j1):
-            w = node_weight[j]
-            pc = node_piece[j]
-            ws_pieces[pc, 0] += w * vals[0, j]
-            ws_pieces[pc, 1] += w * vals[1, j]
-            ws_pieces[pc, 2] += w * vals[2, j]
-            ws_pieces[pc, 3] += w * vals[3, j]
-            ws_pieces[pc, 4] += w * vals[4, j]
-            ws_pieces[pc, 5] += w * vals[5, j]
-            ws_pieces[pc, 6] += w * vals[6, j]
-            ws_pieces[pc, 7] += w * vals[7, j]
+        _piece_sums(node_weight, node_piece, vals, j0, j1, ws_pieces)
         for j in range(n_s):
             if sec_seg[j] == i:
                 if i == 0 and sec_sigma[j] == 0.0:  # the base point
@@ -1536,6 +1553,7 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
     g = globals()
     for name in (
         "_nodes_series",
+        "_piece_sums",
         "_sample_vector",
     ):
         g[name] = inline(g[name])
