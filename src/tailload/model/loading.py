@@ -85,8 +85,8 @@ def check_bend_angles(tail: Tail, k_max: Array) -> None:
     k_max : ndarray, shape (n_seg,)
         Largest bending magnitude of each segment [1/m].
     """
-    for i, (k, seg) in enumerate(zip(k_max, tail.segments)):
-        angle = float(k) * seg.length
+    for i, (k, seg) in enumerate(zip(np.asarray(k_max, dtype=float).tolist(), tail.segments)):
+        angle = k * seg.length
         if not angle <= MAX_BEND_ANGLE:
             raise ValueError(
                 f"trajectory.segments[{i}]: bends segment {i} by {angle:.3g} rad "
@@ -718,35 +718,15 @@ def joint_loading_pass(
     """
     kernels = _kernel_module()
     options = options or _DEFAULT_OPTIONS
-    joints = tail.joints
     if type(trajectory) is not WaypointTrajectory or not kernels.compiled():
-        return loading_pass(tail, trajectory, t, joints[:-1], options=options)
+        return loading_pass(tail, trajectory, t, tail.joints[:-1], options=options)
     t_arr = _check_times(tail, trajectory, t)
     k_max = np.asarray(trajectory.max_curvature(), dtype=np.float64)
     check_bend_angles(tail, k_max)
-    density = np.array(
-        [(p.start, p.end, p.rho_start, p.rho_end, p.segment) for p in tail.density_pieces()],
-        dtype=np.float64,
-    )
-    bodies = sorted(tail.bodies, key=lambda b: b.s)  # stable, as the general layout's argsort
-    gl_x, gl_w = _gauss_legendre(options.nodes)
+    joints = tail.joints
     kernel = kernels.vector_kernels()
     ints, floats = kernel["layout"](
-        float(tail.gravity),
-        0.25 * tail.radius**2,
-        np.array([seg.length for seg in tail.segments], dtype=np.float64),
-        joints,
-        tail.length,
-        density,
-        k_max,
-        float(options.max_piece_angle),
-        gl_x,
-        gl_w,
-        np.array([b.s for b in bodies], dtype=np.float64),
-        np.array([b.mass for b in bodies], dtype=np.float64),
-        np.array([b.inertia for b in bodies], dtype=np.float64).reshape(-1, 3),
-        np.asarray(trajectory.durations, dtype=np.float64),
-        np.ascontiguousarray(trajectory.waypoints, dtype=np.float64),
+        *_joint_layout_arguments(tail, trajectory, joints, k_max, options)
     )
     if ints.shape[0] == 0:  # a joint inside a quadrature piece: the general layout
         return loading_pass(tail, trajectory, t_arr, joints[:-1], options=options)
@@ -757,3 +737,43 @@ def joint_loading_pass(
     if bad >= 0:  # as _loads: the compiled loop gives inf or nan for a motion too fast
         _too_fast(trajectory, t_arr, bad)
     return _internal(t_arr, s_arr, out), tip
+
+
+_NO_BODIES = (np.zeros(0), np.zeros(0), np.zeros((0, 3)))
+
+
+def _joint_layout_arguments(
+    tail: Tail,
+    trajectory: WaypointTrajectory,
+    joints: Array,
+    k_max: Array,
+    options: QuadratureOptions,
+) -> tuple[object, ...]:
+    """The arguments of :func:`tailload.model.loading_kernel._joint_layout` for a tail, its
+    motion, its ``joints`` [m] and largest curvatures ``k_max`` [1/m]."""
+    density = np.array(tail.density_rows(), dtype=np.float64)
+    if tail.bodies:
+        bodies = sorted(tail.bodies, key=lambda b: b.s)  # stable, as the general layout's argsort
+        body_arrays = (
+            np.array([b.s for b in bodies], dtype=np.float64),
+            np.array([b.mass for b in bodies], dtype=np.float64),
+            np.array([b.inertia for b in bodies], dtype=np.float64).reshape(-1, 3),
+        )
+    else:
+        body_arrays = _NO_BODIES
+    gl_x, gl_w = _gauss_legendre(options.nodes)
+    return (
+        float(tail.gravity),
+        0.25 * tail.radius**2,
+        np.array([seg.length for seg in tail.segments], dtype=np.float64),
+        joints,
+        tail.length,
+        density,
+        k_max,
+        float(options.max_piece_angle),
+        gl_x,
+        gl_w,
+        *body_arrays,
+        np.asarray(trajectory.durations, dtype=np.float64),
+        np.ascontiguousarray(trajectory.waypoints, dtype=np.float64),
+    )

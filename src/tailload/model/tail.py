@@ -211,7 +211,15 @@ class Tail:
     @property
     def joints(self) -> NDArray[np.float64]:
         """Arc length of every segment boundary, base and tip included, shape (n_seg + 1,) [m]."""
-        return np.concatenate([[0.0], np.cumsum([seg.length for seg in self.segments])])
+        return np.array(self._joint_list())
+
+    def _joint_list(self) -> list[float]:
+        """:attr:`joints` as Python floats [m]: the running sum of the segment lengths (the
+        additions of ``numpy.cumsum``, in its order)."""
+        out = [0.0]
+        for seg in self.segments:
+            out.append(out[-1] + seg.length)
+        return out
 
     @property
     def mass(self) -> float:
@@ -223,13 +231,7 @@ class Tail:
 
     def jump_joints(self) -> list[int]:
         """Indices ``j`` of interior joints (segment j to j+1) where the density jumps."""
-        out = []
-        for j in range(len(self.segments) - 1):
-            left = self.segments[j].linear_density()[1]
-            right = self.segments[j + 1].linear_density()[0]
-            if abs(left - right) > _CONTINUITY_RTOL * max(abs(left), abs(right)):
-                out.append(j)
-        return out
+        return _jumps([seg.linear_density() for seg in self.segments])
 
     def density_pieces(self) -> list[DensityPiece]:
         """The linear pieces of ``rhoA(s)``, base to tip, blends included.
@@ -239,17 +241,29 @@ class Tail:
         list of DensityPiece
             Contiguous pieces covering ``[0, L]``; each lies within one segment.
         """
-        joints = self.joints
-        blended = set(self.jump_joints()) if self.blend > 0.0 else set()
+        return [DensityPiece(*row) for row in self.density_rows()]
+
+    def density_rows(self) -> list[tuple[float, float, float, float, int]]:
+        """:meth:`density_pieces` as plain tuples ``(start, end, rho_start, rho_end, segment)``.
+
+        Returns
+        -------
+        list of tuple
+            Arc lengths [m], densities [kg/m] and the segment index of every piece, base
+            to tip (what the compiled layout takes, without building the pieces).
+        """
+        joints = self._joint_list()
+        ends = [seg.linear_density() for seg in self.segments]
+        blended = set(_jumps(ends)) if self.blend > 0.0 else set()
         w = self.blend
 
         def rho(i: int, s: float) -> float:
-            r0, r1 = self.segments[i].linear_density()
+            r0, r1 = ends[i]
             return r0 + (r1 - r0) * (s - joints[i]) / self.segments[i].length
 
-        pieces: list[DensityPiece] = []
+        rows: list[tuple[float, float, float, float, int]] = []
         for i in range(len(self.segments)):
-            lo, hi = float(joints[i]), float(joints[i + 1])
+            lo, hi = joints[i], joints[i + 1]
             start_blend = (i - 1) in blended
             end_blend = i in blended
             a = lo + w if start_blend else lo
@@ -259,15 +273,15 @@ class Tail:
                 r_lo = rho(i - 1, sj - w)
                 r_hi = rho(i, sj + w)
                 mid = 0.5 * (r_lo + r_hi)
-                pieces.append(DensityPiece(sj, sj + w, mid, r_hi, i))
-            pieces.append(DensityPiece(a, b, rho(i, a), rho(i, b), i))
+                rows.append((sj, sj + w, mid, r_hi, i))
+            rows.append((a, b, rho(i, a), rho(i, b), i))
             if end_blend:
                 sj = hi
                 r_lo = rho(i, sj - w)
                 r_hi = rho(i + 1, sj + w)
                 mid = 0.5 * (r_lo + r_hi)
-                pieces.append(DensityPiece(sj - w, sj, r_lo, mid, i))
-        return pieces
+                rows.append((sj - w, sj, r_lo, mid, i))
+        return rows
 
     def linear_density(
         self, s: NDArray[np.float64] | Sequence[float] | float
@@ -295,3 +309,14 @@ class Tail:
         length = self.length
         if np.any(s < 0.0) or np.any(s > length * (1.0 + 1e-12)):
             raise ValueError(f"{name}: arc lengths must lie within [0, L = {length:g} m]")
+
+
+def _jumps(ends: list[tuple[float, float]]) -> list[int]:
+    """Indices ``j`` of the joints where the density jumps, from every segment's
+    :meth:`Segment.linear_density` (start, end) [kg/m]."""
+    out = []
+    for j in range(len(ends) - 1):
+        left, right = ends[j][1], ends[j + 1][0]
+        if abs(left - right) > _CONTINUITY_RTOL * max(abs(left), abs(right)):
+            out.append(j)
+    return out
