@@ -25,6 +25,7 @@ from tailload.sweeps.metrics import (
     STATISTICS,
     _case_result,
     _fast_weights,
+    _parts,
     case_metrics,
     case_metrics_reference,
     metric_attributes,
@@ -203,8 +204,8 @@ def test_joint_loads_equal_the_general_path_on_uneven_times(seed):
             assert np.abs(a - b).max() <= 1e-14 * max(np.abs(b).max(), 1e-300)
         np.testing.assert_array_equal(il.s, ref.s)
         joints = np.asarray(case.tail.joints[:-1])
-        got = _case_result(t, il, tip, joints, True, _fast_weights)
-        want = _case_result(t, ref, ref_tip, joints, True, None)
+        got = _case_result(t, _parts(il), tip, joints, True, _fast_weights)
+        want = _case_result(t, _parts(ref), ref_tip, joints, True, None)
         assert want.series is not None
 
         def joint_mag(ref=ref):
@@ -291,6 +292,31 @@ def test_compiled_simpson_weights_are_numpys(n):
         np.testing.assert_array_equal(w, simpson_weights(t))
     assert _fast_weights(np.array([0.0, 1.0, 1.0])) is None
     assert _fast_weights(np.array([0.0, np.nan, 2.0])) is None
+
+
+@needs_numba
+def test_joint_loading_arrays_are_the_joint_loading_pass():
+    """The arrays the sweep metrics take apart are those of the joint loading pass, and the
+    case metrics from them those from its InternalLoading, bit for bit."""
+    rng = np.random.default_rng(5)
+    for i in range(12):
+        case = random_case(rng, 1 + i % 3, ("paper", "strong", "wild")[i % 3])
+        t = case.times()
+        loads = loading.joint_loading_arrays(case.tail, case.trajectory, t)
+        il, tip = loading.joint_loading_pass(case.tail, case.trajectory, t)
+        if loads is None:  # a joint inside a piece: both on the general path
+            continue
+        t_arr, joints, out, tip_arrays = loads
+        np.testing.assert_array_equal(joints, case.tail.joints)
+        np.testing.assert_array_equal(t_arr, t)
+        np.testing.assert_array_equal(tip_arrays, tip)
+        for k, part in enumerate((il.gravity, il.inertia)):
+            np.testing.assert_array_equal(out[:, k], part.force)
+            np.testing.assert_array_equal(out[:, 2 + k], part.moment)
+        np.testing.assert_array_equal(out[:, 4], il.total.force)
+        np.testing.assert_array_equal(out[:, 5], il.total.moment)
+        joint_values = _case_result(t, _parts(il), tip, joints[:-1], False, _fast_weights).values
+        np.testing.assert_array_equal(case_metrics(case).values, joint_values)
 
 
 def test_other_trajectories_take_the_general_path():

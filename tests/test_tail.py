@@ -85,3 +85,54 @@ def test_tail_validation():
         Tail(segments=(seg,), gravity=-9.81)
     with pytest.raises(ValueError, match="radius: must be a number"):
         Tail(segments=(seg,), radius="big")  # type: ignore[arg-type]
+
+
+def test_joints_and_density_rows_are_the_cumsum_and_the_pieces():
+    """The joints are numpy's running sum of the lengths, bit for bit, and the density rows
+    the fields of the density pieces."""
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        n = int(rng.integers(1, 6))
+        segments = tuple(
+            Segment(
+                length=float(rng.uniform(0.05, 0.4)),
+                mass=float(rng.uniform(0.1, 2.0)),
+                density=tuple(rng.uniform(0.1, 2.0, 2)),
+            )
+            for _ in range(n)
+        )
+        tail = Tail(segments=segments, blend=float(rng.choice([0.0, 0.01])))
+        lengths = [seg.length for seg in segments]
+        want = np.concatenate([[0.0], np.cumsum(lengths)])
+        assert tail.joints.dtype == np.float64
+        assert np.array_equal(tail.joints.view(np.int64), want.view(np.int64))
+        rows = tail.density_rows()
+        pieces = tail.density_pieces()
+        assert rows == [(p.start, p.end, p.rho_start, p.rho_end, p.segment) for p in pieces]
+        assert all(type(p.segment) is int for p in pieces)
+
+
+def test_pickled_model_objects_keep_the_dataclass_state():
+    """Segments, bodies, tails and waypoint motions pickle to the state ``dataclasses``
+    gives them (a list of the field values) and load equal."""
+    import dataclasses
+    import pickle
+
+    from tailload import WaypointTrajectory
+    from tailload.cases.tail_case import Case
+
+    tail = Tail(
+        segments=(Segment(length=0.2, mass=1.0), Segment(length=0.3, mass=0.5)),
+        bodies=(Body(s=0.5, mass=0.1, inertia=(1e-4, 1e-4, 2e-4)),),
+    )
+    traj = WaypointTrajectory.from_beta(durations=[1.0], beta=[[0.0, 2.0], [0.0, -1.0]])
+    case = Case(tail=tail, trajectory=traj, samples=11, name="c")
+    for obj in (tail.segments[0], tail.bodies[0], tail, traj, case):
+        fields = [getattr(obj, f.name) for f in dataclasses.fields(obj)]
+        state = obj.__getstate__()
+        assert len(state) == len(fields)
+        assert all(a is b for a, b in zip(state, fields))
+    back = pickle.loads(pickle.dumps(case))
+    assert back.tail == tail and back.samples == 11 and back.name == "c"
+    np.testing.assert_array_equal(back.trajectory.waypoints, traj.waypoints)
+    assert back.trajectory.durations == traj.durations

@@ -31,6 +31,7 @@ from tailload.cases.fields import (
     type_name,
 )
 from tailload.cases.limits import Kinematics, check_case_estimate, check_resolution
+from tailload.model import pickling
 from tailload.model.loading import check_bend_angles
 from tailload.model.tail import Body, Segment, Tail
 from tailload.model.trajectory import WaypointTrajectory
@@ -68,6 +69,9 @@ class Case:
     name : str
         A label for the case (used in files and plots).
     """
+
+    __getstate__ = pickling.getstate
+    __setstate__ = pickling.setstate
 
     tail: Tail
     trajectory: WaypointTrajectory

@@ -716,10 +716,46 @@ def joint_loading_pass(
         The internal loads at the ``n_seg`` joints, ``(n_t, n_seg, 3)`` [N], [N m], and the
         tip velocity ``(n_t, 3)`` [m/s], base frame.
     """
-    kernels = _kernel_module()
     options = options or _DEFAULT_OPTIONS
-    if type(trajectory) is not WaypointTrajectory or not kernels.compiled():
+    loads = joint_loading_arrays(tail, trajectory, t, options=options)
+    if loads is None:
         return loading_pass(tail, trajectory, t, tail.joints[:-1], options=options)
+    t_arr, joints, out, tip = loads
+    return _internal(t_arr, np.minimum(joints[:-1], tail.length), out), tip
+
+
+def joint_loading_arrays(
+    tail: Tail,
+    trajectory: Trajectory,
+    t: ArrayLike,
+    *,
+    options: QuadratureOptions | None = None,
+) -> tuple[Array, Array, Array, Array] | None:
+    """The loads of :func:`joint_loading_pass` as the compiled loop leaves them, or None.
+
+    For callers that take the loads apart (the sweep metrics) without the objects of
+    :class:`InternalLoading`. The same checks as :func:`joint_loading_pass`.
+
+    Parameters
+    ----------
+    tail, trajectory, t, options
+        As :func:`joint_loading_pass`.
+
+    Returns
+    -------
+    tuple of ndarray, or None
+        The times ``(n_t,)`` [s] as checked, ``tail.joints`` ``(n_seg + 1,)`` [m], the loads
+        ``(n_t, 6, n_seg, 3)`` at the joints but the tip (gravity force, inertia force
+        [N], gravity moment, inertia moment [N m], total force, total moment; base frame)
+        and the tip velocity ``(n_t, 3)`` [m/s]; None where :func:`joint_loading_pass`
+        takes :func:`loading_pass` (not a
+        :class:`~tailload.model.trajectory.WaypointTrajectory`, no compiler, or a joint
+        inside a quadrature piece).
+    """
+    kernels = _kernel_module()
+    if type(trajectory) is not WaypointTrajectory or not kernels.compiled():
+        return None
+    options = options or _DEFAULT_OPTIONS
     t_arr = _check_times(tail, trajectory, t)
     k_max = np.asarray(trajectory.max_curvature(), dtype=np.float64)
     check_bend_angles(tail, k_max)
@@ -729,14 +765,14 @@ def joint_loading_pass(
         *_joint_layout_arguments(tail, trajectory, joints, k_max, options)
     )
     if ints.shape[0] == 0:  # a joint inside a quadrature piece: the general layout
-        return loading_pass(tail, trajectory, t_arr, joints[:-1], options=options)
-    s_arr = np.minimum(joints[:-1], tail.length)
-    out = np.empty((t_arr.shape[0], 6, s_arr.shape[0], 3))
-    tip = np.empty((t_arr.shape[0], 3))
+        return None
+    n_t, n_s = t_arr.shape[0], joints.shape[0] - 1
+    out = np.empty((n_t, 6, n_s, 3))
+    tip = np.empty((n_t, 3))
     bad = kernel["run"](t_arr, _NO_STATE, ints, floats, out, tip)
     if bad >= 0:  # as _loads: the compiled loop gives inf or nan for a motion too fast
         _too_fast(trajectory, t_arr, bad)
-    return _internal(t_arr, s_arr, out), tip
+    return t_arr, joints, out, tip
 
 
 _NO_BODIES = (np.zeros(0), np.zeros(0), np.zeros((0, 3)))

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from tailload.model import pickling
 from tailload.model.checks import check_finite, check_nonnegative, check_positive
 
 __all__ = ["Segment", "Body", "Tail", "DensityPiece"]
@@ -41,6 +42,9 @@ class Segment:
         The absolute density is linear in arc length between them and scaled so
         that it integrates to ``mass``. Default ``(1.0, 1.0)`` (uniform).
     """
+
+    __getstate__ = pickling.getstate
+    __setstate__ = pickling.setstate
 
     length: float
     mass: float
@@ -80,6 +84,9 @@ class Body:
         Principal moments of inertia about the body's centre (on the core axis)
         [kg m^2], in the cross-section frame (x, y, z = tangent). Default zeros.
     """
+
+    __getstate__ = pickling.getstate
+    __setstate__ = pickling.setstate
 
     s: float
     mass: float
@@ -137,6 +144,9 @@ class Tail:
     >>> tail.length, tail.mass
     (0.5, 2.25)
     """
+
+    __getstate__ = pickling.getstate
+    __setstate__ = pickling.setstate
 
     segments: tuple[Segment, ...]
     radius: float = 0.01

@@ -17,6 +17,7 @@ from typing import NamedTuple, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from tailload.model import pickling
 from tailload.model.checks import check_finite, check_positive
 
 __all__ = [
@@ -132,6 +133,9 @@ class WaypointTrajectory:
     >>> float(traj.evaluate([2.5]).curvature[0, 0, 0])
     3.141592653589793
     """
+
+    __getstate__ = pickling.getstate
+    __setstate__ = pickling.setstate
 
     durations: tuple[float, ...]
     waypoints: NDArray[np.float64]

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from tailload.model.loading import (
     InternalLoading,
     QuadratureOptions,
-    joint_loading_pass,
+    joint_loading_arrays,
     loading_pass,
 )
 
@@ -253,9 +253,15 @@ def case_metrics(
     """
     tail, traj = case.tail, case.trajectory
     t = case.times()
-    joints = tail.joints[:-1]
-    il, tip_velocity = joint_loading_pass(tail, traj, t, options=options)
-    return _case_result(t, il, tip_velocity, joints, series, _fast_weights)
+    loads = joint_loading_arrays(tail, traj, t, options=options)
+    if loads is None:  # as joint_loading_pass: the general path
+        joints = tail.joints[:-1]
+        il, tip_velocity = loading_pass(tail, traj, t, joints, options=options)
+        return _case_result(t, _parts(il), tip_velocity, joints, series, _fast_weights)
+    _t, all_joints, out, tip_velocity = loads
+    # the loads in SERIES order: total, gravity, inertia parts; force then moment
+    parts = (out[:, 4], out[:, 5], out[:, 0], out[:, 2], out[:, 1], out[:, 3])
+    return _case_result(t, parts, tip_velocity, all_joints[:-1], series, _fast_weights)
 
 
 def case_metrics_reference(
@@ -272,21 +278,13 @@ def case_metrics_reference(
     t = case.times()
     joints = np.asarray(tail.joints[:-1], dtype=float)
     il, tip_velocity = loading_pass(tail, traj, t, joints, options=options)
-    return _case_result(t, il, tip_velocity, joints, series, None)
+    return _case_result(t, _parts(il), tip_velocity, joints, series, None)
 
 
-def _case_result(
-    t: Array,
-    il: InternalLoading,
-    tip_velocity: Array,
-    joints: Array,
-    series: bool,
-    weights: Callable[[Array], Array | None] | None,
-) -> CaseMetrics:
-    """The metrics of the loads at the joints (``weights``: the Simpson weights, or None if
-    the times are not increasing; None: :func:`simpson_weights` after the checks)."""
-    # (n_t, 18) in SERIES order: total, gravity, inertia parts; force then moment
-    parts = (
+def _parts(il: InternalLoading) -> tuple[Array, ...]:
+    """The six ``(n_t, n_s, 3)`` load arrays of ``il`` in :data:`SERIES` order: total,
+    gravity, inertia parts; force [N] then moment [N m]."""
+    return (
         il.total.force,
         il.total.moment,
         il.gravity.force,
@@ -294,6 +292,19 @@ def _case_result(
         il.inertia.force,
         il.inertia.moment,
     )
+
+
+def _case_result(
+    t: Array,
+    parts: tuple[Array, ...],
+    tip_velocity: Array,
+    joints: Array,
+    series: bool,
+    weights: Callable[[Array], Array | None] | None,
+) -> CaseMetrics:
+    """The metrics of the loads at the joints, ``parts`` as :func:`_parts` gives them
+    (``weights``: the Simpson weights, or None if the times are not increasing; None:
+    :func:`simpson_weights` after the checks)."""
     values = _one_pass(t, parts, tip_velocity, joints, weights)
     if values is None:  # no compiler, or a value that is not finite: the numpy passes
         values = _separate_passes(t, parts, tip_velocity, joints)
