@@ -259,7 +259,7 @@ class WaypointTrajectory:
         Exact: within a span ``(beta, gamma)`` moves along the straight line between
         its waypoints, so ``k`` peaks at a waypoint.
         """
-        return np.asarray(np.max(np.hypot(self.waypoints[..., 0], self.waypoints[..., 1]), axis=1))
+        return np.hypot(self.waypoints[..., 0], self.waypoints[..., 1]).max(axis=1)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
