@@ -446,12 +446,16 @@ def main() -> None:
         )
 
     def general_task(k: int) -> float:
-        saved = execution.case_metrics
-        execution.case_metrics = case_metrics_reference
+        saved = execution.prepared_metrics
+
+        def general(prepared, *, series=False):
+            return case_metrics_reference(prepared.case, series=series, options=prepared.options)
+
+        execution.prepared_metrics = general
         try:
             return run_chunk(task(k, True))["cpu_seconds"]
         finally:
-            execution.case_metrics = saved
+            execution.prepared_metrics = saved
 
     run_chunk(task(0, True))
     run_chunk(task(0, False))

@@ -665,3 +665,47 @@ def test_a_held_parts_directory_is_refused_in_the_words_of_its_command(tmp_path)
     finally:
         first.release()
     assert PartsDirectory(tmp_path / "out.parts").acquire() is not None
+
+
+def test_a_task_names_the_first_design_that_fails(monkeypatch):
+    """The cases of a task are prepared a few at a time before their loads are computed:
+    a case that fails in its loads is still named before a later one that fails in its
+    preparation (a segment bent too far), and a single failure is named wherever it lies."""
+    import pickle
+
+    from tailload import Tail, WaypointTrajectory
+    from tailload.cases.tail_case import Case
+    from tailload.sweeps import execution
+
+    tail = Tail.uniform(length=0.5, mass=1.0)
+    good = WaypointTrajectory.from_beta(durations=[1.0], beta=[[0.0, 3.0]])
+    bent = WaypointTrajectory.from_beta(durations=[1.0], beta=[[0.0, 5000.0]])
+    computed = execution.prepared_metrics
+
+    def loads_fail_for_c2(prepared, *, series=False):
+        if prepared.case.name == "c2":
+            raise ValueError("trajectory: the motion is too fast to represent")
+        return computed(prepared, series=series)
+
+    def task(motions):
+        cases = [
+            Case(tail=tail, trajectory=m, samples=5, name=f"c{i}") for i, m in enumerate(motions)
+        ]
+        return execution.ChunkTask(
+            base={},
+            names=("x",),
+            values=np.arange(len(cases), dtype=float)[:, None],
+            start=10,
+            cases=pickle.dumps(cases),
+        )
+
+    monkeypatch.setattr(execution, "PREPARED_BLOCK", 4)
+    monkeypatch.setattr(execution, "prepared_metrics", loads_fail_for_c2)
+    motions = [good, good, good, bent, good]  # c2 fails in its loads, c3 before them
+    with pytest.raises(SweepError, match=r"^design 12 \(x=2\): trajectory: the motion is too fast"):
+        execution.run_chunk(task(motions))
+    monkeypatch.setattr(execution, "prepared_metrics", computed)
+    motions = [good, good, good, good, good, bent, good]
+    with pytest.raises(SweepError, match=r"^design 15 \(x=5\): trajectory.segments\[0\]: bends"):
+        execution.run_chunk(task(motions))
+    assert execution.run_chunk(task([good] * 6))["metrics"].shape[0] == 6

@@ -734,7 +734,8 @@ def joint_loading_arrays(
     """The loads of :func:`joint_loading_pass` as the compiled loop leaves them, or None.
 
     For callers that take the loads apart (the sweep metrics) without the objects of
-    :class:`InternalLoading`. The same checks as :func:`joint_loading_pass`.
+    :class:`InternalLoading`: :func:`joint_layout`, then :func:`run_joint_layout`. The same
+    checks as :func:`joint_loading_pass`.
 
     Parameters
     ----------
@@ -745,12 +746,63 @@ def joint_loading_arrays(
     -------
     tuple of ndarray, or None
         The times ``(n_t,)`` [s] as checked, ``tail.joints`` ``(n_seg + 1,)`` [m], the loads
-        ``(n_t, 6, n_seg, 3)`` at the joints but the tip (gravity force, inertia force
-        [N], gravity moment, inertia moment [N m], total force, total moment; base frame)
-        and the tip velocity ``(n_t, 3)`` [m/s]; None where :func:`joint_loading_pass`
-        takes :func:`loading_pass` (not a
+        and the tip velocity of :func:`run_joint_layout`; None where
+        :func:`joint_loading_pass` takes :func:`loading_pass` (see :func:`joint_layout`).
+    """
+    layout = joint_layout(tail, trajectory, t, options=options)
+    if layout is None:
+        return None
+    return (layout.times, layout.joints, *run_joint_layout(layout))
+
+
+@dataclass(frozen=True, slots=True)
+class JointLayout:
+    """A case checked and laid out for the compiled loop at its joints (:func:`joint_layout`).
+
+    Attributes
+    ----------
+    trajectory : WaypointTrajectory
+        The motion (named in the error of a motion too fast).
+    times : ndarray, shape (n_t,)
+        Times [s], checked.
+    joints : ndarray, shape (n_seg + 1,)
+        ``tail.joints`` [m].
+    ints, floats : ndarray
+        The packed layout (:func:`tailload.model.loading_kernel._joint_layout`).
+    """
+
+    trajectory: WaypointTrajectory
+    times: Array
+    joints: Array
+    ints: NDArray[np.int64]
+    floats: Array
+
+
+def joint_layout(
+    tail: Tail,
+    trajectory: Trajectory,
+    t: ArrayLike,
+    *,
+    options: QuadratureOptions | None = None,
+) -> JointLayout | None:
+    """The checks of :func:`joint_loading_pass` and the compiled layout at the joints, or None.
+
+    Parameters
+    ----------
+    tail, trajectory, t, options
+        As :func:`joint_loading_pass`.
+
+    Returns
+    -------
+    JointLayout or None
+        None where :func:`joint_loading_pass` takes :func:`loading_pass`: not a
         :class:`~tailload.model.trajectory.WaypointTrajectory`, no compiler, or a joint
-        inside a quadrature piece).
+        inside a quadrature piece.
+
+    Raises
+    ------
+    ValueError
+        As :func:`joint_loading_pass`: times not finite, a segment bent too far.
     """
     kernels = _kernel_module()
     if type(trajectory) is not WaypointTrajectory or not kernels.compiled():
@@ -760,19 +812,38 @@ def joint_loading_arrays(
     k_max = np.asarray(trajectory.max_curvature(), dtype=np.float64)
     check_bend_angles(tail, k_max)
     joints = tail.joints
-    kernel = kernels.vector_kernels()
-    ints, floats = kernel["layout"](
+    ints, floats = kernels.vector_kernels()["layout"](
         *_joint_layout_arguments(tail, trajectory, joints, k_max, options)
     )
     if ints.shape[0] == 0:  # a joint inside a quadrature piece: the general layout
         return None
-    n_t, n_s = t_arr.shape[0], joints.shape[0] - 1
+    return JointLayout(trajectory=trajectory, times=t_arr, joints=joints, ints=ints, floats=floats)
+
+
+def run_joint_layout(layout: JointLayout) -> tuple[Array, Array]:
+    """The compiled loop on a :class:`JointLayout`: the loads at the joints, the tip velocity.
+
+    Returns
+    -------
+    ndarray, ndarray
+        The loads ``(n_t, 6, n_seg, 3)`` at the joints but the tip (gravity force, inertia
+        force [N], gravity moment, inertia moment [N m], total force, total moment; base
+        frame) and the tip velocity ``(n_t, 3)`` [m/s].
+
+    Raises
+    ------
+    ValueError
+        The motion is too fast to represent (loads not finite), as :func:`joint_loading_pass`.
+    """
+    t_arr = layout.times
+    n_t, n_s = t_arr.shape[0], layout.joints.shape[0] - 1
     out = np.empty((n_t, 6, n_s, 3))
     tip = np.empty((n_t, 3))
-    bad = kernel["run"](t_arr, _NO_STATE, ints, floats, out, tip)
+    run = _kernel_module().vector_kernels()["run"]
+    bad = run(t_arr, _NO_STATE, layout.ints, layout.floats, out, tip)
     if bad >= 0:  # as _loads: the compiled loop gives inf or nan for a motion too fast
-        _too_fast(trajectory, t_arr, bad)
-    return t_arr, joints, out, tip
+        _too_fast(layout.trajectory, t_arr, bad)
+    return out, tip
 
 
 _NO_BODIES = (np.zeros(0), np.zeros(0), np.zeros((0, 3)))

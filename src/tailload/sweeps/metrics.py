@@ -23,9 +23,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from tailload.model.loading import (
     InternalLoading,
+    JointLayout,
     QuadratureOptions,
-    joint_loading_arrays,
+    joint_layout,
     loading_pass,
+    run_joint_layout,
 )
 
 __all__ = [
@@ -35,6 +37,9 @@ __all__ = [
     "series_statistics",
     "case_metrics",
     "case_metrics_reference",
+    "PreparedCase",
+    "prepare_case",
+    "prepared_metrics",
     "metric_names",
     "metric_attributes",
     "RANGE_PCT_ZERO",
@@ -251,17 +256,66 @@ def case_metrics(
     The values are those of :func:`case_metrics_reference` to round-off (the same
     operations in the same order; ``tests/test_sweep_kernel.py``).
     """
-    tail, traj = case.tail, case.trajectory
+    return prepared_metrics(prepare_case(case, options=options), series=series)
+
+
+@dataclass(frozen=True, slots=True)
+class PreparedCase:
+    """A case checked and laid out for :func:`prepared_metrics` (:func:`prepare_case`).
+
+    Attributes
+    ----------
+    case : Case
+        The case.
+    time : ndarray, shape (n_t,)
+        Its time samples [s].
+    layout : JointLayout or None
+        The compiled loop's layout at the joints; None: the general path.
+    options : QuadratureOptions or None
+        Numerical settings.
+    """
+
+    case: Case
+    time: Array
+    layout: JointLayout | None
+    options: QuadratureOptions | None
+
+
+def prepare_case(case: Case, *, options: QuadratureOptions | None = None) -> PreparedCase:
+    """The first half of :func:`case_metrics`: the checks and the layout of the loading loop.
+
+    The two halves can run apart, e.g. the first for a few cases, then the second for each
+    of them (the Python work of the first then runs with its code in the processor's
+    caches, not evicted by the compiled loop in between); the metrics are the same.
+
+    Raises
+    ------
+    ValueError
+        The case's times or bends break a rule of the loading loop.
+    """
     t = case.times()
-    loads = joint_loading_arrays(tail, traj, t, options=options)
-    if loads is None:  # as joint_loading_pass: the general path
+    layout = joint_layout(case.tail, case.trajectory, t, options=options)
+    return PreparedCase(case=case, time=t, layout=layout, options=options)
+
+
+def prepared_metrics(prepared: PreparedCase, *, series: bool = False) -> CaseMetrics:
+    """The second half of :func:`case_metrics`: the loading loop and the metrics.
+
+    Raises
+    ------
+    ValueError
+        The motion is too fast to represent.
+    """
+    t, layout = prepared.time, prepared.layout
+    if layout is None:  # as joint_loading_pass: the general path
+        tail, traj = prepared.case.tail, prepared.case.trajectory
         joints = tail.joints[:-1]
-        il, tip_velocity = loading_pass(tail, traj, t, joints, options=options)
+        il, tip_velocity = loading_pass(tail, traj, t, joints, options=prepared.options)
         return _case_result(t, _parts(il), tip_velocity, joints, series, _fast_weights)
-    _t, all_joints, out, tip_velocity = loads
+    out, tip_velocity = run_joint_layout(layout)
     # the loads in SERIES order: total, gravity, inertia parts; force then moment
     parts = (out[:, 4], out[:, 5], out[:, 0], out[:, 2], out[:, 1], out[:, 3])
-    return _case_result(t, parts, tip_velocity, all_joints[:-1], series, _fast_weights)
+    return _case_result(t, parts, tip_velocity, layout.joints[:-1], series, _fast_weights)
 
 
 def case_metrics_reference(
