@@ -218,13 +218,11 @@ def _prepare(
 ) -> PreparedCase | ValueError | ArithmeticError:
     """Case ``i`` of a task prepared, or the error it raised (for :func:`run_chunk` to raise
     in its turn, so that the design named is the first that fails)."""
+    if built is None:
+        table = patch(task.values[i])
+        table["name"] = f"design-{task.start + i}"
     try:
-        if built is not None:
-            case = built[i]
-        else:
-            table = patch(task.values[i])
-            table["name"] = f"design-{task.start + i}"
-            case = parse_case(table)
+        case = built[i] if built is not None else parse_case(table)
         return prepare_case(case, options=task.options)
     except (ValueError, ArithmeticError) as exc:
         return exc
