@@ -85,8 +85,8 @@ def check_bend_angles(tail: Tail, k_max: Array) -> None:
     k_max : ndarray, shape (n_seg,)
         Largest bending magnitude of each segment [1/m].
     """
-    for i, (k, seg) in enumerate(zip(k_max, tail.segments)):
-        angle = float(k) * seg.length
+    for i, (k, seg) in enumerate(zip(np.asarray(k_max, dtype=float).tolist(), tail.segments)):
+        angle = k * seg.length
         if not angle <= MAX_BEND_ANGLE:
             raise ValueError(
                 f"trajectory.segments[{i}]: bends segment {i} by {angle:.3g} rad "
@@ -716,22 +716,160 @@ def joint_loading_pass(
         The internal loads at the ``n_seg`` joints, ``(n_t, n_seg, 3)`` [N], [N m], and the
         tip velocity ``(n_t, 3)`` [m/s], base frame.
     """
-    kernels = _kernel_module()
     options = options or _DEFAULT_OPTIONS
-    joints = tail.joints
+    loads = joint_loading_arrays(tail, trajectory, t, options=options)
+    if loads is None:
+        return loading_pass(tail, trajectory, t, tail.joints[:-1], options=options)
+    t_arr, joints, out, tip = loads
+    return _internal(t_arr, np.minimum(joints[:-1], tail.length), out), tip
+
+
+def joint_loading_arrays(
+    tail: Tail,
+    trajectory: Trajectory,
+    t: ArrayLike,
+    *,
+    options: QuadratureOptions | None = None,
+) -> tuple[Array, Array, Array, Array] | None:
+    """The loads of :func:`joint_loading_pass` as the compiled loop leaves them, or None.
+
+    For callers that take the loads apart (the sweep metrics) without the objects of
+    :class:`InternalLoading`: :func:`joint_layout`, then :func:`run_joint_layout`. The same
+    checks as :func:`joint_loading_pass`.
+
+    Parameters
+    ----------
+    tail, trajectory, t, options
+        As :func:`joint_loading_pass`.
+
+    Returns
+    -------
+    tuple of ndarray, or None
+        The times ``(n_t,)`` [s] as checked, ``tail.joints`` ``(n_seg + 1,)`` [m], the loads
+        and the tip velocity of :func:`run_joint_layout`; None where
+        :func:`joint_loading_pass` takes :func:`loading_pass` (see :func:`joint_layout`).
+    """
+    layout = joint_layout(tail, trajectory, t, options=options)
+    if layout is None:
+        return None
+    return (layout.times, layout.joints, *run_joint_layout(layout))
+
+
+@dataclass(frozen=True, slots=True)
+class JointLayout:
+    """A case checked and laid out for the compiled loop at its joints (:func:`joint_layout`).
+
+    Attributes
+    ----------
+    trajectory : WaypointTrajectory
+        The motion (named in the error of a motion too fast).
+    times : ndarray, shape (n_t,)
+        Times [s], checked.
+    joints : ndarray, shape (n_seg + 1,)
+        ``tail.joints`` [m].
+    ints, floats : ndarray
+        The packed layout (:func:`tailload.model.loading_kernel._joint_layout`).
+    """
+
+    trajectory: WaypointTrajectory
+    times: Array
+    joints: Array
+    ints: NDArray[np.int64]
+    floats: Array
+
+
+def joint_layout(
+    tail: Tail,
+    trajectory: Trajectory,
+    t: ArrayLike,
+    *,
+    options: QuadratureOptions | None = None,
+) -> JointLayout | None:
+    """The checks of :func:`joint_loading_pass` and the compiled layout at the joints, or None.
+
+    Parameters
+    ----------
+    tail, trajectory, t, options
+        As :func:`joint_loading_pass`.
+
+    Returns
+    -------
+    JointLayout or None
+        None where :func:`joint_loading_pass` takes :func:`loading_pass`: not a
+        :class:`~tailload.model.trajectory.WaypointTrajectory`, no compiler, or a joint
+        inside a quadrature piece.
+
+    Raises
+    ------
+    ValueError
+        As :func:`joint_loading_pass`: times not finite, a segment bent too far.
+    """
+    kernels = _kernel_module()
     if type(trajectory) is not WaypointTrajectory or not kernels.compiled():
-        return loading_pass(tail, trajectory, t, joints[:-1], options=options)
+        return None
+    options = options or _DEFAULT_OPTIONS
     t_arr = _check_times(tail, trajectory, t)
     k_max = np.asarray(trajectory.max_curvature(), dtype=np.float64)
     check_bend_angles(tail, k_max)
-    density = np.array(
-        [(p.start, p.end, p.rho_start, p.rho_end, p.segment) for p in tail.density_pieces()],
-        dtype=np.float64,
+    joints = tail.joints
+    ints, floats = kernels.vector_kernels()["layout"](
+        *_joint_layout_arguments(tail, trajectory, joints, k_max, options)
     )
-    bodies = sorted(tail.bodies, key=lambda b: b.s)  # stable, as the general layout's argsort
+    if ints.shape[0] == 0:  # a joint inside a quadrature piece: the general layout
+        return None
+    return JointLayout(trajectory=trajectory, times=t_arr, joints=joints, ints=ints, floats=floats)
+
+
+def run_joint_layout(layout: JointLayout) -> tuple[Array, Array]:
+    """The compiled loop on a :class:`JointLayout`: the loads at the joints, the tip velocity.
+
+    Returns
+    -------
+    ndarray, ndarray
+        The loads ``(n_t, 6, n_seg, 3)`` at the joints but the tip (gravity force, inertia
+        force [N], gravity moment, inertia moment [N m], total force, total moment; base
+        frame) and the tip velocity ``(n_t, 3)`` [m/s].
+
+    Raises
+    ------
+    ValueError
+        The motion is too fast to represent (loads not finite), as :func:`joint_loading_pass`.
+    """
+    t_arr = layout.times
+    n_t, n_s = t_arr.shape[0], layout.joints.shape[0] - 1
+    out = np.empty((n_t, 6, n_s, 3))
+    tip = np.empty((n_t, 3))
+    run = _kernel_module().vector_kernels()["run"]
+    bad = run(t_arr, _NO_STATE, layout.ints, layout.floats, out, tip)
+    if bad >= 0:  # as _loads: the compiled loop gives inf or nan for a motion too fast
+        _too_fast(layout.trajectory, t_arr, bad)
+    return out, tip
+
+
+_NO_BODIES = (np.zeros(0), np.zeros(0), np.zeros((0, 3)))
+
+
+def _joint_layout_arguments(
+    tail: Tail,
+    trajectory: WaypointTrajectory,
+    joints: Array,
+    k_max: Array,
+    options: QuadratureOptions,
+) -> tuple[object, ...]:
+    """The arguments of :func:`tailload.model.loading_kernel._joint_layout` for a tail, its
+    motion, its ``joints`` [m] and largest curvatures ``k_max`` [1/m]."""
+    density = np.array(tail.density_rows(), dtype=np.float64)
+    if tail.bodies:
+        bodies = sorted(tail.bodies, key=lambda b: b.s)  # stable, as the general layout's argsort
+        body_arrays = (
+            np.array([b.s for b in bodies], dtype=np.float64),
+            np.array([b.mass for b in bodies], dtype=np.float64),
+            np.array([b.inertia for b in bodies], dtype=np.float64).reshape(-1, 3),
+        )
+    else:
+        body_arrays = _NO_BODIES
     gl_x, gl_w = _gauss_legendre(options.nodes)
-    kernel = kernels.vector_kernels()
-    ints, floats = kernel["layout"](
+    return (
         float(tail.gravity),
         0.25 * tail.radius**2,
         np.array([seg.length for seg in tail.segments], dtype=np.float64),
@@ -742,18 +880,7 @@ def joint_loading_pass(
         float(options.max_piece_angle),
         gl_x,
         gl_w,
-        np.array([b.s for b in bodies], dtype=np.float64),
-        np.array([b.mass for b in bodies], dtype=np.float64),
-        np.array([b.inertia for b in bodies], dtype=np.float64).reshape(-1, 3),
+        *body_arrays,
         np.asarray(trajectory.durations, dtype=np.float64),
         np.ascontiguousarray(trajectory.waypoints, dtype=np.float64),
     )
-    if ints.shape[0] == 0:  # a joint inside a quadrature piece: the general layout
-        return loading_pass(tail, trajectory, t_arr, joints[:-1], options=options)
-    s_arr = np.minimum(joints[:-1], tail.length)
-    out = np.empty((t_arr.shape[0], 6, s_arr.shape[0], 3))
-    tip = np.empty((t_arr.shape[0], 3))
-    bad = kernel["run"](t_arr, _NO_STATE, ints, floats, out, tip)
-    if bad >= 0:  # as _loads: the compiled loop gives inf or nan for a motion too fast
-        _too_fast(trajectory, t_arr, bad)
-    return _internal(t_arr, s_arr, out), tip
