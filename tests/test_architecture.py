@@ -42,7 +42,7 @@ NUMERICAL_LAYERS = {
     "model": {"numpy", "scipy", "numba", "os"},
     "actuated": {"numpy", "scipy", "numba", "os"},
 }
-PURE_STDLIB = {"__future__", "dataclasses", "typing", "math", "collections", "functools"}
+PURE_STDLIB = {"__future__", "dataclasses", "typing", "types", "math", "collections", "functools"}
 #: Top-level modules of the package outside the layers.
 ROOT_MODULES = {"tailload", "tailload._moved"}
 

@@ -287,7 +287,7 @@ def _layout(tail: Tail, k_max: Array, s_arr: Array, options: QuadratureOptions) 
     of degree ``2 nodes - 1`` integrates the smooth integrand to round-off over any
     part of a piece, as the Gauss rule over the whole piece).
     """
-    pack, partial_weights = _kernel_module().pack, _kernel_module().partial_weights
+    kernel = _kernel_module()
     pieces = _pieces(tail, k_max, options)
     n_p = len(pieces)
     joints = tail.joints
@@ -351,7 +351,7 @@ def _layout(tail: Tail, k_max: Array, s_arr: Array, options: QuadratureOptions) 
             lo, hi, _seg, rho0, slope = pieces[p]
             nodes = slice(piece_node[p], piece_node[p + 1])
             u = (2.0 * s_arr[j] - lo - hi) / (hi - lo)
-            w = partial_weights(piece_node[p + 1] - piece_node[p], np.array([u]))[0]
+            w = kernel.partial_weights(piece_node[p + 1] - piece_node[p], np.array([u]))[0]
             w = 0.5 * (hi - lo) * w * (rho0 + slope * s_nodes[nodes])
             sec_weight[j, : w.shape[0]] = w
             mass_beyond[j] += w.sum()
@@ -385,7 +385,7 @@ def _layout(tail: Tail, k_max: Array, s_arr: Array, options: QuadratureOptions) 
         body_mass,
         body_inertia,
     )
-    ints, floats = pack(arrays)
+    ints, floats = kernel.pack(arrays)
     return _Layout(arrays=arrays, n_nodes=int(s_nodes.shape[0]), ints=ints, floats=floats)
 
 
