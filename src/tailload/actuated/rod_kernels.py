@@ -240,8 +240,8 @@ def strains(
     leaves the solution unchanged and turns the slow contraction of shear and torsion
     (about 0.1 per iteration with cables of 2 kN) into a fast one. It stops when the
     step is below ``1e-15 (1 + |v|_1 + |u|_1)`` (``v`` dimensionless, ``u`` in 1/m).
-    It starts, when the previous evaluation point of the shot had the same actuators
-    active, from the previous point's tendon loads and relaxation (kept in
+    It starts, when the previous evaluation point of the shooting segment had the same
+    actuators active, from the previous point's tendon loads and relaxation (kept in
     ``nwork[5]``): one relaxed update from its strains, the tangents varying slowly
     along the rod; from the tendon-free strains otherwise.
     """
@@ -636,7 +636,10 @@ def shoot(
     for k in range(tau.shape[0]):
         out_len[k] = 0.0
     step_node = grid[11]
+    last = space[12][5]  # the strains' warm start (rod_kernels.strains)
     for k in range(n_seg):
+        # a segment starts from its own unknowns only: no warm start from the one before
+        last[16] = -1.0
         for c in range(12):
             y[c] = seg_y[k, c]
         for r in range(3):
