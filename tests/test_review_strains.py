@@ -136,3 +136,26 @@ def test_a_segment_does_not_depend_on_the_segments_before_it(segmented, change):
     assert np.abs(r[6:21] - r0[6:21]).max() > 0.1 * change
     np.testing.assert_array_equal(r[21:36], r0[21:36])  # end of segment 1
     np.testing.assert_array_equal(r[:6], r0[:6])  # tip: end of segment 2
+
+
+@pytest.mark.parametrize("coupling", [-0.9, 3.0])
+def test_the_newton_fallback_still_runs_and_solves(coupling):
+    # the relaxation made the fixed point converge on test_rod_statics' strong coupling
+    # (0.8 G J): Newton's fallback runs here, rods pushing near torsional buckling
+    # (sum tau r^2 = -0.9 G J) or cables pulling at 3 G J; it leaves no warm start
+    area, inertia = np.pi * 0.002**2, np.pi * 0.002**4 / 4
+    kse1 = np.array([76.9e9 * area, 76.9e9 * area, 200e9 * area])
+    kbt1 = np.array([200e9 * inertia, 200e9 * inertia, 2 * 76.9e9 * inertia])
+    kse, kbt = np.tile(kse1, (2, 1)), np.tile(kbt1, (2, 1))
+    zeros, hist_e = np.zeros((2, 3)), np.zeros((5, 2, 3))
+    ang = 0.4 + np.arange(4) * np.pi / 2
+    rpos = 0.008 * np.column_stack([np.cos(ang), np.sin(ang)])
+    active = np.ones((2, 4), bool)
+    tau = np.array([1.0, 0.6, 0.2, 0.2]) * coupling * kbt1[2] / (0.008**2 * 2.0)
+    nb, mb = np.array([0.0, 20.0, 0.0]), np.array([0.0, 0.3, 0.05])
+    nwork = rod_kernels.scratch(4)[12]
+    s = rod_kernels.strains(
+        *nb, *mb, 1, 0.0, hist_e, kse, kbt, zeros, zeros, active, rpos, tau, nwork
+    )
+    assert nwork[5][16] == -1.0  # not converged by the fixed point: Newton's
+    assert _residual(s, nb, mb, kse1, kbt1, active[1], rpos, tau) < 1e-12
