@@ -183,8 +183,9 @@ def test_constitutive_law_holds_at_every_section(shear_modulus, coupling):
     # R^T n = K_se (v - e3) + sum tau t_k and R^T m = K_bt u + sum r_k x tau t_k
     # (Rucker & Webster's tendon loads in total-wrench form), checked in numpy on the
     # solution. A sideways bend under gravity twists the core; the tendons' torsional
-    # coupling sum tau r^2 is 0.05 or 0.8 G J: in the second case the fixed point on
-    # the tangents does not converge in its 30 iterations and the Newton fallback works.
+    # coupling sum tau r^2 is 0.05 or 0.8 G J. Since the strains' fixed point is relaxed
+    # (b45708d) it converges in the second case too (5.5 iterations a point, 30 and the
+    # Newton fallback everywhere before): tests/test_review_strains.py forces the fallback.
     mat = Material(youngs_modulus=200e9, shear_modulus=shear_modulus, core_radius=0.002)
     act = Actuation(segments=(SegmentActuation(kind="cable", count=4, radius=0.008, offset=0.4),))
     rod = RodModel(tail=Tail.uniform(length=0.5, mass=2.25), material=mat, actuation=act, nodes=31)
