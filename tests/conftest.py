@@ -2,6 +2,7 @@
 
 import json
 import os
+import signal
 import subprocess
 import sys
 
@@ -9,6 +10,12 @@ import numpy as np
 import pytest
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+# pytest-xdist's workers start with SIGINT ignored, and a child process inherits that:
+# the tests of Ctrl-C need the default of an interactive shell (KeyboardInterrupt here,
+# the default disposition in the processes they start)
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 from tailload import Tail, WaypointTrajectory  # noqa: E402
 

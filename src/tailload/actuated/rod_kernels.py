@@ -270,6 +270,11 @@ def strains(
     if warm and any_active:
         # the previous point's tendon loads (and relaxation) at its strains
         sf, sx, sy, sr = last[6], last[7], last[8], last[9]
+        # kept above minus half of this point's stiffness too (it may differ from the last)
+        if sf < -0.5 * min(dv0, dv1):
+            sf = -0.5 * min(dv0, dv1)
+        if sr < -0.5 * du2:
+            sr = -0.5 * du2
         v0 = (cv0 - last[0] + sf * last[10]) / (dv0 + sf)
         v1 = (cv1 - last[1] + sf * last[11]) / (dv1 + sf)
         v2 = (cv2 - last[2]) / dv2

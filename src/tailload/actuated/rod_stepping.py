@@ -25,7 +25,7 @@ NO_CONVERGENCE = 1
 #: ``rod_kernels``' functions:
 #: this digest makes an edit there recompile them here (``tests/test_forward_solver.py``
 #: checks it; update it with every edit of ``rod_kernels.py``).
-KERNELS_DIGEST = "02d0ec947c796604044ff8b07f2e48110d924f7e7643e09e82d7e6dccc15fded"
+KERNELS_DIGEST = "3bbe46e9b4ffb26a355833335e4a598db43af0b6ad1b45e45971e734d968039f"
 
 #: Scaled residual below which Newton's method no longer updates its Jacobian by
 #: Broyden's formula (nearer the round-off floor the update would spoil it).
