@@ -295,18 +295,20 @@ def test_compiled_simpson_weights_are_numpys(n):
 
 
 @needs_numba
-def test_joint_loading_arrays_are_the_joint_loading_pass():
-    """The arrays the sweep metrics take apart are those of the joint loading pass, and the
-    case metrics from them those from its InternalLoading, bit for bit."""
+def test_joint_layout_arrays_are_the_joint_loading_pass():
+    """The arrays the sweep metrics take apart (the joint layout run) are those of the
+    joint loading pass, and the case metrics from them those from its InternalLoading,
+    bit for bit."""
     rng = np.random.default_rng(5)
     for i in range(12):
         case = random_case(rng, 1 + i % 3, ("paper", "strong", "wild")[i % 3])
         t = case.times()
-        loads = loading.joint_loading_arrays(case.tail, case.trajectory, t)
+        layout = loading.joint_layout(case.tail, case.trajectory, t)
         il, tip = loading.joint_loading_pass(case.tail, case.trajectory, t)
-        if loads is None:  # a joint inside a piece: both on the general path
+        if layout is None:  # a joint inside a piece: both on the general path
             continue
-        t_arr, joints, out, tip_arrays = loads
+        t_arr, joints = layout.times, layout.joints
+        out, tip_arrays = loading.run_joint_layout(layout)
         np.testing.assert_array_equal(joints, case.tail.joints)
         np.testing.assert_array_equal(t_arr, t)
         np.testing.assert_array_equal(tip_arrays, tip)

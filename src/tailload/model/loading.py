@@ -608,14 +608,22 @@ def loading_pass(
     return _internal(t_arr, s_arr, out), tip
 
 
+def load_parts(out: Array) -> tuple[Array, Array, Array, Array, Array, Array]:
+    """The six loads of the compiled loop's output ``out (n_t, 6, ...)`` (:func:`_loads`,
+    :func:`run_joint_layout`), as views: total force [N], total moment [N m], gravity
+    force, gravity moment, inertia force, inertia moment."""
+    return out[:, 4], out[:, 5], out[:, 0], out[:, 2], out[:, 1], out[:, 3]
+
+
 def _internal(t_arr: Array, s_arr: Array, out: Array) -> InternalLoading:
     """The loads of :func:`_loads` as an :class:`InternalLoading` (views, no copies)."""
+    f, m, f_g, m_g, f_i, m_i = load_parts(out)
     return InternalLoading(
         time=t_arr,
         s=s_arr,
-        total=Wrench(out[:, 4], out[:, 5]),
-        gravity=Wrench(out[:, 0], out[:, 2]),
-        inertia=Wrench(out[:, 1], out[:, 3]),
+        total=Wrench(f, m),
+        gravity=Wrench(f_g, m_g),
+        inertia=Wrench(f_i, m_i),
     )
 
 
@@ -674,11 +682,9 @@ def base_loading(
     options = options or _DEFAULT_OPTIONS
     t_arr = _check_times(tail, trajectory, t)
     out, _ = _loads(tail, trajectory, t_arr, _BASE, options, progress, base_motion)
+    f, m, f_g, m_g, f_i, m_i = load_parts(out[:, :, 0])
     return BaseLoading(
-        time=t_arr,
-        total=Wrench(out[:, 4, 0], out[:, 5, 0]),
-        gravity=Wrench(out[:, 0, 0], out[:, 2, 0]),
-        inertia=Wrench(out[:, 1, 0], out[:, 3, 0]),
+        time=t_arr, total=Wrench(f, m), gravity=Wrench(f_g, m_g), inertia=Wrench(f_i, m_i)
     )
 
 
@@ -717,42 +723,11 @@ def joint_loading_pass(
         tip velocity ``(n_t, 3)`` [m/s], base frame.
     """
     options = options or _DEFAULT_OPTIONS
-    loads = joint_loading_arrays(tail, trajectory, t, options=options)
-    if loads is None:
-        return loading_pass(tail, trajectory, t, tail.joints[:-1], options=options)
-    t_arr, joints, out, tip = loads
-    return _internal(t_arr, np.minimum(joints[:-1], tail.length), out), tip
-
-
-def joint_loading_arrays(
-    tail: Tail,
-    trajectory: Trajectory,
-    t: ArrayLike,
-    *,
-    options: QuadratureOptions | None = None,
-) -> tuple[Array, Array, Array, Array] | None:
-    """The loads of :func:`joint_loading_pass` as the compiled loop leaves them, or None.
-
-    For callers that take the loads apart (the sweep metrics) without the objects of
-    :class:`InternalLoading`: :func:`joint_layout`, then :func:`run_joint_layout`. The same
-    checks as :func:`joint_loading_pass`.
-
-    Parameters
-    ----------
-    tail, trajectory, t, options
-        As :func:`joint_loading_pass`.
-
-    Returns
-    -------
-    tuple of ndarray, or None
-        The times ``(n_t,)`` [s] as checked, ``tail.joints`` ``(n_seg + 1,)`` [m], the loads
-        and the tip velocity of :func:`run_joint_layout`; None where
-        :func:`joint_loading_pass` takes :func:`loading_pass` (see :func:`joint_layout`).
-    """
     layout = joint_layout(tail, trajectory, t, options=options)
     if layout is None:
-        return None
-    return (layout.times, layout.joints, *run_joint_layout(layout))
+        return loading_pass(tail, trajectory, t, tail.joints[:-1], options=options)
+    out, tip = run_joint_layout(layout)
+    return _internal(layout.times, np.minimum(layout.joints[:-1], tail.length), out), tip
 
 
 @dataclass(frozen=True, slots=True)

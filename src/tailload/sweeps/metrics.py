@@ -26,6 +26,7 @@ from tailload.model.loading import (
     JointLayout,
     QuadratureOptions,
     joint_layout,
+    load_parts,
     loading_pass,
     run_joint_layout,
 )
@@ -313,8 +314,7 @@ def prepared_metrics(prepared: PreparedCase, *, series: bool = False) -> CaseMet
         il, tip_velocity = loading_pass(tail, traj, t, joints, options=prepared.options)
         return _case_result(t, _parts(il), tip_velocity, joints, series, _fast_weights)
     out, tip_velocity = run_joint_layout(layout)
-    # the loads in SERIES order: total, gravity, inertia parts; force then moment
-    parts = (out[:, 4], out[:, 5], out[:, 0], out[:, 2], out[:, 1], out[:, 3])
+    parts = load_parts(out)  # SERIES order: total, gravity, inertia; force then moment
     return _case_result(t, parts, tip_velocity, layout.joints[:-1], series, _fast_weights)
 
 
