@@ -220,6 +220,18 @@ def solve_small(a, b, x):  # pragma: no cover - jitted
 
 
 @jit_inline
+def relaxation_floor(sf, sr, dv0, dv1, du2):  # pragma: no cover - jitted
+    """The relaxations ``(sf, sr)`` of :func:`strains` kept above minus half the stiffness
+    of their rows (``dv0``, ``dv1`` shear [N], ``du2`` torsion [N m^2]): pushing rods make
+    them negative, and the denominators ``d + s`` must stay away from zero."""
+    if sf < -0.5 * min(dv0, dv1):
+        sf = -0.5 * min(dv0, dv1)
+    if sr < -0.5 * du2:
+        sr = -0.5 * du2
+    return sf, sr
+
+
+@jit_inline
 def strains(
     nb0, nb1, nb2, mb0, mb1, mb2, e, c0, hist_e, kse, kbt, bse, bbt, active, rpos, tau, nwork
 ):  # pragma: no cover
@@ -269,12 +281,9 @@ def strains(
     last[16] = -1.0  # set again below once the fixed point converges
     if warm and any_active:
         # the previous point's tendon loads (and relaxation) at its strains
-        sf, sx, sy, sr = last[6], last[7], last[8], last[9]
-        # kept above minus half of this point's stiffness too (it may differ from the last)
-        if sf < -0.5 * min(dv0, dv1):
-            sf = -0.5 * min(dv0, dv1)
-        if sr < -0.5 * du2:
-            sr = -0.5 * du2
+        sx, sy = last[7], last[8]
+        # against this point's stiffness too (it may differ from the last point's)
+        sf, sr = relaxation_floor(last[6], last[9], dv0, dv1, du2)
         v0 = (cv0 - last[0] + sf * last[10]) / (dv0 + sf)
         v1 = (cv1 - last[1] + sf * last[11]) / (dv1 + sf)
         v2 = (cv2 - last[2]) / dv2
@@ -319,11 +328,7 @@ def strains(
                 sx += f * rx
                 sy += f * ry
                 sr += f * (rx * rx + ry * ry)
-            # pushing rods make these negative: the denominators stay above half the stiffness
-            if sf < -0.5 * min(dv0, dv1):
-                sf = -0.5 * min(dv0, dv1)
-            if sr < -0.5 * du2:
-                sr = -0.5 * du2
+            sf, sr = relaxation_floor(sf, sr, dv0, dv1, du2)
             nv0 = (cv0 - tn0 + sf * v0) / (dv0 + sf)
             nv1 = (cv1 - tn1 + sf * v1) / (dv1 + sf)
             nv2 = (cv2 - tn2) / dv2

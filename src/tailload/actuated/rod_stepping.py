@@ -25,7 +25,7 @@ NO_CONVERGENCE = 1
 #: ``rod_kernels``' functions:
 #: this digest makes an edit there recompile them here (``tests/test_forward_solver.py``
 #: checks it; update it with every edit of ``rod_kernels.py``).
-KERNELS_DIGEST = "3bbe46e9b4ffb26a355833335e4a598db43af0b6ad1b45e45971e734d968039f"
+KERNELS_DIGEST = "0a399a8e6eff027707c3523ae16e6c2fbf729b0d748710f66d6ef6e91608a1ea"
 
 #: Scaled residual below which Newton's method no longer updates its Jacobian by
 #: Broyden's formula (nearer the round-off floor the update would spoil it).
