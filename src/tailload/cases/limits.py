@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -260,6 +260,20 @@ def check_routing(curvatures: Sequence[float], routing_radii: Sequence[float]) -
                 )
 
 
+def _waypoint_norms(
+    waypoints: NDArray[np.float64],
+) -> tuple[list[list[float]], list[list[float]]]:
+    """The size of every curvature waypoint and of its change over every span [1/m], by
+    segment (every component is within the magnitude bound: these norms cannot overflow)."""
+    sizes, changes = [], []
+    for points in waypoints.tolist():
+        sizes.append([math.hypot(x, y) for x, y in points])
+        changes.append(
+            [math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(points[:-1], points[1:])]
+        )
+    return sizes, changes
+
+
 @dataclass(frozen=True, slots=True)
 class Kinematics:
     """The estimates of a case that the actuated check reuses (``tracked`` computes them
@@ -334,8 +348,7 @@ def check_case_estimate(
         )
 
     try:
-        quick = _check_case_estimate(
-            False,
+        logs = _quick_case_estimate(
             lengths=lengths,
             masses=masses,
             densities=densities,
@@ -345,11 +358,11 @@ def check_case_estimate(
             radius=radius,
             durations=durations,
             waypoints=waypoints,
-            waypoint_keys=waypoint_keys,
         )
     except _Exceeded:
         return tracked()
-    return replace(quick, tracked=tracked)
+    length, curvature, rate, force, moment = (Estimate(log) for log in logs)
+    return Kinematics(length, curvature, rate, force, moment, tracked=tracked)
 
 
 def _check_case_estimate(
@@ -397,10 +410,7 @@ def _check_case_estimate(
     chk(total(spans), "the duration", "s", "trajectory.durations")
 
     curvatures, rates, w_terms, a_terms = [], [], [], []
-    # every component is within the magnitude bound, so these norms cannot overflow
-    sizes = np.hypot(waypoints[..., 0], waypoints[..., 1]).tolist()
-    steps = np.diff(waypoints, axis=1)
-    changes = np.hypot(steps[..., 0], steps[..., 1]).tolist()
+    sizes, changes = _waypoint_norms(waypoints)
     rate_peak, accel_peak = Estimate.const(_RATE_PEAK), Estimate.const(_ACCEL_PEAK)
     span_squares = [span.square() for span in spans]
     for i in range(waypoints.shape[0]):
@@ -442,6 +452,128 @@ def _check_case_estimate(
         force=force,
         moment=moment,
     )
+
+
+# -- the quick pass: the same estimate on plain floats (base-10 logarithms, no keys) ------
+# Each helper is the arithmetic of the Estimate method of the same name, operation for
+# operation, so that the two passes give the same logarithms bit for bit (a test checks it):
+# the quick pass only decides whether the case is within the limit, and the tracked pass
+# runs again, with its keys, to name the culprit.
+_NONE = -math.inf
+
+
+def _log(value: float) -> float:
+    v = abs(float(value))
+    return math.log10(v) if v > 0.0 else _NONE
+
+
+def _mul(a: float, b: float) -> float:
+    return _NONE if a == _NONE or b == _NONE else a + b
+
+
+def _div(a: float, b: float) -> float:
+    if a == _NONE:
+        return _NONE
+    return math.inf if b == _NONE else a - b
+
+
+def _add(a: float, b: float) -> float:
+    big, small = (a, b) if a >= b else (b, a)
+    if small == _NONE:
+        return big
+    return big + math.log10(1.0 + 10.0 ** (small - big))
+
+
+def _total(items: Sequence[float]) -> float:
+    out = _NONE
+    for item in items:
+        out = _add(out, item)
+    return out
+
+
+def _largest(items: Sequence[float]) -> float:
+    return max(items, default=_NONE)
+
+
+def _quick_case_estimate(
+    *,
+    lengths: Sequence[float],
+    masses: Sequence[float],
+    densities: Sequence[tuple[float, float]],
+    body_masses: Sequence[float],
+    body_inertias: Sequence[Sequence[float]],
+    gravity: float,
+    radius: float,
+    durations: Sequence[float],
+    waypoints: NDArray[np.float64],
+) -> tuple[float, float, float, float, float]:
+    """:func:`_check_case_estimate` without keys, on floats: the ``log10`` of the length,
+    curvature, curvature rate, base force and base moment estimates.
+
+    Raises :class:`_Exceeded` where the tracked pass raises a :class:`CaseError`.
+    """
+    limit = _LOG_LIMIT
+    lengths_e = [_log(v) for v in lengths]
+    masses_e = [_log(v) for v in masses]
+    length = _total(lengths_e)
+    mass = _total(masses_e + [_log(v) for v in body_masses])
+    if length > limit or mass > limit:
+        raise _Exceeded
+    peak_density = _NONE
+    two = math.log10(2.0)
+    for m, ell, (a, b) in zip(masses_e, lengths_e, densities):
+        if _div(m, _mul(ell, _log(0.5 * (a + b)))) > limit:
+            raise _Exceeded
+        peak_density = _largest([peak_density, _div(_mul(two, m), ell)])
+    g = _log(gravity)
+    r = _log(radius)
+    r2 = _mul(r, r)
+    rotary = _add(
+        _mul(_mul(math.log10(0.5), mass), r2), _total([_log(max(v)) for v in body_inertias])
+    )
+    spans = [_log(v) for v in durations]
+    if (
+        peak_density > limit
+        or _mul(peak_density, r2) > limit
+        or rotary > limit
+        or _total(spans) > limit
+    ):
+        raise _Exceeded
+
+    curvatures, rates, w_terms, a_terms = [], [], [], []
+    sizes, changes = _waypoint_norms(waypoints)
+    rate_peak, accel_peak = math.log10(_RATE_PEAK), math.log10(_ACCEL_PEAK)
+    span_squares = [_mul(span, span) for span in spans]
+    for i in range(waypoints.shape[0]):
+        curvature = _largest([_log(v) for v in sizes[i]])
+        seg_rates, seg_accels = [], []
+        for j, span in enumerate(spans):
+            dk_value = changes[i][j]
+            dk = math.log10(dk_value) if dk_value > 0.0 else _NONE
+            seg_rates.append(_div(_mul(rate_peak, dk), span))
+            seg_accels.append(_div(_mul(accel_peak, dk), span_squares[j]))
+        rate, accel = _largest(seg_rates), _largest(seg_accels)
+        if curvature > limit or rate > limit or accel > limit:
+            raise _Exceeded
+        curvatures.append(curvature)
+        rates.append(rate)
+        w_terms.append(_mul(lengths_e[i], rate))
+        a_terms.append(_mul(lengths_e[i], accel))
+    omega = _total(w_terms)
+    alpha = _add(_total(a_terms), _mul(math.log10(3.0), _mul(omega, omega)))
+    accel = _mul(length, alpha)
+    force = _mul(mass, _add(g, accel))
+    moment = _add(_mul(length, force), _mul(rotary, alpha))
+    if (
+        omega > limit
+        or alpha > limit
+        or _mul(length, omega) > limit
+        or accel > limit
+        or force > limit
+        or moment > limit
+    ):
+        raise _Exceeded
+    return length, _largest(curvatures), _largest(rates), force, moment
 
 
 def check_actuated_estimate(
