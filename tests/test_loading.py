@@ -479,3 +479,36 @@ def test_times_whose_sum_overflows_are_accepted():
         load = base_loading(tail, trajectory, t)
         held = base_loading(tail, trajectory, [0.5])  # a static shape: the same loads
         assert np.array_equal(load.total.force, np.repeat(held.total.force, len(t), axis=0))
+
+
+def test_base_loading_objects_are_the_dataclasses_they_name():
+    """The result is made field by field (for the fixed cost per call): the same objects as
+    the constructors make, frozen, comparable, copyable and picklable."""
+    import copy
+    import dataclasses
+    import pickle
+
+    from tailload.model.loading import BaseLoading, Wrench
+
+    tail = Tail.uniform(length=0.5, mass=2.25)
+    trajectory = WaypointTrajectory.from_beta(durations=[1.0], beta=[[0.0, 2.0]])
+    load = base_loading(tail, trajectory, [0.2, 0.7])
+    made = BaseLoading(
+        time=load.time,
+        total=Wrench(load.total.force, load.total.moment),
+        gravity=Wrench(load.gravity.force, load.gravity.moment),
+        inertia=Wrench(load.inertia.force, load.inertia.moment),
+    )
+    assert type(load) is BaseLoading and repr(load) == repr(made)
+    for part in ("total", "gravity", "inertia"):
+        w = getattr(load, part)
+        assert type(w) is Wrench and w.force.shape == (2, 3) and w.moment.shape == (2, 3)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            w.force = w.moment
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        load.time = load.time
+    assert repr(dataclasses.replace(load, time=load.time)) == repr(load)
+    for other in (pickle.loads(pickle.dumps(load)), copy.deepcopy(load)):
+        assert repr(other) == repr(load)
+    total = load.gravity + load.inertia
+    assert np.allclose(total.force, load.total.force, rtol=0, atol=1e-12)

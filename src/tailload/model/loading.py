@@ -682,10 +682,39 @@ def base_loading(
     options = options or _DEFAULT_OPTIONS
     t_arr = _check_times(tail, trajectory, t)
     out, _ = _loads(tail, trajectory, t_arr, _BASE, options, progress, base_motion)
+    return _base_loading_of(t_arr, out)
+
+
+# The result objects of :func:`base_loading`, made without the frozen dataclasses'
+# ``__init__`` (one ``object.__setattr__`` call per field: with the field slots set
+# directly, 5 of a one-sample call's 22 us become 2 here); the objects are the same
+# (a test compares them with ones made by the constructors).
+_new = object.__new__
+_WRENCH_FIELDS = tuple(getattr(Wrench, name).__set__ for name in ("force", "moment"))
+_BASE_FIELDS = tuple(
+    getattr(BaseLoading, name).__set__ for name in ("time", "total", "gravity", "inertia")
+)
+
+
+def _wrench(force: Array, moment: Array) -> Wrench:
+    """``Wrench(force, moment)``, made directly (see above)."""
+    w = _new(Wrench)
+    set_force, set_moment = _WRENCH_FIELDS
+    set_force(w, force)
+    set_moment(w, moment)
+    return w
+
+
+def _base_loading_of(t_arr: Array, out: Array) -> BaseLoading:
+    """The :class:`BaseLoading` of the compiled loop's output at the base section (views)."""
     f, m, f_g, m_g, f_i, m_i = load_parts(out[:, :, 0])
-    return BaseLoading(
-        time=t_arr, total=Wrench(f, m), gravity=Wrench(f_g, m_g), inertia=Wrench(f_i, m_i)
-    )
+    b = _new(BaseLoading)
+    set_time, set_total, set_gravity, set_inertia = _BASE_FIELDS
+    set_time(b, t_arr)
+    set_total(b, _wrench(f, m))
+    set_gravity(b, _wrench(f_g, m_g))
+    set_inertia(b, _wrench(f_i, m_i))
+    return b
 
 
 def joint_loading_pass(
