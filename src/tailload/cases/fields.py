@@ -150,6 +150,8 @@ def magnitude_rule() -> str:
 def number(value: Any, key: str) -> float:
     """A finite real number (TOML integer or float, not boolean) of magnitude at most
     :data:`MAX_MAGNITUDE`."""
+    if type(value) is float and -MAX_MAGNITUDE <= value <= MAX_MAGNITUDE:  # NaN falls through
+        return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise CaseError(f"{key}: must be a number, got {type_name(value)}")
     if isinstance(value, float) and not math.isfinite(value):

@@ -14,6 +14,8 @@ def _is_real(value: Any) -> bool:
 
 def check_finite(name: str, value: Any) -> None:
     """Raise ValueError unless ``value`` (a number or an array) is real and finite."""
+    if type(value) is float and math.isfinite(value):
+        return
     if _is_real(value):
         if not math.isfinite(float(value)):
             raise ValueError(f"{name}: must be a finite number, got {value}")
@@ -27,6 +29,8 @@ def check_finite(name: str, value: Any) -> None:
 
 def check_real(name: str, value: Any) -> None:
     """Raise ValueError unless ``value`` is a real, finite number."""
+    if type(value) is float and math.isfinite(value):
+        return
     if not _is_real(value):
         raise ValueError(f"{name}: must be a number, got {type(value).__name__}")
     check_finite(name, value)
