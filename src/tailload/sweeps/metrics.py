@@ -13,10 +13,11 @@ samples (``scipy.integrate.simpson``); the samples need not be uniform.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -294,9 +295,45 @@ def prepare_case(case: Case, *, options: QuadratureOptions | None = None) -> Pre
     ValueError
         The case's times or bends break a rule of the loading loop.
     """
-    t = case.times()
+    t = sample_times(case.trajectory.duration, case.samples)
     layout = joint_layout(case.tail, case.trajectory, t, options=options)
     return PreparedCase(case=case, time=t, layout=layout, options=options)
+
+
+def sample_times(duration: float, samples: int) -> Array:
+    """``numpy.linspace(0.0, duration, samples)``, bit for bit, in a fraction of its time.
+
+    Parameters
+    ----------
+    duration : float
+        The last time [s].
+    samples : int
+        Number of times.
+
+    Returns
+    -------
+    ndarray, shape (samples,)
+        The times [s] of :meth:`tailload.cases.tail_case.Case.times`: numpy's
+        ``arange(samples) * step + 0.0`` with ``step = duration / (samples - 1)``, the
+        last one set to ``duration``. Here a cached ``arange`` times the step; a step that
+        is not positive and finite (or fewer than two samples) goes to numpy itself.
+    """
+    if samples < 2:
+        return np.linspace(0.0, duration, samples)
+    step = duration / (samples - 1)
+    if not 0.0 < step < math.inf:  # zero (numpy's special case), negative, inf, nan
+        return np.linspace(0.0, duration, samples)
+    t = _arange(samples) * step  # + 0.0 changes nothing: no negative zero for step > 0
+    t[-1] = duration
+    return t
+
+
+@functools.lru_cache(maxsize=8)
+def _arange(n: int) -> Array:
+    """``numpy.arange(n, dtype=float)``, read-only (cached: one per sample count)."""
+    a = np.arange(n, dtype=np.float64)
+    a.setflags(write=False)
+    return a
 
 
 def prepared_metrics(prepared: PreparedCase, *, series: bool = False) -> CaseMetrics:
@@ -314,8 +351,13 @@ def prepared_metrics(prepared: PreparedCase, *, series: bool = False) -> CaseMet
         il, tip_velocity = loading_pass(tail, traj, t, joints, options=prepared.options)
         return _case_result(t, _parts(il), tip_velocity, joints, series, _fast_weights)
     out, tip_velocity = run_joint_layout(layout)
+    joints = layout.joints[:-1]
+    values = _layout_pass(t, out, tip_velocity, joints)
     parts = load_parts(out)  # SERIES order: total, gravity, inertia; force then moment
-    return _case_result(t, parts, tip_velocity, layout.joints[:-1], series, _fast_weights)
+    if values is None:  # times not increasing (the error), or a value not finite: numpy
+        return _case_result(t, parts, tip_velocity, joints, series, _fast_weights)
+    base = np.concatenate([p[:, 0] for p in parts], axis=1) if series else None
+    return CaseMetrics(values=values, time=t, series=base)
 
 
 def case_metrics_reference(
@@ -530,40 +572,87 @@ def _simpson_loop(t: Array, w: Array) -> bool:
     return True
 
 
-_LOOP: list[Callable[..., bool]] = []
-_JIT_LOOP: list[Callable[..., bool]] = []
+def _layout_loop(
+    t: Array, w: Array, loads: Array, tip_velocity: Array, joints: Array, out: Array
+) -> int:
+    """:func:`_simpson_loop` then :func:`_metrics_loop` on the compiled loading loop's
+    output ``loads (n_t, 6, n_joints, 3)`` (:func:`tailload.model.loading.run_joint_layout`,
+    its parts taken as :func:`tailload.model.loading.load_parts` takes them), in one call.
+
+    Returns 0, or 1 if ``t`` is not strictly increasing with >= 2 samples, 2 if a value is
+    not finite (``out`` then incomplete).
+    """
+    if not _simpson_loop(t, w):
+        return 1
+    parts = (loads[:, 4], loads[:, 5], loads[:, 0], loads[:, 2], loads[:, 1], loads[:, 3])
+    return 0 if _metrics_loop(t, w, parts, tip_velocity, joints, out) else 2
 
 
-def _compiled_loops() -> list[Callable[..., bool]]:
-    """:func:`_metrics_loop` and :func:`_simpson_loop`, compiled (ahead of time or on first use)."""
+_LOOP: list[Callable[..., Any]] = []
+_JIT_LOOP: list[Callable[..., Any]] = []
+
+
+def _compiled_loops() -> list[Callable[..., Any]]:
+    """:func:`_metrics_loop`, :func:`_simpson_loop` and :func:`_layout_loop`, compiled
+    (ahead of time or on first use)."""
     if not _LOOP:
         from tailload.native import ahead
 
         _LOOP.extend(
             ahead.function(f"{__name__}.{f.__name__}", _loop_getter(k))
-            for k, f in enumerate((_metrics_loop, _simpson_loop))
+            for k, f in enumerate((_metrics_loop, _simpson_loop, _layout_loop))
         )
     return _LOOP
 
 
-def _loop_getter(k: int) -> Callable[[], Callable[..., bool]]:
+def _loop_getter(k: int) -> Callable[[], Callable[..., Any]]:
     return lambda: jit_loops()[k]
 
 
-def jit_loops() -> list[Callable[..., bool]]:
-    """:func:`_metrics_loop` and :func:`_simpson_loop` as numba's just-in-time dispatchers."""
+def jit_loops() -> list[Callable[..., Any]]:
+    """:func:`_metrics_loop`, :func:`_simpson_loop` and :func:`_layout_loop` as numba's
+    just-in-time dispatchers (the last calls the first two, compiled as they are)."""
     if not _JIT_LOOP:
         import numba
 
         jit = numba.njit(cache=True, error_model="numpy")
-        _JIT_LOOP.extend([jit(_metrics_loop), jit(_simpson_loop)])
+        metrics_loop, simpson_loop = jit(_metrics_loop), jit(_simpson_loop)
+        layout_loop = jit(
+            _with_globals(
+                _layout_loop, {"_metrics_loop": metrics_loop, "_simpson_loop": simpson_loop}
+            )
+        )
+        _JIT_LOOP.extend([metrics_loop, simpson_loop, layout_loop])
     return _JIT_LOOP
+
+
+def _with_globals(f: Callable[..., Any], names: dict[str, Any]) -> Callable[..., Any]:
+    """``f`` with some of its global names bound otherwise (for numba to compile the
+    functions it calls as the given dispatchers), same name and module."""
+    import types
+
+    g = dict(f.__globals__)
+    g.update(names)
+    out = types.FunctionType(f.__code__, g, f.__name__, f.__defaults__, f.__closure__)
+    out.__module__ = f.__module__
+    out.__qualname__ = f.__qualname__
+    out.__doc__ = f.__doc__
+    return out
 
 
 def _fast_weights(t: Array) -> Array | None:
     """:func:`simpson_weights` compiled, or None if ``t`` is not strictly increasing."""
     w = np.empty(t.shape[0])
     return w if _compiled_loops()[1](t, w) else None
+
+
+def _layout_pass(t: Array, loads: Array, tip_velocity: Array, joints: Array) -> Array | None:
+    """The metrics from the compiled loading loop's output ``loads (n_t, 6, n_joints, 3)``
+    in one compiled call (:func:`_layout_loop`), or None where :func:`_one_pass` would not
+    give them (times not strictly increasing, a value not finite): the same values."""
+    w = np.empty(t.shape[0])
+    out = np.empty(18 * len(STATISTICS) + 5 * joints.shape[0] + 1)
+    return out if _compiled_loops()[2](t, w, loads, tip_velocity, joints, out) == 0 else None
 
 
 def _one_pass(
