@@ -229,14 +229,14 @@ def _general_layout(tail: Tail, traj: WaypointTrajectory, options: QuadratureOpt
 def _joint_layout(tail: Tail, traj: WaypointTrajectory, options: QuadratureOptions):
     bodies = sorted(tail.bodies, key=lambda b: b.s)
     gl_x, gl_w = loading._gauss_legendre(options.nodes)
-    density = [(p.start, p.end, p.rho_start, p.rho_end, p.segment) for p in tail.density_pieces()]
+    segments = [(s.length, s.mass, *s.density) for s in tail.segments]
     return vector_kernels()["layout"](
         float(tail.gravity),
         0.25 * tail.radius**2,
-        np.array([s.length for s in tail.segments]),
+        np.array(segments, dtype=float),
         tail.joints,
         tail.length,
-        np.array(density, dtype=float),
+        float(tail.blend),
         np.asarray(traj.max_curvature(), dtype=float),
         float(options.max_piece_angle),
         gl_x,

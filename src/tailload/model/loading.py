@@ -833,7 +833,9 @@ def _joint_layout_arguments(
 ) -> tuple[object, ...]:
     """The arguments of :func:`tailload.model.loading_kernel._joint_layout` for a tail, its
     motion, its ``joints`` [m] and largest curvatures ``k_max`` [1/m]."""
-    density = np.array(tail.density_rows(), dtype=np.float64)
+    segments = np.array(
+        [(seg.length, seg.mass, *seg.density) for seg in tail.segments], dtype=np.float64
+    )
     if tail.bodies:
         bodies = sorted(tail.bodies, key=lambda b: b.s)  # stable, as the general layout's argsort
         body_arrays = (
@@ -847,10 +849,10 @@ def _joint_layout_arguments(
     return (
         float(tail.gravity),
         0.25 * tail.radius**2,
-        np.array([seg.length for seg in tail.segments], dtype=np.float64),
+        segments,
         joints,
         tail.length,
-        density,
+        float(tail.blend),
         k_max,
         float(options.max_piece_angle),
         gl_x,

@@ -52,6 +52,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from tailload.model.tail import _CONTINUITY_RTOL
 from tailload.native import ahead
 
 __all__ = ["kernels", "partial_weights", "compiled", "pack", "with_waypoints"]
@@ -1355,13 +1356,69 @@ def _pairwise_sum(x, lo, hi):
     return _pairwise_sum(x, lo, lo + n2) + _pairwise_sum(x, lo + n2, hi)
 
 
+def _density_rows(segments, joints, blend):
+    """:meth:`tailload.model.tail.Tail.density_rows` as an array ``(n_rows, 5)``: start,
+    end [m], rhoA at both [kg/m], segment; the same operations in the same order.
+
+    ``segments (n_seg, 4)``: every segment's length [m], mass [kg] and relative density at
+    its start and end; ``joints (n_seg + 1,)`` [m] (``Tail.joints``); ``blend`` [m].
+    """
+    n_seg = segments.shape[0]
+    ends = np.empty((n_seg, 2))
+    for i in range(n_seg):  # Segment.linear_density
+        a, b = segments[i, 2], segments[i, 3]
+        scale = segments[i, 1] / (segments[i, 0] * 0.5 * (a + b))
+        ends[i, 0] = a * scale
+        ends[i, 1] = b * scale
+    jump = np.zeros(n_seg + 1, np.bool_)  # jump[j + 1]: the density jumps at joint j + 1
+    if blend > 0.0:
+        for j in range(n_seg - 1):  # tailload.model.tail._jumps
+            left, right = ends[j, 1], ends[j + 1, 0]
+            if abs(left - right) > _CONTINUITY_RTOL * max(abs(left), abs(right)):
+                jump[j + 1] = True
+    rows = np.empty((3 * n_seg, 5))
+    n = 0
+    w = blend
+    for i in range(n_seg):
+        lo, hi = joints[i], joints[i + 1]
+        start_blend = jump[i]
+        end_blend = jump[i + 1]
+        a = lo + w if start_blend else lo
+        b = hi - w if end_blend else hi
+        if start_blend:
+            sj = lo
+            r_lo = _rho(ends, segments, joints, i - 1, sj - w)
+            r_hi = _rho(ends, segments, joints, i, sj + w)
+            mid = 0.5 * (r_lo + r_hi)
+            rows[n, 0], rows[n, 1], rows[n, 2], rows[n, 3], rows[n, 4] = sj, sj + w, mid, r_hi, i
+            n += 1
+        r_a = _rho(ends, segments, joints, i, a)
+        r_b = _rho(ends, segments, joints, i, b)
+        rows[n, 0], rows[n, 1], rows[n, 2], rows[n, 3], rows[n, 4] = a, b, r_a, r_b, i
+        n += 1
+        if end_blend:
+            sj = hi
+            r_lo = _rho(ends, segments, joints, i, sj - w)
+            r_hi = _rho(ends, segments, joints, i + 1, sj + w)
+            mid = 0.5 * (r_lo + r_hi)
+            rows[n, 0], rows[n, 1], rows[n, 2], rows[n, 3], rows[n, 4] = sj - w, sj, r_lo, mid, i
+            n += 1
+    return rows[:n]
+
+
+def _rho(ends, segments, joints, i, s):
+    """rhoA [kg/m] of segment ``i`` at arc length ``s`` [m] (as ``Tail.density_rows``)."""
+    r0, r1 = ends[i, 0], ends[i, 1]
+    return r0 + (r1 - r0) * (s - joints[i]) / segments[i, 0]
+
+
 def _joint_layout(
     gravity,
     c_rot,
-    seg_len,
+    segments,
     joints,
     length,
-    density,
+    blend,
     k_max,
     max_angle,
     gl_x,
@@ -1376,15 +1433,18 @@ def _joint_layout(
 
     What :func:`tailload.model.loading._layout` and :func:`with_waypoints` give for the
     sections ``joints[:-1]`` (clipped to ``length``), with the same operations in the same
-    order (compiled without contractions): the pieces of ``density (n, 5)`` (start, end,
-    rhoA at both [kg/m], segment) cut as :func:`tailload.model.loading._pieces` cuts them
+    order (compiled without contractions): the density pieces (:func:`_density_rows` of
+    ``segments (n_seg, 4)``: length [m], mass [kg], relative density at start and end; and
+    ``blend`` [m]) cut as :func:`tailload.model.loading._pieces` cuts them
     (``numpy.linspace``), Gauss-Legendre nodes ``gl_x``, ``gl_w``, and the mass beyond
     every section summed as numpy sums it (pairwise along a contiguous axis with one
     section, row by row with more). ``body_s`` sorted (stable). Returns ``(ints, floats)``,
     both empty when a section is not at a piece edge, or the pieces are too many (the
     caller then takes the general layout).
     """
-    n_seg = seg_len.shape[0]
+    n_seg = segments.shape[0]
+    seg_len = segments[:, 0]
+    density = _density_rows(segments, joints, blend)
     n_g = gl_x.shape[0]
     n_dp = density.shape[0]
     empty = (np.empty(0, np.int64), np.empty(0))
@@ -1558,7 +1618,8 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
     ):
         g[name] = inline(g[name])
     g["_samples_vector"] = borrowing(g["_samples_vector"])
-    g["_pairwise_sum"] = numba.njit(cache=True, error_model="numpy")(g["_pairwise_sum"])
+    for name in ("_pairwise_sum", "_density_rows", "_rho"):
+        g[name] = numba.njit(cache=True, error_model="numpy")(g[name])
     _JIT_VECTOR.update(
         {
             "run": jit(_run_vector),
