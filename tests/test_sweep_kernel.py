@@ -30,6 +30,7 @@ from tailload.sweeps.metrics import (
     case_metrics_reference,
     metric_attributes,
     metric_names,
+    sample_times,
     simpson_weights,
 )
 
@@ -395,3 +396,47 @@ def test_latin_hypercube_is_scipys(seed):
     unit = latin_hypercube(50, 3, None)  # unseeded: still one point in every stratum
     for j in range(3):
         np.testing.assert_array_equal(np.sort(np.floor(unit[:, j] * 50)), np.arange(50))
+
+
+@pytest.mark.parametrize("samples", [0, 1, 2, 3, 7, 501, 1000, 4097])
+def test_sample_times_are_numpys_linspace(samples):
+    """The sweep's time samples: numpy.linspace(0, duration, samples) bit for bit, for random
+    durations and the edge cases numpy handles itself (zero, subnormal, huge, negative)."""
+    rng = np.random.default_rng(samples)
+    durations = [*rng.uniform(0.01, 10.0, 200), *(10.0 ** rng.uniform(-300, 300, 100))]
+    durations += [0.0, 5e-324, 1e-310, 1.7e308, -2.5, 2.5]
+    for d in durations:
+        got, want = sample_times(float(d), samples), np.linspace(0.0, float(d), samples)
+        assert got.dtype == want.dtype and got.flags.writeable
+        np.testing.assert_array_equal(got, want)
+        assert np.array_equal(np.signbit(got), np.signbit(want))
+
+
+@needs_numba
+def test_checked_joint_layout_is_the_joint_layout():
+    """The layout checked in the compiled call (times, bends) is the layout of the largest
+    curvatures numpy finds, integers and floats; the times and bends refused as before."""
+    rng = np.random.default_rng(17)
+    options = QuadratureOptions()
+    for i in range(60):
+        case = random_case(rng, 1 + i % 3, ("paper", "strong", "wild")[i % 3])
+        layout = loading.joint_layout(case.tail, case.trajectory, case.times())
+        ints, floats = _joint_layout(case.tail, case.trajectory, options)
+        if layout is None:
+            assert ints.shape == (0,)
+            continue
+        np.testing.assert_array_equal(layout.ints, ints)
+        np.testing.assert_array_equal(layout.floats, floats)
+    tail = Tail.uniform(length=0.5, mass=1.0, segments=2)
+    bent = WaypointTrajectory.from_beta(durations=[1.0], beta=[[0.0, 1.0], [0.0, 4001.0]])
+    calm = WaypointTrajectory.from_beta(durations=[1.0], beta=[[0.0, 1.0], [0.0, 2.0]])
+    for t in ([0.0, np.nan], [np.inf, 1.0]):
+        for traj in (bent, calm):  # the times are named first
+            with pytest.raises(ValueError, match=r"^t: must be finite"):
+                loading.joint_layout(tail, traj, t)
+    with pytest.raises(ValueError, match=r"trajectory.segments\[1\]: bends segment 1 by"):
+        loading.joint_layout(tail, bent, [0.0, 1.0])
+    with pytest.raises(ValueError, match=r"^t: must be one-dimensional"):
+        loading.joint_layout(tail, calm, [[0.0, 1.0]])
+    with pytest.raises(ValueError, match=r"need one per tail segment"):
+        loading.joint_layout(Tail.uniform(length=0.5, mass=1.0), calm, [0.0, 1.0])

@@ -783,13 +783,18 @@ def joint_layout(
     if type(trajectory) is not WaypointTrajectory or not kernels.compiled():
         return None
     options = options or _DEFAULT_OPTIONS
-    t_arr = _check_times(tail, trajectory, t)
-    k_max = np.asarray(trajectory.max_curvature(), dtype=np.float64)
-    check_bend_angles(tail, k_max)
+    t_arr = np.ascontiguousarray(t, dtype=np.float64)
+    if t_arr.ndim != 1 or trajectory.n_segments != len(tail.segments):
+        t_arr = _check_times(tail, trajectory, t)  # raises
     joints = tail.joints
-    ints, floats = kernels.vector_kernels()["layout"](
-        *_joint_layout_arguments(tail, trajectory, joints, k_max, options)
+    # the finite times and the bends checked in the compiled call, as the checks check them
+    status, ints, floats = kernels.vector_kernels()["checked_layout"](
+        t_arr, MAX_BEND_ANGLE, *_joint_layout_arguments(tail, trajectory, joints, options)
     )
+    if status != 0:  # their errors, in their order
+        _check_times(tail, trajectory, t_arr)
+        check_bend_angles(tail, trajectory.max_curvature())
+        return None  # (not reached: one of them raises)
     if ints.shape[0] == 0:  # a joint inside a quadrature piece: the general layout
         return None
     return JointLayout(trajectory=trajectory, times=t_arr, joints=joints, ints=ints, floats=floats)
@@ -828,11 +833,10 @@ def _joint_layout_arguments(
     tail: Tail,
     trajectory: WaypointTrajectory,
     joints: Array,
-    k_max: Array,
     options: QuadratureOptions,
 ) -> tuple[object, ...]:
-    """The arguments of :func:`tailload.model.loading_kernel._joint_layout` for a tail, its
-    motion, its ``joints`` [m] and largest curvatures ``k_max`` [1/m]."""
+    """The arguments of :func:`tailload.model.loading_kernel._checked_joint_layout` after
+    the times and the largest bend, for a tail, its motion and its ``joints`` [m]."""
     segments = np.array(
         [(seg.length, seg.mass, *seg.density) for seg in tail.segments], dtype=np.float64
     )
@@ -853,7 +857,6 @@ def _joint_layout_arguments(
         joints,
         tail.length,
         float(tail.blend),
-        k_max,
         float(options.max_piece_angle),
         gl_x,
         gl_w,

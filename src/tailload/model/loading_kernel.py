@@ -1585,17 +1585,86 @@ def _joint_layout(
     return ints, floats
 
 
+def _checked_joint_layout(
+    times,
+    max_bend,
+    gravity,
+    c_rot,
+    segments,
+    joints,
+    length,
+    blend,
+    max_angle,
+    gl_x,
+    gl_w,
+    body_s,
+    body_mass,
+    body_inertia,
+    durations,
+    waypoints,
+):
+    """:func:`_joint_layout` after the checks of :func:`tailload.model.loading.joint_layout`.
+
+    Returns ``(status, ints, floats)``: status 1 (arrays empty) if a time [s] of ``times``
+    is not finite, 2 if a segment bends by more than ``max_bend`` [rad] (its largest
+    curvature, the largest ``hypot`` of its ``waypoints (n_seg, n_span + 1, 2)`` [1/m] as
+    ``WaypointTrajectory.max_curvature``, times its length), else 0 and the layout of
+    :func:`_joint_layout` for these curvatures (the remaining arguments are its own).
+    """
+    empty = (np.empty(0, np.int64), np.empty(0))
+    n_bad = 0
+    for i in range(times.shape[0]):
+        n_bad += not (abs(times[i]) <= _FLOAT_MAX)
+    if n_bad > 0:
+        return 1, empty[0], empty[1]
+    n_seg = segments.shape[0]
+    k_max = np.empty(n_seg)
+    bent = False
+    for i in range(n_seg):
+        k = math.hypot(waypoints[i, 0, 0], waypoints[i, 0, 1])
+        for w in range(1, waypoints.shape[1]):
+            v = math.hypot(waypoints[i, w, 0], waypoints[i, w, 1])
+            if k == k and not v <= k:  # numpy's maximum: a nan is kept
+                k = v
+        k_max[i] = k
+        if not k * segments[i, 0] <= max_bend:
+            bent = True
+    if bent:
+        return 2, empty[0], empty[1]
+    ints, floats = _joint_layout(
+        gravity,
+        c_rot,
+        segments,
+        joints,
+        length,
+        blend,
+        k_max,
+        max_angle,
+        gl_x,
+        gl_w,
+        body_s,
+        body_mass,
+        body_inertia,
+        durations,
+        waypoints,
+    )
+    return 0, ints, floats
+
+
 _VECTOR: dict[str, Callable[..., Any]] = {}
 
 
 def vector_kernels() -> dict[str, Callable[..., Any]]:
-    """``{"run": ..., "layout": ...}``: :func:`_run_vector` and :func:`_joint_layout`, compiled.
+    """``{"run": ..., "layout": ..., "checked_layout": ...}``: :func:`_run_vector`,
+    :func:`_joint_layout` and :func:`_checked_joint_layout`, compiled.
 
-    As :func:`kernels` (built ahead of time or just in time); the layout is compiled
+    As :func:`kernels` (built ahead of time or just in time); the layouts are compiled
     without contractions (the roundings of numpy's operations).
     """
     return _VECTOR or _filled(
-        _VECTOR, {"run": _run_vector, "layout": _joint_layout}, jit_vector_kernels
+        _VECTOR,
+        {"run": _run_vector, "layout": _joint_layout, "checked_layout": _checked_joint_layout},
+        jit_vector_kernels,
     )
 
 
@@ -1618,12 +1687,13 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
     ):
         g[name] = inline(g[name])
     g["_samples_vector"] = borrowing(g["_samples_vector"])
-    for name in ("_pairwise_sum", "_density_rows", "_rho"):
+    for name in ("_pairwise_sum", "_density_rows", "_rho", "_joint_layout"):
         g[name] = numba.njit(cache=True, error_model="numpy")(g[name])
     _JIT_VECTOR.update(
         {
             "run": jit(_run_vector),
-            "layout": numba.njit(cache=True, error_model="numpy")(_joint_layout),
+            "layout": g["_joint_layout"],
+            "checked_layout": numba.njit(cache=True, error_model="numpy")(_checked_joint_layout),
         }
     )
     return _JIT_VECTOR

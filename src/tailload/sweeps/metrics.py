@@ -42,6 +42,7 @@ __all__ = [
     "PreparedCase",
     "prepare_case",
     "prepared_metrics",
+    "sample_times",
     "metric_names",
     "metric_attributes",
     "RANGE_PCT_ZERO",
