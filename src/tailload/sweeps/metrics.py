@@ -482,39 +482,53 @@ def _metrics_loop(
     """
     n_t = t.shape[0]
     duration = t[n_t - 1] - t[0]
-    n_stat = 8
-    for k in range(18):
-        arr = parts[k // 3]
-        c = k % 3
-        v = arr[0, 0, c]
-        peak, i_peak, vmin, vmax = abs(v), 0, v, v
-        s1 = w[0] * v
-        s2 = w[0] * (v * v)
+    w0 = w[0]
+    # a part's three components in one pass over its samples (adjacent in memory; three
+    # independent chains of sums): for each component the operations of a pass of its own
+    for q in range(6):
+        arr = parts[q]
+        x0, x1, x2 = arr[0, 0, 0], arr[0, 0, 1], arr[0, 0, 2]
+        p0, p1, p2 = abs(x0), abs(x1), abs(x2)
+        i0, i1, i2 = 0, 0, 0
+        lo0, lo1, lo2 = x0, x1, x2
+        hi0, hi1, hi2 = x0, x1, x2
+        a0, a1, a2 = w0 * x0, w0 * x1, w0 * x2
+        b0, b1, b2 = w0 * (x0 * x0), w0 * (x1 * x1), w0 * (x2 * x2)
         for i in range(1, n_t):
-            v = arr[i, 0, c]
-            a = abs(v)
-            if a > peak:
-                peak, i_peak = a, i
-            if v < vmin:
-                vmin = v
-            if v > vmax:
-                vmax = v
-            s1 += w[i] * v
-            s2 += w[i] * (v * v)
-        if not (np.isfinite(s1) and np.isfinite(s2)):
+            wi = w[i]
+            x0, x1, x2 = arr[i, 0, 0], arr[i, 0, 1], arr[i, 0, 2]
+            m0, m1, m2 = abs(x0), abs(x1), abs(x2)
+            if m0 > p0:
+                p0, i0 = m0, i
+            if m1 > p1:
+                p1, i1 = m1, i
+            if m2 > p2:
+                p2, i2 = m2, i
+            if x0 < lo0:
+                lo0 = x0
+            if x1 < lo1:
+                lo1 = x1
+            if x2 < lo2:
+                lo2 = x2
+            if x0 > hi0:
+                hi0 = x0
+            if x1 > hi1:
+                hi1 = x1
+            if x2 > hi2:
+                hi2 = x2
+            a0 += wi * x0
+            a1 += wi * x1
+            a2 += wi * x2
+            b0 += wi * (x0 * x0)
+            b1 += wi * (x1 * x1)
+            b2 += wi * (x2 * x2)
+        if not (
+            _series_out(out, t, duration, 3 * q, arr[0, 0, 0], p0, i0, lo0, hi0, a0, b0)
+            and _series_out(out, t, duration, 3 * q + 1, arr[0, 0, 1], p1, i1, lo1, hi1, a1, b1)
+            and _series_out(out, t, duration, 3 * q + 2, arr[0, 0, 2], p2, i2, lo2, hi2, a2, b2)
+        ):
             return False
-        rng = vmax - vmin
-        v0 = abs(arr[0, 0, c])
-        o = k * n_stat
-        out[o] = peak
-        out[o + 1] = t[i_peak]
-        out[o + 2] = vmin
-        out[o + 3] = vmax
-        out[o + 4] = rng
-        out[o + 5] = 100.0 * rng / v0 if v0 > RANGE_PCT_ZERO * peak else np.nan
-        out[o + 6] = np.sqrt(max(s2 / duration, 0.0))
-        out[o + 7] = s1
-    o = 18 * n_stat
+    o = 18 * len(STATISTICS)
     for j in range(joints.shape[0]):
         out[o] = joints[j]
         for q in range(2):
@@ -534,6 +548,38 @@ def _metrics_loop(
         path += w[i] * np.sqrt(x * x + y * y + z * z)
     out[o] = path
     return bool(np.isfinite(path))
+
+
+def _series_out(
+    out: Array,
+    t: Array,
+    duration: float,
+    k: int,
+    first: float,
+    peak: float,
+    i_peak: int,
+    vmin: float,
+    vmax: float,
+    s1: float,
+    s2: float,
+) -> bool:
+    """The statistics of series ``k`` into ``out`` from its sums (:func:`_metrics_loop`):
+    ``first`` its first value, ``s1``, ``s2`` the weighted sums of ``v`` and ``v^2``;
+    False (nothing written) if a sum is not finite."""
+    if not (np.isfinite(s1) and np.isfinite(s2)):
+        return False
+    rng = vmax - vmin
+    v0 = abs(first)
+    o = k * 8
+    out[o] = peak
+    out[o + 1] = t[i_peak]
+    out[o + 2] = vmin
+    out[o + 3] = vmax
+    out[o + 4] = rng
+    out[o + 5] = 100.0 * rng / v0 if v0 > RANGE_PCT_ZERO * peak else np.nan
+    out[o + 6] = np.sqrt(max(s2 / duration, 0.0))
+    out[o + 7] = s1
+    return True
 
 
 def _simpson_loop(t: Array, w: Array) -> bool:
@@ -617,7 +663,9 @@ def jit_loops() -> list[Callable[..., Any]]:
         import numba
 
         jit = numba.njit(cache=True, error_model="numpy")
-        metrics_loop, simpson_loop = jit(_metrics_loop), jit(_simpson_loop)
+        series_out = numba.njit(cache=True, error_model="numpy", inline="always")(_series_out)
+        metrics_loop = jit(_with_globals(_metrics_loop, {"_series_out": series_out}))
+        simpson_loop = jit(_simpson_loop)
         layout_loop = jit(
             _with_globals(
                 _layout_loop, {"_metrics_loop": metrics_loop, "_simpson_loop": simpson_loop}
