@@ -231,14 +231,15 @@ def _joint_layout(tail: Tail, traj: WaypointTrajectory, options: QuadratureOptio
     bodies = sorted(tail.bodies, key=lambda b: b.s)
     gl_x, gl_w = loading._gauss_legendre(options.nodes)
     segments = [(s.length, s.mass, *s.density) for s in tail.segments]
-    return vector_kernels()["layout"](
+    status, ints, floats = vector_kernels()["checked_layout"](
+        np.zeros(1),
+        np.inf,
         float(tail.gravity),
         0.25 * tail.radius**2,
         np.array(segments, dtype=float),
         tail.joints,
         tail.length,
         float(tail.blend),
-        np.asarray(traj.max_curvature(), dtype=float),
         float(options.max_piece_angle),
         gl_x,
         gl_w,
@@ -248,6 +249,8 @@ def _joint_layout(tail: Tail, traj: WaypointTrajectory, options: QuadratureOptio
         np.asarray(traj.durations, dtype=float),
         np.ascontiguousarray(traj.waypoints, dtype=float),
     )
+    assert status == 0
+    return ints, floats
 
 
 @needs_numba
@@ -414,17 +417,17 @@ def test_sample_times_are_numpys_linspace(samples):
 
 @needs_numba
 def test_checked_joint_layout_is_the_joint_layout():
-    """The layout checked in the compiled call (times, bends) is the layout of the largest
-    curvatures numpy finds, integers and floats; the times and bends refused as before."""
+    """The layout checked in the compiled call (times, bends; the largest curvatures found
+    there) is the general layout of the largest curvatures numpy finds, integers and
+    floats; the times and bends refused as before."""
     rng = np.random.default_rng(17)
     options = QuadratureOptions()
     for i in range(60):
         case = random_case(rng, 1 + i % 3, ("paper", "strong", "wild")[i % 3])
         layout = loading.joint_layout(case.tail, case.trajectory, case.times())
-        ints, floats = _joint_layout(case.tail, case.trajectory, options)
         if layout is None:
-            assert ints.shape == (0,)
             continue
+        ints, floats = _general_layout(case.tail, case.trajectory, options)
         np.testing.assert_array_equal(layout.ints, ints)
         np.testing.assert_array_equal(layout.floats, floats)
     tail = Tail.uniform(length=0.5, mass=1.0, segments=2)

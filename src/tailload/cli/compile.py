@@ -44,13 +44,14 @@ def workload() -> list[np.ndarray]:
     """Outputs of a small run through every kernel (each call shape the commands use).
 
     Base and internal loads of the paper's tail (waypoint and function trajectories,
-    fixed and moving base), a sweep case's metrics, and the forward model: statics,
-    position and force control, a given starting equilibrium, multiple shooting.
+    fixed and moving base), a sweep case's metrics (the sweep's path and the general one),
+    and the forward model: statics, position and force control, a given starting
+    equilibrium, multiple shooting.
     """
     from tailload import BaseMotion, FunctionTrajectory, base_loading, internal_loading
     from tailload.actuated.rod import RodModel
     from tailload.paper.closed_loop import paper_actuated_case
-    from tailload.sweeps.metrics import case_metrics
+    from tailload.sweeps.metrics import PreparedCase, case_metrics, prepared_metrics
 
     out: list[np.ndarray] = []
     ac = paper_actuated_case("M1", span=0.5, samples=41)
@@ -67,6 +68,8 @@ def workload() -> list[np.ndarray]:
     out.append(np.asarray(k.curvature))
     metrics = case_metrics(case, series=True)
     out += [np.asarray(metrics.values), np.asarray(metrics.series)]
+    general = PreparedCase(case=case, time=t, layout=None, options=None)  # the general path
+    out.append(np.asarray(prepared_metrics(general).values))
     rod = RodModel(tail=tail, material=ac.material, actuation=ac.actuation, nodes=11)
     zeros = np.zeros(rod.n_actuators)
     pull = np.linspace(0.0, 1.0, rod.n_actuators)

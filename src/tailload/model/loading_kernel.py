@@ -848,15 +848,17 @@ def _unpack(ints, floats):
 
 
 def _finite(block):
-    """Whether every value of the C-contiguous array ``block`` is finite.
+    """Whether every value of the three-dimensional array ``block`` is finite.
 
     A count of the values outside ``[-max, max]`` (nan compares false): an integer sum,
-    which the compiler vectorises, unlike a floating-point sum kept in order.
+    which the compiler vectorises, unlike a floating-point sum kept in order (indexed in
+    place: a reshape would call out of the compiled code at every sample).
     """
-    flat = block.reshape(block.size)
     n_bad = 0
-    for i in range(flat.shape[0]):
-        n_bad += not (abs(flat[i]) <= _FLOAT_MAX)
+    for a in range(block.shape[0]):
+        for b in range(block.shape[1]):
+            for c in range(block.shape[2]):
+                n_bad += not (abs(block[a, b, c]) <= _FLOAT_MAX)
     return n_bad == 0
 
 
@@ -1655,16 +1657,14 @@ _VECTOR: dict[str, Callable[..., Any]] = {}
 
 
 def vector_kernels() -> dict[str, Callable[..., Any]]:
-    """``{"run": ..., "layout": ..., "checked_layout": ...}``: :func:`_run_vector`,
-    :func:`_joint_layout` and :func:`_checked_joint_layout`, compiled.
+    """``{"run": ..., "checked_layout": ...}``: :func:`_run_vector` and
+    :func:`_checked_joint_layout` (the checks, then :func:`_joint_layout`), compiled.
 
-    As :func:`kernels` (built ahead of time or just in time); the layouts are compiled
+    As :func:`kernels` (built ahead of time or just in time); the layout is compiled
     without contractions (the roundings of numpy's operations).
     """
     return _VECTOR or _filled(
-        _VECTOR,
-        {"run": _run_vector, "layout": _joint_layout, "checked_layout": _checked_joint_layout},
-        jit_vector_kernels,
+        _VECTOR, {"run": _run_vector, "checked_layout": _checked_joint_layout}, jit_vector_kernels
     )
 
 
@@ -1692,7 +1692,6 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
     _JIT_VECTOR.update(
         {
             "run": jit(_run_vector),
-            "layout": g["_joint_layout"],
             "checked_layout": numba.njit(cache=True, error_model="numpy")(_checked_joint_layout),
         }
     )
