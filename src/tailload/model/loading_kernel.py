@@ -52,6 +52,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from tailload.model.tail import _CONTINUITY_RTOL
 from tailload.native import ahead
 
 __all__ = ["kernels", "partial_weights", "compiled", "pack", "with_waypoints"]
@@ -847,15 +848,17 @@ def _unpack(ints, floats):
 
 
 def _finite(block):
-    """Whether every value of the C-contiguous array ``block`` is finite.
+    """Whether every value of the three-dimensional array ``block`` is finite.
 
     A count of the values outside ``[-max, max]`` (nan compares false): an integer sum,
-    which the compiler vectorises, unlike a floating-point sum kept in order.
+    which the compiler vectorises, unlike a floating-point sum kept in order (indexed in
+    place: a reshape would call out of the compiled code at every sample).
     """
-    flat = block.reshape(block.size)
     n_bad = 0
-    for i in range(flat.shape[0]):
-        n_bad += not (abs(flat[i]) <= _FLOAT_MAX)
+    for a in range(block.shape[0]):
+        for b in range(block.shape[1]):
+            for c in range(block.shape[2]):
+                n_bad += not (abs(block[a, b, c]) <= _FLOAT_MAX)
     return n_bad == 0
 
 
@@ -1355,13 +1358,69 @@ def _pairwise_sum(x, lo, hi):
     return _pairwise_sum(x, lo, lo + n2) + _pairwise_sum(x, lo + n2, hi)
 
 
+def _density_rows(segments, joints, blend):
+    """:meth:`tailload.model.tail.Tail.density_rows` as an array ``(n_rows, 5)``: start,
+    end [m], rhoA at both [kg/m], segment; the same operations in the same order.
+
+    ``segments (n_seg, 4)``: every segment's length [m], mass [kg] and relative density at
+    its start and end; ``joints (n_seg + 1,)`` [m] (``Tail.joints``); ``blend`` [m].
+    """
+    n_seg = segments.shape[0]
+    ends = np.empty((n_seg, 2))
+    for i in range(n_seg):  # Segment.linear_density
+        a, b = segments[i, 2], segments[i, 3]
+        scale = segments[i, 1] / (segments[i, 0] * 0.5 * (a + b))
+        ends[i, 0] = a * scale
+        ends[i, 1] = b * scale
+    jump = np.zeros(n_seg + 1, np.bool_)  # jump[j + 1]: the density jumps at joint j + 1
+    if blend > 0.0:
+        for j in range(n_seg - 1):  # tailload.model.tail._jumps
+            left, right = ends[j, 1], ends[j + 1, 0]
+            if abs(left - right) > _CONTINUITY_RTOL * max(abs(left), abs(right)):
+                jump[j + 1] = True
+    rows = np.empty((3 * n_seg, 5))
+    n = 0
+    w = blend
+    for i in range(n_seg):
+        lo, hi = joints[i], joints[i + 1]
+        start_blend = jump[i]
+        end_blend = jump[i + 1]
+        a = lo + w if start_blend else lo
+        b = hi - w if end_blend else hi
+        if start_blend:
+            sj = lo
+            r_lo = _rho(ends, segments, joints, i - 1, sj - w)
+            r_hi = _rho(ends, segments, joints, i, sj + w)
+            mid = 0.5 * (r_lo + r_hi)
+            rows[n, 0], rows[n, 1], rows[n, 2], rows[n, 3], rows[n, 4] = sj, sj + w, mid, r_hi, i
+            n += 1
+        r_a = _rho(ends, segments, joints, i, a)
+        r_b = _rho(ends, segments, joints, i, b)
+        rows[n, 0], rows[n, 1], rows[n, 2], rows[n, 3], rows[n, 4] = a, b, r_a, r_b, i
+        n += 1
+        if end_blend:
+            sj = hi
+            r_lo = _rho(ends, segments, joints, i, sj - w)
+            r_hi = _rho(ends, segments, joints, i + 1, sj + w)
+            mid = 0.5 * (r_lo + r_hi)
+            rows[n, 0], rows[n, 1], rows[n, 2], rows[n, 3], rows[n, 4] = sj - w, sj, r_lo, mid, i
+            n += 1
+    return rows[:n]
+
+
+def _rho(ends, segments, joints, i, s):
+    """rhoA [kg/m] of segment ``i`` at arc length ``s`` [m] (as ``Tail.density_rows``)."""
+    r0, r1 = ends[i, 0], ends[i, 1]
+    return r0 + (r1 - r0) * (s - joints[i]) / segments[i, 0]
+
+
 def _joint_layout(
     gravity,
     c_rot,
-    seg_len,
+    segments,
     joints,
     length,
-    density,
+    blend,
     k_max,
     max_angle,
     gl_x,
@@ -1376,15 +1435,18 @@ def _joint_layout(
 
     What :func:`tailload.model.loading._layout` and :func:`with_waypoints` give for the
     sections ``joints[:-1]`` (clipped to ``length``), with the same operations in the same
-    order (compiled without contractions): the pieces of ``density (n, 5)`` (start, end,
-    rhoA at both [kg/m], segment) cut as :func:`tailload.model.loading._pieces` cuts them
+    order (compiled without contractions): the density pieces (:func:`_density_rows` of
+    ``segments (n_seg, 4)``: length [m], mass [kg], relative density at start and end; and
+    ``blend`` [m]) cut as :func:`tailload.model.loading._pieces` cuts them
     (``numpy.linspace``), Gauss-Legendre nodes ``gl_x``, ``gl_w``, and the mass beyond
     every section summed as numpy sums it (pairwise along a contiguous axis with one
     section, row by row with more). ``body_s`` sorted (stable). Returns ``(ints, floats)``,
     both empty when a section is not at a piece edge, or the pieces are too many (the
     caller then takes the general layout).
     """
-    n_seg = seg_len.shape[0]
+    n_seg = segments.shape[0]
+    seg_len = segments[:, 0]
+    density = _density_rows(segments, joints, blend)
     n_g = gl_x.shape[0]
     n_dp = density.shape[0]
     empty = (np.empty(0, np.int64), np.empty(0))
@@ -1525,17 +1587,84 @@ def _joint_layout(
     return ints, floats
 
 
+def _checked_joint_layout(
+    times,
+    max_bend,
+    gravity,
+    c_rot,
+    segments,
+    joints,
+    length,
+    blend,
+    max_angle,
+    gl_x,
+    gl_w,
+    body_s,
+    body_mass,
+    body_inertia,
+    durations,
+    waypoints,
+):
+    """:func:`_joint_layout` after the checks of :func:`tailload.model.loading.joint_layout`.
+
+    Returns ``(status, ints, floats)``: status 1 (arrays empty) if a time [s] of ``times``
+    is not finite, 2 if a segment bends by more than ``max_bend`` [rad] (its largest
+    curvature, the largest ``hypot`` of its ``waypoints (n_seg, n_span + 1, 2)`` [1/m] as
+    ``WaypointTrajectory.max_curvature``, times its length), else 0 and the layout of
+    :func:`_joint_layout` for these curvatures (the remaining arguments are its own).
+    """
+    empty = (np.empty(0, np.int64), np.empty(0))
+    n_bad = 0
+    for i in range(times.shape[0]):
+        n_bad += not (abs(times[i]) <= _FLOAT_MAX)
+    if n_bad > 0:
+        return 1, empty[0], empty[1]
+    n_seg = segments.shape[0]
+    k_max = np.empty(n_seg)
+    bent = False
+    for i in range(n_seg):
+        k = math.hypot(waypoints[i, 0, 0], waypoints[i, 0, 1])
+        for w in range(1, waypoints.shape[1]):
+            v = math.hypot(waypoints[i, w, 0], waypoints[i, w, 1])
+            if k == k and not v <= k:  # numpy's maximum: a nan is kept
+                k = v
+        k_max[i] = k
+        if not k * segments[i, 0] <= max_bend:
+            bent = True
+    if bent:
+        return 2, empty[0], empty[1]
+    ints, floats = _joint_layout(
+        gravity,
+        c_rot,
+        segments,
+        joints,
+        length,
+        blend,
+        k_max,
+        max_angle,
+        gl_x,
+        gl_w,
+        body_s,
+        body_mass,
+        body_inertia,
+        durations,
+        waypoints,
+    )
+    return 0, ints, floats
+
+
 _VECTOR: dict[str, Callable[..., Any]] = {}
 
 
 def vector_kernels() -> dict[str, Callable[..., Any]]:
-    """``{"run": ..., "layout": ...}``: :func:`_run_vector` and :func:`_joint_layout`, compiled.
+    """``{"run": ..., "checked_layout": ...}``: :func:`_run_vector` and
+    :func:`_checked_joint_layout` (the checks, then :func:`_joint_layout`), compiled.
 
     As :func:`kernels` (built ahead of time or just in time); the layout is compiled
     without contractions (the roundings of numpy's operations).
     """
     return _VECTOR or _filled(
-        _VECTOR, {"run": _run_vector, "layout": _joint_layout}, jit_vector_kernels
+        _VECTOR, {"run": _run_vector, "checked_layout": _checked_joint_layout}, jit_vector_kernels
     )
 
 
@@ -1558,11 +1687,12 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
     ):
         g[name] = inline(g[name])
     g["_samples_vector"] = borrowing(g["_samples_vector"])
-    g["_pairwise_sum"] = numba.njit(cache=True, error_model="numpy")(g["_pairwise_sum"])
+    for name in ("_pairwise_sum", "_density_rows", "_rho", "_joint_layout"):
+        g[name] = numba.njit(cache=True, error_model="numpy")(g[name])
     _JIT_VECTOR.update(
         {
             "run": jit(_run_vector),
-            "layout": numba.njit(cache=True, error_model="numpy")(_joint_layout),
+            "checked_layout": numba.njit(cache=True, error_model="numpy")(_checked_joint_layout),
         }
     )
     return _JIT_VECTOR

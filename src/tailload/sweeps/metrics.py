@@ -13,10 +13,11 @@ samples (``scipy.integrate.simpson``); the samples need not be uniform.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,6 +42,7 @@ __all__ = [
     "PreparedCase",
     "prepare_case",
     "prepared_metrics",
+    "sample_times",
     "metric_names",
     "metric_attributes",
     "RANGE_PCT_ZERO",
@@ -294,9 +296,45 @@ def prepare_case(case: Case, *, options: QuadratureOptions | None = None) -> Pre
     ValueError
         The case's times or bends break a rule of the loading loop.
     """
-    t = case.times()
+    t = sample_times(case.trajectory.duration, case.samples)
     layout = joint_layout(case.tail, case.trajectory, t, options=options)
     return PreparedCase(case=case, time=t, layout=layout, options=options)
+
+
+def sample_times(duration: float, samples: int) -> Array:
+    """``numpy.linspace(0.0, duration, samples)``, bit for bit, in a fraction of its time.
+
+    Parameters
+    ----------
+    duration : float
+        The last time [s].
+    samples : int
+        Number of times.
+
+    Returns
+    -------
+    ndarray, shape (samples,)
+        The times [s] of :meth:`tailload.cases.tail_case.Case.times`: numpy's
+        ``arange(samples) * step + 0.0`` with ``step = duration / (samples - 1)``, the
+        last one set to ``duration``. Here a cached ``arange`` times the step; a step that
+        is not positive and finite (or fewer than two samples) goes to numpy itself.
+    """
+    if samples < 2:
+        return np.linspace(0.0, duration, samples)
+    step = duration / (samples - 1)
+    if not 0.0 < step < math.inf:  # zero (numpy's special case), negative, inf, nan
+        return np.linspace(0.0, duration, samples)
+    t = _arange(samples) * step  # + 0.0 changes nothing: no negative zero for step > 0
+    t[-1] = duration
+    return t
+
+
+@functools.lru_cache(maxsize=8)
+def _arange(n: int) -> Array:
+    """``numpy.arange(n, dtype=float)``, read-only (cached: one per sample count)."""
+    a = np.arange(n, dtype=np.float64)
+    a.setflags(write=False)
+    return a
 
 
 def prepared_metrics(prepared: PreparedCase, *, series: bool = False) -> CaseMetrics:
@@ -314,8 +352,13 @@ def prepared_metrics(prepared: PreparedCase, *, series: bool = False) -> CaseMet
         il, tip_velocity = loading_pass(tail, traj, t, joints, options=prepared.options)
         return _case_result(t, _parts(il), tip_velocity, joints, series, _fast_weights)
     out, tip_velocity = run_joint_layout(layout)
+    joints = layout.joints[:-1]
+    values = _layout_pass(t, out, tip_velocity, joints)
     parts = load_parts(out)  # SERIES order: total, gravity, inertia; force then moment
-    return _case_result(t, parts, tip_velocity, layout.joints[:-1], series, _fast_weights)
+    if values is None:  # times not increasing (the error), or a value not finite: numpy
+        return _case_result(t, parts, tip_velocity, joints, series, _fast_weights)
+    base = np.concatenate([p[:, 0] for p in parts], axis=1) if series else None
+    return CaseMetrics(values=values, time=t, series=base)
 
 
 def case_metrics_reference(
@@ -439,39 +482,53 @@ def _metrics_loop(
     """
     n_t = t.shape[0]
     duration = t[n_t - 1] - t[0]
-    n_stat = 8
-    for k in range(18):
-        arr = parts[k // 3]
-        c = k % 3
-        v = arr[0, 0, c]
-        peak, i_peak, vmin, vmax = abs(v), 0, v, v
-        s1 = w[0] * v
-        s2 = w[0] * (v * v)
+    w0 = w[0]
+    # a part's three components in one pass over its samples (adjacent in memory; three
+    # independent chains of sums): for each component the operations of a pass of its own
+    for q in range(6):
+        arr = parts[q]
+        x0, x1, x2 = arr[0, 0, 0], arr[0, 0, 1], arr[0, 0, 2]
+        p0, p1, p2 = abs(x0), abs(x1), abs(x2)
+        i0, i1, i2 = 0, 0, 0
+        lo0, lo1, lo2 = x0, x1, x2
+        hi0, hi1, hi2 = x0, x1, x2
+        a0, a1, a2 = w0 * x0, w0 * x1, w0 * x2
+        b0, b1, b2 = w0 * (x0 * x0), w0 * (x1 * x1), w0 * (x2 * x2)
         for i in range(1, n_t):
-            v = arr[i, 0, c]
-            a = abs(v)
-            if a > peak:
-                peak, i_peak = a, i
-            if v < vmin:
-                vmin = v
-            if v > vmax:
-                vmax = v
-            s1 += w[i] * v
-            s2 += w[i] * (v * v)
-        if not (np.isfinite(s1) and np.isfinite(s2)):
+            wi = w[i]
+            x0, x1, x2 = arr[i, 0, 0], arr[i, 0, 1], arr[i, 0, 2]
+            m0, m1, m2 = abs(x0), abs(x1), abs(x2)
+            if m0 > p0:
+                p0, i0 = m0, i
+            if m1 > p1:
+                p1, i1 = m1, i
+            if m2 > p2:
+                p2, i2 = m2, i
+            if x0 < lo0:
+                lo0 = x0
+            if x1 < lo1:
+                lo1 = x1
+            if x2 < lo2:
+                lo2 = x2
+            if x0 > hi0:
+                hi0 = x0
+            if x1 > hi1:
+                hi1 = x1
+            if x2 > hi2:
+                hi2 = x2
+            a0 += wi * x0
+            a1 += wi * x1
+            a2 += wi * x2
+            b0 += wi * (x0 * x0)
+            b1 += wi * (x1 * x1)
+            b2 += wi * (x2 * x2)
+        if not (
+            _series_out(out, t, duration, 3 * q, arr[0, 0, 0], p0, i0, lo0, hi0, a0, b0)
+            and _series_out(out, t, duration, 3 * q + 1, arr[0, 0, 1], p1, i1, lo1, hi1, a1, b1)
+            and _series_out(out, t, duration, 3 * q + 2, arr[0, 0, 2], p2, i2, lo2, hi2, a2, b2)
+        ):
             return False
-        rng = vmax - vmin
-        v0 = abs(arr[0, 0, c])
-        o = k * n_stat
-        out[o] = peak
-        out[o + 1] = t[i_peak]
-        out[o + 2] = vmin
-        out[o + 3] = vmax
-        out[o + 4] = rng
-        out[o + 5] = 100.0 * rng / v0 if v0 > RANGE_PCT_ZERO * peak else np.nan
-        out[o + 6] = np.sqrt(max(s2 / duration, 0.0))
-        out[o + 7] = s1
-    o = 18 * n_stat
+    o = 18 * len(STATISTICS)
     for j in range(joints.shape[0]):
         out[o] = joints[j]
         for q in range(2):
@@ -491,6 +548,38 @@ def _metrics_loop(
         path += w[i] * np.sqrt(x * x + y * y + z * z)
     out[o] = path
     return bool(np.isfinite(path))
+
+
+def _series_out(
+    out: Array,
+    t: Array,
+    duration: float,
+    k: int,
+    first: float,
+    peak: float,
+    i_peak: int,
+    vmin: float,
+    vmax: float,
+    s1: float,
+    s2: float,
+) -> bool:
+    """The statistics of series ``k`` into ``out`` from its sums (:func:`_metrics_loop`):
+    ``first`` its first value, ``s1``, ``s2`` the weighted sums of ``v`` and ``v^2``;
+    False (nothing written) if a sum is not finite."""
+    if not (np.isfinite(s1) and np.isfinite(s2)):
+        return False
+    rng = vmax - vmin
+    v0 = abs(first)
+    o = k * 8
+    out[o] = peak
+    out[o + 1] = t[i_peak]
+    out[o + 2] = vmin
+    out[o + 3] = vmax
+    out[o + 4] = rng
+    out[o + 5] = 100.0 * rng / v0 if v0 > RANGE_PCT_ZERO * peak else np.nan
+    out[o + 6] = np.sqrt(max(s2 / duration, 0.0))
+    out[o + 7] = s1
+    return True
 
 
 def _simpson_loop(t: Array, w: Array) -> bool:
@@ -530,40 +619,89 @@ def _simpson_loop(t: Array, w: Array) -> bool:
     return True
 
 
-_LOOP: list[Callable[..., bool]] = []
-_JIT_LOOP: list[Callable[..., bool]] = []
+def _layout_loop(
+    t: Array, w: Array, loads: Array, tip_velocity: Array, joints: Array, out: Array
+) -> int:
+    """:func:`_simpson_loop` then :func:`_metrics_loop` on the compiled loading loop's
+    output ``loads (n_t, 6, n_joints, 3)`` (:func:`tailload.model.loading.run_joint_layout`,
+    its parts taken as :func:`tailload.model.loading.load_parts` takes them), in one call.
+
+    Returns 0, or 1 if ``t`` is not strictly increasing with >= 2 samples, 2 if a value is
+    not finite (``out`` then incomplete).
+    """
+    if not _simpson_loop(t, w):
+        return 1
+    parts = (loads[:, 4], loads[:, 5], loads[:, 0], loads[:, 2], loads[:, 1], loads[:, 3])
+    return 0 if _metrics_loop(t, w, parts, tip_velocity, joints, out) else 2
 
 
-def _compiled_loops() -> list[Callable[..., bool]]:
-    """:func:`_metrics_loop` and :func:`_simpson_loop`, compiled (ahead of time or on first use)."""
+_LOOP: list[Callable[..., Any]] = []
+_JIT_LOOP: list[Callable[..., Any]] = []
+
+
+def _compiled_loops() -> list[Callable[..., Any]]:
+    """:func:`_metrics_loop`, :func:`_simpson_loop` and :func:`_layout_loop`, compiled
+    (ahead of time or on first use)."""
     if not _LOOP:
         from tailload.native import ahead
 
         _LOOP.extend(
             ahead.function(f"{__name__}.{f.__name__}", _loop_getter(k))
-            for k, f in enumerate((_metrics_loop, _simpson_loop))
+            for k, f in enumerate((_metrics_loop, _simpson_loop, _layout_loop))
         )
     return _LOOP
 
 
-def _loop_getter(k: int) -> Callable[[], Callable[..., bool]]:
+def _loop_getter(k: int) -> Callable[[], Callable[..., Any]]:
     return lambda: jit_loops()[k]
 
 
-def jit_loops() -> list[Callable[..., bool]]:
-    """:func:`_metrics_loop` and :func:`_simpson_loop` as numba's just-in-time dispatchers."""
+def jit_loops() -> list[Callable[..., Any]]:
+    """:func:`_metrics_loop`, :func:`_simpson_loop` and :func:`_layout_loop` as numba's
+    just-in-time dispatchers (the last calls the first two, compiled as they are)."""
     if not _JIT_LOOP:
         import numba
 
         jit = numba.njit(cache=True, error_model="numpy")
-        _JIT_LOOP.extend([jit(_metrics_loop), jit(_simpson_loop)])
+        series_out = numba.njit(cache=True, error_model="numpy", inline="always")(_series_out)
+        metrics_loop = jit(_with_globals(_metrics_loop, {"_series_out": series_out}))
+        simpson_loop = jit(_simpson_loop)
+        layout_loop = jit(
+            _with_globals(
+                _layout_loop, {"_metrics_loop": metrics_loop, "_simpson_loop": simpson_loop}
+            )
+        )
+        _JIT_LOOP.extend([metrics_loop, simpson_loop, layout_loop])
     return _JIT_LOOP
+
+
+def _with_globals(f: Callable[..., Any], names: dict[str, Any]) -> Callable[..., Any]:
+    """``f`` with some of its global names bound otherwise (for numba to compile the
+    functions it calls as the given dispatchers), same name and module."""
+    import types
+
+    g = dict(f.__globals__)
+    g.update(names)
+    out = types.FunctionType(f.__code__, g, f.__name__, f.__defaults__, f.__closure__)
+    out.__module__ = f.__module__
+    out.__qualname__ = f.__qualname__
+    out.__doc__ = f.__doc__
+    return out
 
 
 def _fast_weights(t: Array) -> Array | None:
     """:func:`simpson_weights` compiled, or None if ``t`` is not strictly increasing."""
     w = np.empty(t.shape[0])
     return w if _compiled_loops()[1](t, w) else None
+
+
+def _layout_pass(t: Array, loads: Array, tip_velocity: Array, joints: Array) -> Array | None:
+    """The metrics from the compiled loading loop's output ``loads (n_t, 6, n_joints, 3)``
+    in one compiled call (:func:`_layout_loop`), or None where :func:`_one_pass` would not
+    give them (times not strictly increasing, a value not finite): the same values."""
+    w = np.empty(t.shape[0])
+    out = np.empty(18 * len(STATISTICS) + 5 * joints.shape[0] + 1)
+    return out if _compiled_loops()[2](t, w, loads, tip_velocity, joints, out) == 0 else None
 
 
 def _one_pass(
