@@ -77,7 +77,9 @@ def _hdf5_attributes(data) -> dict[str, dict[str, str]]:
 
 def test_the_hdf5_objects_carry_the_same_attributes(result):
     direct = _hdf5_attributes(closed_loop_netcdf(result))
-    written = _hdf5_attributes(dataset_bytes(closed_loop_dataset(result)))
+    # xarray's own h5netcdf file (dataset_bytes may make it with tailload's writer, which
+    # names itself in _NCProperties)
+    written = _hdf5_attributes(closed_loop_dataset(result).to_netcdf(engine="h5netcdf"))
     assert direct == written
 
 

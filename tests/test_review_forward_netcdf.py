@@ -93,8 +93,10 @@ def _scales(data) -> dict[str, object]:
 
 
 def test_dimension_scales_and_root_attributes_as_xarray_writes_them(result):
+    # xarray's own h5netcdf file: dataset_bytes may make it with tailload's writer, which
+    # names itself in _NCProperties
     assert _scales(closed_loop_netcdf(result)) == _scales(
-        dataset_bytes(closed_loop_dataset(result))
+        closed_loop_dataset(result).to_netcdf(engine="h5netcdf")
     )
 
 

@@ -303,12 +303,24 @@ def write_bytes(path: Path, data: bytes | memoryview) -> None:
 def dataset_bytes(ds: xarray.Dataset) -> memoryview:
     """The NetCDF file of a dataset, made in memory (:func:`netcdf_engine`).
 
+    With h5netcdf installed the file is NetCDF-4, made by
+    :func:`tailload.results.netcdf4_writer.netcdf4_bytes` (h5py directly, the file
+    h5netcdf would make, several times faster) when it writes everything the dataset
+    holds, else by ``to_netcdf(engine="h5netcdf")``; without h5netcdf, scipy's NetCDF-3.
     Signals are deferred meanwhile (:func:`deferred_signals`): an interrupt inside the
     HDF5 library's cleanup would be lost. The dataset must hold its data in memory
     (numpy arrays, no dask chunks).
     """
+    engine = netcdf_engine()
     with deferred_signals(), _local_dask():
-        data = ds.to_netcdf(engine=netcdf_engine())
+        if engine == "h5netcdf":
+            from tailload.results.netcdf4_writer import Unsupported, netcdf4_bytes
+
+            try:
+                return netcdf4_bytes(ds)
+            except Unsupported:
+                pass  # h5netcdf writes what tailload's writer does not
+        data = ds.to_netcdf(engine=engine)
     return memoryview(data)
 
 
