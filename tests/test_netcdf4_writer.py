@@ -296,6 +296,7 @@ def mixed() -> xr.Dataset:
         "unsigned": ("y", np.array([1, 2, 3, 4], dtype=np.uint16)),
         "single": (("y", "z"), rng.standard_normal((4, 3)).astype(np.float32)),
         "noscale": (("z", "w"), rng.standard_normal((3, 2))),
+        "w": (("x", "w"), rng.standard_normal((5, 2)), {"long_name": "named as a dimension"}),
         "flags": ("x", np.array([True, False, True, True, False])),
         "names": ("y", np.array(["a", "bb", "ccc", "é"])),
         "scalar": ((), 2.5, {"units": "s"}),
@@ -399,3 +400,105 @@ def test_the_file_names_this_writer():
         props = f.attrs["_NCProperties"].decode()
     assert props.startswith("version=2,tailload=")
     assert f"hdf5={h5py.version.hdf5_version}" in props
+
+
+# -- plain arrays: the sweep's part files ----------------------------------------------------
+def _part_dataset(a: int, b: int, series: bool) -> tuple[dict[str, Any], xr.Dataset]:
+    """A sweep part as plain arrays and as the dataset tailload used to write of it."""
+    from tailload.results.netcdf4_writer import Variable
+
+    rng = np.random.default_rng(a)
+    metrics = rng.standard_normal((b - a, 5))
+    metrics[0, 1] = np.nan
+    arrays: dict[str, Any] = {"metrics": (("case", "metric"), metrics)}
+    if series:
+        arrays["time"] = (("case", "sample"), np.tile(np.linspace(0, 1, 4), (b - a, 1)))
+        arrays["series"] = (("case", "sample", "series"), rng.standard_normal((b - a, 4, 18)))
+    attrs = {"start": a, "stop": b, "fingerprint": "f" * 64}
+    ds = xr.Dataset(arrays, coords={"case": np.arange(a, b)}, attrs=attrs)
+    variables = {k: Variable(dims, values) for k, (dims, values) in arrays.items()}
+    variables["case"] = Variable(("case",), np.arange(a, b, dtype=np.int64))
+    return {"variables": variables, "attrs": attrs}, ds
+
+
+@pytest.mark.parametrize("series", [False, True])
+def test_plain_arrays_give_the_file_xarray_writes(series):
+    from tailload.results.netcdf4_writer import arrays_bytes
+
+    plain, ds = _part_dataset(40, 47, series)
+    assert_same_file(
+        arrays_bytes(plain["variables"], plain["attrs"]), ds.to_netcdf(engine="h5netcdf")
+    )
+
+
+def test_plain_arrays_refuse_what_they_do_not_write():
+    from tailload.results.netcdf4_writer import Variable, arrays_bytes
+
+    for variables, message in (
+        ({"a": Variable(("x",), np.zeros(2, np.float32))}, "not float64 or int64"),
+        ({"x": Variable(("x",), np.zeros(2))}, "not int64"),
+        ({"a": Variable(("x", "y"), np.zeros(2))}, "2 dimensions for 1 axes"),
+        (
+            {"a": Variable(("x",), np.zeros(2)), "b": Variable(("x",), np.zeros(3))},
+            "dimension 'x' of size 3, not 2",
+        ),
+    ):
+        with pytest.raises(ValueError, match=message):
+            arrays_bytes(variables, {})
+
+
+@pytest.mark.parametrize("series", [False, True])
+def test_sweep_parts_are_the_files_xarray_wrote(series, tmp_path):
+    """A sweep's part file, written with h5py from the chunk's arrays, against the dataset
+    tailload built of the chunk and wrote with xarray before."""
+    from tailload.sweeps.execution import _write_part
+
+    plain, _ = _part_dataset(8, 12, series)
+    result: dict[str, Any] = {"start": 8, "stop": 12}
+    result.update({k: v.data for k, v in plain["variables"].items() if k != "case"})
+    path = _write_part(tmp_path, result, "f" * 64)
+    assert path.name == "cases-00000008-00000012.nc"
+    data: dict[str, Any] = {"metrics": (("case", "metric"), result["metrics"])}
+    if series:
+        data["time"] = (("case", "sample"), result["time"])
+        data["series"] = (("case", "sample", "series"), result["series"])
+    before = xr.Dataset(
+        data,
+        coords={"case": np.arange(8, 12)},
+        attrs={"start": 8, "stop": 12, "fingerprint": "f" * 64},
+    )
+    assert_same_file(path.read_bytes(), before.to_netcdf(engine="h5netcdf"))
+
+
+def test_netcdf_c_reads_both_files_alike():
+    """netCDF-C (through the netCDF4 package, when installed) sees the same dimensions,
+    variable numbers, types, chunking, filters, attributes and data in both files."""
+    netCDF4 = pytest.importorskip("netCDF4")
+
+    def describe(data: bytes) -> list[Any]:
+        out: list[Any] = []
+        with netCDF4.Dataset("inmemory.nc", memory=data) as d:
+            out.append([(k, len(v), v.isunlimited()) for k, v in d.dimensions.items()])
+            out.append([(k, repr(d.getncattr(k))) for k in d.ncattrs()])
+            for name, v in d.variables.items():
+                v.set_auto_maskandscale(False)
+                values = v[...]
+                out.append(
+                    (
+                        name,
+                        v._varid,
+                        v.dimensions,
+                        str(v.dtype),
+                        v.chunking(),
+                        v.filters(),
+                        [(k, repr(v.getncattr(k))) for k in v.ncattrs()],
+                        repr(values) if v.dtype is str else np.asarray(values).tobytes(),
+                    )
+                )
+        return out
+
+    _, part = _part_dataset(0, 4, True)
+    for ds in (mixed(), part):
+        assert describe(bytes(netcdf4_bytes(ds))) == describe(
+            bytes(ds.to_netcdf(engine="h5netcdf"))
+        )

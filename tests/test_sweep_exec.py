@@ -178,6 +178,133 @@ def test_resume_refuses_a_changed_design(design, tmp_path):
         run_design(design, parts_dir=parts, workers=1, resume=True, series=True)
 
 
+PART_ARRAYS = ("metrics", "time", "series")
+
+
+def _interrupted(design, parts, series):
+    """Parts of a sweep stopped after its first two chunks (of 3 cases)."""
+
+    def stop_after_two(count):
+        if count == 2:
+            raise Stop
+
+    with pytest.raises(Stop):
+        run_design(
+            design, parts_dir=parts, workers=1, chunk=3, on_chunk=stop_after_two, series=series
+        )
+    stored = sorted(parts.glob("cases-*.nc"))
+    assert [p.name for p in stored] == ["cases-00000000-00000003.nc", "cases-00000003-00000006.nc"]
+    return stored
+
+
+@pytest.mark.parametrize("series", [False, True])
+def test_parts_are_the_netcdf_files_xarray_wrote_and_those_resume(
+    design, reference, tmp_path, series
+):
+    """A part is the file earlier versions wrote with xarray (read back identical, and
+    written in the same HDF5 layout: tests/test_netcdf4_writer.py); parts written by xarray,
+    as by those versions, are resumed from as well."""
+    parts = tmp_path / "parts"
+    for path in _interrupted(design, parts, series):
+        with xr.open_dataset(path, engine="h5netcdf") as part:
+            part = part.load()
+        a, b = part.attrs["start"], part.attrs["stop"]
+        assert part.attrs["fingerprint"] == design.fingerprint()
+        np.testing.assert_array_equal(part["case"], np.arange(a, b))
+        assert part["metrics"].dims == ("case", "metric") and part["metrics"].dtype == np.float64
+        if series:
+            assert part["series"].dims == ("case", "sample", "series")
+            assert part["time"].dims == ("case", "sample")
+        old = xr.Dataset(  # as _write_part built it ("series", named as a dimension, reads
+            # back as a coordinate)
+            {k: (part[k].dims, part[k].values) for k in PART_ARRAYS if k in part.variables},
+            coords={"case": np.arange(a, b)},
+            attrs={"start": a, "stop": b, "fingerprint": design.fingerprint()},
+        )
+        path.write_bytes(bytes(old.to_netcdf(engine="h5netcdf")))  # as xarray wrote it
+    ds = run_design(design, parts_dir=parts, workers=1, resume=True, series=series)
+    if series:
+        fresh = run_design(design, parts_dir=tmp_path / "fresh", workers=1, series=True)
+        assert_identical(ds, fresh)
+        xr.testing.assert_identical(ds, fresh)
+        ds = ds.drop_vars([v for v in ds.data_vars if ds[v].attrs["role"] == "series"])
+    assert_identical(ds, reference)
+
+
+def _rewrite(path, **change):
+    """Write a part again with some of its arrays or attributes changed."""
+    from tailload.results.netcdf4_writer import Variable, arrays_bytes
+
+    with xr.open_dataset(path, engine="h5netcdf") as part:
+        part = part.load()
+    arrays = {k: (part[k].dims, part[k].values) for k in PART_ARRAYS if k in part.variables}
+    attrs = dict(part.attrs)
+    case = part["case"].values
+    for key, value in change.items():
+        if key in attrs:
+            attrs[key] = value
+        elif key == "case":
+            case = value
+        elif value is None:
+            del arrays[key]
+        else:
+            arrays[key] = (arrays[key][0], value)
+    variables = {k: Variable(dims, values) for k, (dims, values) in arrays.items()}
+    variables["case"] = Variable(("case",), case)
+    path.write_bytes(bytes(arrays_bytes(variables, attrs)))
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"start": 1}, "does not hold cases 0 to 2 as its name says"),
+        ({"stop": 4}, "does not hold cases 0 to 2 as its name says"),
+        ({"case": np.array([0, 1, 5])}, "does not hold cases 0 to 2 as its name says"),
+        ({"metrics": np.zeros((3, 2))}, "does not hold cases 0 to 2 as its name says"),
+        ({"metrics": None}, "does not hold cases 0 to 2 as its name says"),
+        ({"series": None}, "does not hold cases 0 to 2 as its name says"),
+        ({"time": None}, "does not hold cases 0 to 2 as its name says"),
+        ({"series": np.zeros((3, 41, 17))}, "does not hold cases 0 to 2 as its name says"),
+        ({"fingerprint": "0" * 64}, "holds cases of another sweep"),
+    ],
+)
+def test_resume_refuses_a_part_that_is_not_what_its_name_says(design, tmp_path, change, message):
+    parts = tmp_path / "parts"
+    first, _ = _interrupted(design, parts, series=True)
+    _rewrite(first, **change)
+    with pytest.raises(SweepError, match=message) as err:
+        run_design(design, parts_dir=parts, workers=1, resume=True, series=True)
+    assert "it is not assembled" in str(err.value) and first.name in str(err.value)
+
+
+@pytest.mark.parametrize("content", [b"", b"not a part", b"\x89HDF\r\n\x1a\n" + b"\0" * 100])
+def test_resume_refuses_an_unreadable_part(design, tmp_path, content):
+    parts = tmp_path / "parts"
+    _, second = _interrupted(design, parts, series=False)
+    second.write_bytes(content)
+    with pytest.raises(SweepError, match="cannot be read as a part") as err:
+        run_design(design, parts_dir=parts, workers=1, resume=True)
+    assert second.name in str(err.value) and "it is not assembled" in str(err.value)
+
+
+def test_the_sweep_process_loads_no_xarray_while_it_computes(tmp_path):
+    """Parts are written with h5py alone: xarray (about 2 s to import with h5netcdf) is
+    loaded only to build the result once every chunk is done."""
+    code = f"""
+import sys, tomllib
+from tailload.sweeps.design import generate_design, parse_sweep
+from tailload.sweeps.execution import run_design
+design = generate_design(parse_sweep(tomllib.loads({SWEEP!r})))
+seen = []
+run_design(design, parts_dir={str(tmp_path / "p")!r}, workers=1, chunk=4,
+           on_chunk=lambda n: seen.append(sorted(m for m in ("xarray", "h5netcdf") if m in sys.modules)))
+print(seen, "xarray" in sys.modules)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split("]] ")[1].strip() == "True", out.stdout
+    assert out.stdout.startswith("[[], [], []] "), out.stdout
+
+
 def test_dask_local_cluster(design, reference, tmp_path):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(

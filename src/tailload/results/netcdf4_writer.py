@@ -31,9 +31,11 @@ from __future__ import annotations
 
 import io
 from collections.abc import Hashable, Iterable, Mapping
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 import tailload
 
@@ -41,7 +43,7 @@ if TYPE_CHECKING:
     import h5py
     import xarray
 
-__all__ = ["Unsupported", "netcdf4_bytes"]
+__all__ = ["Unsupported", "Variable", "arrays_bytes", "netcdf4_bytes"]
 
 #: The ``NAME`` of a dimension scale that is no variable, as netCDF-C and h5netcdf write it.
 NOT_A_VARIABLE = b"This is a netCDF dimension but not a netCDF variable."
@@ -142,6 +144,93 @@ def netcdf4_bytes(ds: xarray.Dataset) -> memoryview:
     return buffer.getbuffer()
 
 
+@dataclass(frozen=True)
+class Variable:
+    """A variable given as plain data, for :func:`arrays_bytes`.
+
+    Attributes
+    ----------
+    dims : tuple of str
+        Its dimensions, one per axis of ``data``.
+    data : ndarray
+        ``float64`` or ``int64`` values.
+    attrs : mapping
+        Its attributes (text and numbers).
+    """
+
+    dims: tuple[str, ...]
+    data: NDArray[Any]
+    attrs: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The shape of ``data``."""
+        return tuple(np.shape(self.data))
+
+
+def arrays_bytes(variables: Mapping[str, Variable], attrs: Mapping[str, Any]) -> memoryview:
+    """The file ``xarray.Dataset(variables, attrs=attrs).to_netcdf(engine="h5netcdf")`` gives,
+    made with h5py, without xarray.
+
+    For numpy data of two kinds, as xarray encodes them: ``float64`` (fill value NaN) and
+    ``int64`` (no fill value). A variable named as its one dimension is that dimension's
+    coordinate (``int64`` only). Variables are written in the order given: xarray's order
+    is the data variables, then the coordinates. ``tests/test_netcdf4_writer.py`` compares
+    the file with xarray's.
+
+    Parameters
+    ----------
+    variables : mapping of str to Variable
+        The variables, in the file's order.
+    attrs : mapping
+        Global attributes (text and numbers).
+
+    Returns
+    -------
+    memoryview
+        The file's bytes.
+
+    Raises
+    ------
+    ValueError
+        Another dtype, a float coordinate, sizes that disagree.
+    Unsupported
+        An attribute or dimension this writer does not write.
+    """
+    import h5py
+
+    sizes: dict[str, int] = {}
+    for name, var in variables.items():
+        data = np.asarray(var.data)
+        if data.dtype not in (np.dtype(np.float64), np.dtype(np.int64)):
+            raise ValueError(f"variable {name!r}: dtype {data.dtype}, not float64 or int64")
+        if len(var.dims) != data.ndim:
+            raise ValueError(f"variable {name!r}: {len(var.dims)} dimensions for {data.ndim} axes")
+        if var.dims == (name,) and data.dtype != np.dtype(np.int64):
+            raise ValueError(f"coordinate {name!r}: dtype {data.dtype}, not int64")
+        for dim, size in zip(var.dims, data.shape):
+            if sizes.setdefault(dim, int(size)) != size:
+                raise ValueError(
+                    f"variable {name!r}: dimension {dim!r} of size {size}, not {sizes[dim]}"
+                )
+    buffer = io.BytesIO()
+    with h5py.File(buffer, "w", track_order=True) as f:
+        store = _Store(f)
+        for key, value in attrs.items():
+            store.set_attribute(key, value)
+        for dim, size in sizes.items():
+            store.set_dimension(dim, size)
+        writer = _Writer()
+        for name, var in variables.items():
+            data = np.asarray(var.data)
+            extra = {"_FillValue": np.nan} if data.dtype == np.dtype(np.float64) else {}
+            plain = Variable(var.dims, data, {**var.attrs, **extra})
+            dset, source = store.create_variable(name, plain, data.dtype, {})
+            writer.add(source, dset)
+        store.finish()
+    return buffer.getbuffer()
+
+
 class _Writer:
     """Writes each variable's data as soon as it is created (as xarray's ``ArrayWriter``
     does for numpy arrays)."""
@@ -219,6 +308,8 @@ class _Store:
             raise Unsupported(f"variable name {name!r} with a slash")
         if name in self.variables or (name in self.f and name not in self.sizes):
             raise Unsupported(f"variable {name!r} twice")  # pragma: no cover
+        if name.startswith("_nc4_non_coord_"):
+            raise Unsupported(f"variable name {name!r}")
         attrs = variable.attrs.copy()
         fillvalue = attrs.pop("_FillValue", None)
         if dtype is str:
@@ -230,11 +321,17 @@ class _Store:
             if dtype not in _NUMBERS or dtype.metadata or not dtype.isnative:
                 raise Unsupported(f"variable {name!r}: dtype {dtype}")
         dims = tuple(variable.dims)
-        coordinate = name in self.sizes
         if len(set(dims)) != len(dims):
             raise Unsupported(f"variable {name!r}: a dimension twice in {dims}")
+        # a variable named as a dimension it is not the coordinate of: stored under another
+        # name, as netCDF-C and h5netcdf do (netCDF readers drop the prefix)
+        clash = name in self.sizes and (name not in dims or (len(dims) > 1 and dims[0] != name))
+        h5name = "_nc4_non_coord_" + name if clash else name
+        coordinate = name in self.sizes and not clash
         if coordinate and dims != (name,):
-            raise Unsupported(f"variable {name!r} shares its name with a dimension")
+            raise Unsupported(f"variable {name!r}: a coordinate of several dimensions")
+        if clash and h5name in self.f:
+            raise Unsupported(f"variable {name!r}: {h5name!r} exists")
         for dim in dims:
             if dim not in self.sizes:  # pragma: no cover - set_dimensions made them all
                 raise Unsupported(f"variable {name!r}: unknown dimension {dim!r}")
@@ -262,10 +359,13 @@ class _Store:
             del placeholder
             del self.f[name]
         dset = self.f.create_dataset(
-            name, shape, dtype=dtype, chunks=chunks, fillvalue=h5fill, track_order=True, **kwargs
+            h5name, shape, dtype=dtype, chunks=chunks, fillvalue=h5fill, track_order=True, **kwargs
         )
         self.variables.add(name)
         coord_ids = np.array([self.dimids[d] for d in dims], "int32")
+        if clash and len(coord_ids) >= 1:
+            # h5netcdf sets it before it attaches the scales, then once more after them
+            dset.attrs["_Netcdf4Coordinates"] = coord_ids
         if coordinate:
             dset.attrs["_Netcdf4Dimid"] = np.array(self.dimids[name], dtype=np.int32)
             dset.make_scale(name)

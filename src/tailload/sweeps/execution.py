@@ -12,7 +12,9 @@ the base table and computes their metrics (and, if asked, series) with
   ``distributed`` are imported only then; workers need tailload installed).
 
 Every finished chunk is written atomically to ``PARTS/cases-START-STOP.nc`` beside
-the output, with a ``manifest.json`` that fingerprints the design. An interrupted
+the output (a NetCDF-4 file made with h5py from the chunk's arrays, without xarray:
+:func:`tailload.results.netcdf4_writer.arrays_bytes`), with a ``manifest.json`` that
+fingerprints the design. An interrupted
 sweep keeps its finished chunks; ``resume=True`` computes only the missing cases
 (with any chunk size). Results are placed by case index, so they do not depend on
 the chunk size, the number of workers or the order in which tasks finish.
@@ -50,7 +52,7 @@ from numpy.typing import NDArray
 import tailload
 from tailload.cases.tail_case import Case, parse_case
 from tailload.model.loading import QuadratureOptions
-from tailload.results.files import atomic_path, netcdf_engine, write_dataset
+from tailload.results.files import atomic_path, deferred_signals, write_bytes
 from tailload.sweeps.design import (
     Design,
     SweepError,
@@ -386,8 +388,9 @@ def default_workers() -> int:
 def default_chunk(n_cases: int, workers: int) -> int:
     """Cases per task: about 8 tasks per worker, at most 1,000 cases (about 1.5 s) each.
 
-    Every task costs the sweep process a part file to write and read back (a few tens of
-    milliseconds): fewer, larger tasks leave the cores to the workers.
+    Every task costs the sweep process a part file to write (about 13 ms for 625 cases on
+    a slow 2-core machine, most of it the flush to disk): fewer, larger tasks leave the
+    cores to the workers.
     """
     return int(min(1000, max(1, math.ceil(n_cases / (8 * max(1, workers))))))
 
@@ -1073,21 +1076,89 @@ def _execute_dask(tasks: Iterator[ChunkTask], scheduler: Any) -> Iterator[dict[s
 
 # -- chunk files ------------------------------------------------------------------------
 def _write_part(parts: Path, result: dict[str, Any], fingerprint: str) -> Path:
-    import xarray as xr
+    """Write one finished chunk as ``PARTS/cases-START-STOP.nc``, atomically.
 
-    a, b = result["start"], result["stop"]
-    data: dict[str, Any] = {"metrics": (("case", "metric"), result["metrics"])}
+    The file is the NetCDF-4 file xarray would write of the chunk (variables ``metrics``
+    (case, metric), with series ``time`` (case, sample) and ``series`` (case, sample,
+    series), coordinate ``case``; attributes ``start``, ``stop``, ``fingerprint``), made
+    by :func:`tailload.results.netcdf4_writer.arrays_bytes` with h5py alone: the sweep
+    process never loads xarray while its workers compute.
+    """
+    from tailload.results.netcdf4_writer import Variable, arrays_bytes
+
+    a, b = int(result["start"]), int(result["stop"])
+    variables = {"metrics": Variable(("case", "metric"), np.asarray(result["metrics"]))}
     if "series" in result:
-        data["time"] = (("case", "sample"), result["time"])
-        data["series"] = (("case", "sample", "series"), result["series"])
-    ds = xr.Dataset(
-        data,
-        coords={"case": np.arange(a, b)},
-        attrs={"start": a, "stop": b, "fingerprint": fingerprint},
-    )
+        variables["time"] = Variable(("case", "sample"), np.asarray(result["time"]))
+        variables["series"] = Variable(("case", "sample", "series"), np.asarray(result["series"]))
+    variables["case"] = Variable(("case",), np.arange(a, b, dtype=np.int64))
     target = parts / f"cases-{a:08d}-{b:08d}.nc"
-    write_dataset(ds, target)
+    with atomic_path(target) as tmp:
+        with deferred_signals():  # an interrupt inside HDF5's cleanup would be lost
+            data = arrays_bytes(variables, {"start": a, "stop": b, "fingerprint": fingerprint})
+        with deferred_signals():
+            write_bytes(tmp, data)
     return target
+
+
+@dataclass(frozen=True)
+class _Part:
+    """What a part file holds, as read back (arrays absent from the file are ``None``)."""
+
+    fingerprint: Any
+    start: int
+    stop: int
+    case: NDArray[np.int64]
+    metrics: NDArray[np.float64] | None
+    time: NDArray[np.float64] | None
+    series: NDArray[np.float64] | None
+
+
+def _read_part(path: Path) -> _Part:
+    """Read a part file with h5py (parts of earlier tailload versions, written by xarray
+    through h5netcdf, have the same layout).
+
+    Raises
+    ------
+    OSError, KeyError, ValueError, TypeError
+        Not an HDF5 file, or not laid out as a part.
+    """
+    import h5py
+
+    from tailload.results.netcdf4_writer import NOT_A_VARIABLE
+
+    def number(value: Any) -> int:
+        values = np.asarray(value).reshape(-1)
+        if values.size != 1 or values.dtype.kind not in "iu":
+            return -1
+        return int(values[0])
+
+    def array(f: h5py.File, name: str) -> Any:
+        # a variable named as a dimension ("series") is stored under a prefixed name
+        obj = f.get(f"_nc4_non_coord_{name}")
+        if obj is None:
+            obj = f.get(name)
+        if not isinstance(obj, h5py.Dataset):
+            return None
+        label = obj.attrs.get("NAME", b"")
+        if isinstance(label, bytes) and label.startswith(NOT_A_VARIABLE):
+            return None  # a dimension without a variable
+        return obj[()]
+
+    with h5py.File(path, "r") as f:
+        found = f.attrs.get("fingerprint")
+        if isinstance(found, bytes):
+            found = found.decode("utf-8", "replace")
+        case = array(f, "case")
+        return _Part(
+            fingerprint=found,
+            start=number(f.attrs.get("start", -1)),
+            stop=number(f.attrs.get("stop", -1)),
+            case=np.empty(0, dtype=np.int64) if case is None else np.asarray(case),
+            metrics=array(f, "metrics"),
+            time=array(f, "time"),
+            series=array(f, "series"),
+        )
 
 
 class _Results:
@@ -1118,34 +1189,47 @@ class _Results:
 def _assemble(
     parts: Path, existing: list[tuple[int, int, Path]], results: _Results, fingerprint: str
 ) -> None:
-    """Read the parts of an earlier run into ``results``; one of another design, or not
-    holding the cases its name says, is an error (never assembled)."""
-    import xarray as xr
-
+    """Read the parts of an earlier run into ``results``; one of another design, not
+    holding the cases its name says, or unreadable is an error (never assembled)."""
     for a, b, path in existing:
-        with xr.open_dataset(path, engine=netcdf_engine()) as part:
-            found = part.attrs.get("fingerprint")
-            if found != fingerprint:
-                raise SweepError(
-                    f"--resume: {path} holds cases of another sweep (design fingerprint "
-                    f"{str(found)[:12]}, this sweep's is {fingerprint[:12]}); it is not assembled: "
-                    f"delete {parts} and run the sweep again"
-                )
-            held = part["case"].values if "case" in part.coords else np.empty(0)
-            if (
-                int(part.attrs.get("start", -1)) != a
-                or int(part.attrs.get("stop", -1)) != b
-                or not np.array_equal(held, np.arange(a, b))
-                or part["metrics"].shape != (b - a, results.n_metrics)
-            ):
-                raise SweepError(
-                    f"--resume: {path} does not hold cases {a} to {b - 1} as its name says; "
-                    f"it is not assembled: delete {parts} and run the sweep again"
-                )
-            chunk: dict[str, Any] = {"start": a, "stop": b, "metrics": part["metrics"].values}
-            if results.with_series:
-                chunk["time"], chunk["series"] = part["time"].values, part["series"].values
-            results.add(chunk)
+        again = f"it is not assembled: delete {parts} and run the sweep again"
+        try:
+            part = _read_part(path)
+        except (OSError, KeyError, ValueError, TypeError) as exc:
+            raise SweepError(
+                f"--resume: {path} cannot be read as a part ({exc}); {again}"
+            ) from None
+        if part.fingerprint != fingerprint:
+            raise SweepError(
+                f"--resume: {path} holds cases of another sweep (design fingerprint "
+                f"{str(part.fingerprint)[:12]}, this sweep's is {fingerprint[:12]}); {again}"
+            )
+        n = b - a
+        wrong = (
+            part.start != a
+            or part.stop != b
+            or not np.array_equal(part.case, np.arange(a, b))
+            or part.metrics is None
+            or part.metrics.shape != (n, results.n_metrics)
+            or part.metrics.dtype != np.float64
+        )
+        if results.with_series and not wrong:
+            wrong = (
+                part.time is None
+                or part.series is None
+                or part.time.ndim != 2
+                or part.time.shape[0] != n
+                or part.series.shape != part.time.shape + (len(SERIES),)
+                or (results.times is not None and part.time.shape[1] != results.times.shape[1])
+            )
+        if wrong:
+            raise SweepError(
+                f"--resume: {path} does not hold cases {a} to {b - 1} as its name says; {again}"
+            )
+        chunk: dict[str, Any] = {"start": a, "stop": b, "metrics": part.metrics}
+        if results.with_series:
+            chunk["time"], chunk["series"] = part.time, part.series
+        results.add(chunk)
     if not results.covered.all():  # pragma: no cover - guarded by plan_chunks
         missing = int(np.flatnonzero(~results.covered)[0])
         raise RuntimeError(f"sweep: case {missing} has no result in {parts}")
