@@ -68,6 +68,18 @@ seed = 3
 
 
 # -- the files, as h5py sees them --------------------------------------------------------
+
+#: The writer lays files out as h5netcdf 1.9 does. Other versions of h5netcdf write a
+#: variable's attributes in another order and not always the same ones (1.8 also gives
+#: every variable a ``_Netcdf4Dimid``): with them the HDF5 attributes are not compared,
+#: only the objects, their types, data and scales, and what xarray and h5netcdf read.
+SAME_LAYOUT = h5netcdf.__version__.split(".")[:2] == ["1", "9"]
+
+
+def _in_order(names: list[Any]) -> list[Any]:
+    return names if SAME_LAYOUT else sorted(names, key=str)
+
+
 def _type(t: Any) -> dict[str, Any]:
     """An HDF5 datatype, by what defines it."""
     out: dict[str, Any] = {"class": t.get_class(), "size": t.get_size()}
@@ -137,7 +149,7 @@ def _attributes(f: h5py.File, obj: Any) -> list[tuple[Any, ...]]:
                 value,
             )
         )
-    return rows
+    return _in_order(rows)
 
 
 def _creation(obj: Any) -> tuple[Any, ...]:
@@ -201,7 +213,10 @@ def assert_same_file(ours: bytes | memoryview, theirs: bytes | memoryview) -> No
     mine, reference = layout(ours), layout(theirs)
     assert [r[0] for r in mine] == [r[0] for r in reference]  # the same objects, in link order
     for a, b in zip(mine, reference):
-        assert a == b, a[0]
+        if SAME_LAYOUT:
+            assert a == b, a[0]
+        else:  # without the attributes (the last item of each row)
+            assert a[:-1] == b[:-1], a[0]
     opened = [
         xr.open_dataset(io.BytesIO(bytes(d)), engine="h5netcdf").load() for d in (ours, theirs)
     ]
@@ -221,8 +236,8 @@ def assert_same_file(ours: bytes | memoryview, theirs: bytes | memoryview) -> No
         for name in b.variables:
             va, vb = a.variables[name], b.variables[name]
             assert va.dimensions == vb.dimensions, name
-            assert list(va.attrs) == list(vb.attrs), name
-        assert list(a.attrs) == list(b.attrs)
+            assert _in_order(list(va.attrs)) == _in_order(list(vb.attrs)), name
+        assert _in_order(list(a.attrs)) == _in_order(list(b.attrs))
 
 
 def check(ds: xr.Dataset) -> bytes:
@@ -502,3 +517,18 @@ def test_netcdf_c_reads_both_files_alike():
         assert describe(bytes(netcdf4_bytes(ds))) == describe(
             bytes(ds.to_netcdf(engine="h5netcdf"))
         )
+
+
+def test_a_failure_of_the_writer_falls_back_to_h5netcdf(monkeypatch):
+    """Whatever goes wrong in tailload's writer (here: internals of another xarray that
+    no longer take the same arguments), ``dataset_bytes`` returns h5netcdf's file."""
+    from tailload.results import netcdf4_writer
+
+    def broken(ds):
+        raise TypeError("_get_datatype() got an unexpected keyword argument")
+
+    monkeypatch.setattr(netcdf4_writer, "netcdf4_bytes", broken)
+    ds = mixed()
+    got = bytes(files.dataset_bytes(ds))
+    assert b"h5netcdf=" in got
+    assert layout(got) == layout(bytes(ds.to_netcdf(engine="h5netcdf")))

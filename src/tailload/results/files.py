@@ -314,12 +314,15 @@ def dataset_bytes(ds: xarray.Dataset) -> memoryview:
     engine = netcdf_engine()
     with deferred_signals(), _local_dask():
         if engine == "h5netcdf":
-            from tailload.results.netcdf4_writer import Unsupported, netcdf4_bytes
+            from tailload.results.netcdf4_writer import netcdf4_bytes
 
             try:
                 return netcdf4_bytes(ds)
-            except Unsupported:
-                pass  # h5netcdf writes what tailload's writer does not
+            except Exception:  # noqa: BLE001 - h5netcdf writes it, or raises its own error
+                # (Unsupported: what tailload's writer does not write; invalid names or
+                # attributes: h5netcdf raises the same error; an xarray whose internals the
+                # writer uses have changed: a file all the same)
+                pass
         data = ds.to_netcdf(engine=engine)
     return memoryview(data)
 

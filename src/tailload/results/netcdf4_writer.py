@@ -22,7 +22,10 @@ Only what this writer knows is written: anything else (unlimited or empty dimens
 groups, enumerations, booleans, complex numbers, fixed-length strings, byte strings,
 attribute types other than text and numbers, other filters, dask arrays) raises
 :class:`Unsupported` before a file is returned, and
-:func:`tailload.results.files.dataset_bytes` then writes with h5netcdf.
+:func:`tailload.results.files.dataset_bytes` then writes with h5netcdf (as it does when
+anything else goes wrong here). The layout is h5netcdf 1.9's; other versions of h5netcdf
+order a variable's attributes differently, and 1.8 also gives every variable a
+``_Netcdf4Dimid``: files that read the same.
 ``tests/test_netcdf4_writer.py`` walks both files with h5py and compares every object,
 attribute, HDF5 type, filter, fill value, dimension scale and data bit.
 """
