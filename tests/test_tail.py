@@ -87,9 +87,11 @@ def test_tail_validation():
         Tail(segments=(seg,), radius="big")  # type: ignore[arg-type]
 
 
-def test_joints_and_density_rows_are_the_cumsum_and_the_pieces():
-    """The joints are numpy's running sum of the lengths, bit for bit, and the density rows
-    the fields of the density pieces."""
+def test_joints_and_density_pieces_are_the_cumsum_and_the_compiled_rows():
+    """The joints are numpy's running sum of the lengths, bit for bit, and the density
+    pieces the rows the compiled layout computes for the same tail, bit for bit."""
+    from tailload.model import loading_kernel
+
     rng = np.random.default_rng(3)
     for _ in range(50):
         n = int(rng.integers(1, 6))
@@ -106,9 +108,10 @@ def test_joints_and_density_rows_are_the_cumsum_and_the_pieces():
         want = np.concatenate([[0.0], np.cumsum(lengths)])
         assert tail.joints.dtype == np.float64
         assert np.array_equal(tail.joints.view(np.int64), want.view(np.int64))
-        rows = tail.density_rows()
+        table = np.array([(s.length, s.mass, *s.density) for s in segments], dtype=np.float64)
+        rows = loading_kernel._density_rows(table, tail.joints, tail.blend).tolist()
         pieces = tail.density_pieces()
-        assert rows == [(p.start, p.end, p.rho_start, p.rho_end, p.segment) for p in pieces]
+        assert rows == [[p.start, p.end, p.rho_start, p.rho_end, p.segment] for p in pieces]
         assert all(type(p.segment) is int for p in pieces)
 
 

@@ -1359,7 +1359,7 @@ def _pairwise_sum(x, lo, hi):
 
 
 def _density_rows(segments, joints, blend):
-    """:meth:`tailload.model.tail.Tail.density_rows` as an array ``(n_rows, 5)``: start,
+    """:meth:`tailload.model.tail.Tail.density_pieces` as an array ``(n_rows, 5)``: start,
     end [m], rhoA at both [kg/m], segment; the same operations in the same order.
 
     ``segments (n_seg, 4)``: every segment's length [m], mass [kg] and relative density at
@@ -1409,7 +1409,7 @@ def _density_rows(segments, joints, blend):
 
 
 def _rho(ends, segments, joints, i, s):
-    """rhoA [kg/m] of segment ``i`` at arc length ``s`` [m] (as ``Tail.density_rows``)."""
+    """rhoA [kg/m] of segment ``i`` at arc length ``s`` [m] (as ``Tail.density_pieces``)."""
     r0, r1 = ends[i, 0], ends[i, 1]
     return r0 + (r1 - r0) * (s - joints[i]) / segments[i, 0]
 

@@ -249,18 +249,9 @@ class Tail:
         Returns
         -------
         list of DensityPiece
-            Contiguous pieces covering ``[0, L]``; each lies within one segment.
-        """
-        return [DensityPiece(*row) for row in self.density_rows()]
-
-    def density_rows(self) -> list[tuple[float, float, float, float, int]]:
-        """:meth:`density_pieces` as plain tuples ``(start, end, rho_start, rho_end, segment)``.
-
-        Returns
-        -------
-        list of tuple
-            Arc lengths [m], densities [kg/m] and the segment index of every piece, base
-            to tip (what the compiled layout takes, without building the pieces).
+            Contiguous pieces covering ``[0, L]``; each lies within one segment (the
+            compiled layout of the sweeps computes the same pieces, with the same
+            operations: ``tailload.model.loading_kernel._density_rows``).
         """
         joints = self._joint_list()
         ends = [seg.linear_density() for seg in self.segments]
@@ -271,7 +262,7 @@ class Tail:
             r0, r1 = ends[i]
             return r0 + (r1 - r0) * (s - joints[i]) / self.segments[i].length
 
-        rows: list[tuple[float, float, float, float, int]] = []
+        pieces: list[DensityPiece] = []
         for i in range(len(self.segments)):
             lo, hi = joints[i], joints[i + 1]
             start_blend = (i - 1) in blended
@@ -283,15 +274,15 @@ class Tail:
                 r_lo = rho(i - 1, sj - w)
                 r_hi = rho(i, sj + w)
                 mid = 0.5 * (r_lo + r_hi)
-                rows.append((sj, sj + w, mid, r_hi, i))
-            rows.append((a, b, rho(i, a), rho(i, b), i))
+                pieces.append(DensityPiece(sj, sj + w, mid, r_hi, i))
+            pieces.append(DensityPiece(a, b, rho(i, a), rho(i, b), i))
             if end_blend:
                 sj = hi
                 r_lo = rho(i, sj - w)
                 r_hi = rho(i + 1, sj + w)
                 mid = 0.5 * (r_lo + r_hi)
-                rows.append((sj - w, sj, r_lo, mid, i))
-        return rows
+                pieces.append(DensityPiece(sj - w, sj, r_lo, mid, i))
+        return pieces
 
     def linear_density(
         self, s: NDArray[np.float64] | Sequence[float] | float
