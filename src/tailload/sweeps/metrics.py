@@ -354,10 +354,11 @@ def prepared_metrics(prepared: PreparedCase, *, series: bool = False) -> CaseMet
     out, tip_velocity = run_joint_layout(layout)
     joints = layout.joints[:-1]
     values = _layout_pass(t, out, tip_velocity, joints)
-    parts = load_parts(out)  # SERIES order: total, gravity, inertia; force then moment
+    # the parts (views) only where they are used: SERIES order, total, gravity, inertia;
+    # force then moment
     if values is None:  # times not increasing (the error), or a value not finite: numpy
-        return _case_result(t, parts, tip_velocity, joints, series, _fast_weights)
-    base = np.concatenate([p[:, 0] for p in parts], axis=1) if series else None
+        return _case_result(t, load_parts(out), tip_velocity, joints, series, _fast_weights)
+    base = np.concatenate([p[:, 0] for p in load_parts(out)], axis=1) if series else None
     return CaseMetrics(values=values, time=t, series=base)
 
 
