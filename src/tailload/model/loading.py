@@ -48,6 +48,7 @@ from tailload.model.base_frame import BaseMotion
 from tailload.model.kinematics import check_trajectory
 from tailload.model.tail import Tail
 from tailload.model.trajectory import Trajectory, WaypointTrajectory
+from tailload.native.calls import CallSite
 
 __all__ = [
     "QuadratureOptions",
@@ -231,6 +232,13 @@ def _chunks(n: int, size: int) -> list[slice]:
 _BASE = np.zeros(1)
 _DEFAULT_OPTIONS = QuadratureOptions()
 _NO_STATE = np.zeros((3, 0, 1, 2))
+
+#: The one-call compiled loop of :func:`_loads` and that of :func:`run_joint_layout`:
+#: times ``ascontiguousarray(t, dtype=float64)``, one-dimensional; the packed layout's
+#: arrays one-dimensional int64 and float64 (:func:`_prepare`, :func:`joint_layout`); the
+#: outputs fresh ``numpy.empty`` arrays. The arrays' flags are the rest of their types.
+_RUN_SITE = CallSite()
+_JOINTS_SITE = CallSite()
 
 
 @dataclass(frozen=True, slots=True)
@@ -470,8 +478,9 @@ def _loads(
     run = compiled["run"]
     run_moving = compiled["run_moving"]
     if prep.waypoints and progress is None:  # one call over all samples, nothing to slice
-        if base is None:
-            bad = run(t_arr, _NO_STATE, prep.ints, prep.floats, out, tip)
+        if base is None:  # the times' flags and the layout's: what this call's types vary by
+            key = (t_arr.flags.num, prep.ints.flags.num, prep.floats.flags.num)
+            bad = _RUN_SITE(run, key, t_arr, _NO_STATE, prep.ints, prep.floats, out, tip)
         else:
             bad = run_moving(t_arr, _NO_STATE, prep.ints, prep.floats, base, out, tip)
         if bad >= 0:  # the compiled loop gives inf or nan, silently, for a motion too fast
@@ -849,7 +858,8 @@ def run_joint_layout(layout: JointLayout) -> tuple[Array, Array]:
     out = np.empty((n_t, 6, n_s, 3))
     tip = np.empty((n_t, 3))
     run = _kernel_module().vector_kernels()["run"]
-    bad = run(t_arr, _NO_STATE, layout.ints, layout.floats, out, tip)
+    key = (t_arr.flags.num, layout.ints.flags.num, layout.floats.flags.num)
+    bad = _JOINTS_SITE(run, key, t_arr, _NO_STATE, layout.ints, layout.floats, out, tip)
     if bad >= 0:  # as _loads: the compiled loop gives inf or nan for a motion too fast
         _too_fast(layout.trajectory, t_arr, bad)
     return out, tip

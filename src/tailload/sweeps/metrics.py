@@ -31,6 +31,7 @@ from tailload.model.loading import (
     loading_pass,
     run_joint_layout,
 )
+from tailload.native.calls import CallSite
 
 __all__ = [
     "SERIES",
@@ -353,7 +354,7 @@ def prepared_metrics(prepared: PreparedCase, *, series: bool = False) -> CaseMet
         return _case_result(t, _parts(il), tip_velocity, joints, series, _fast_weights)
     out, tip_velocity = run_joint_layout(layout)
     joints = layout.joints[:-1]
-    values = _layout_pass(t, out, tip_velocity, joints)
+    values = _layout_pass(layout.times, out, tip_velocity, joints)  # (t, as the layout holds it)
     # the parts (views) only where they are used: SERIES order, total, gravity, inertia;
     # force then moment
     if values is None:  # times not increasing (the error), or a value not finite: numpy
@@ -702,7 +703,17 @@ def _layout_pass(t: Array, loads: Array, tip_velocity: Array, joints: Array) -> 
     give them (times not strictly increasing, a value not finite): the same values."""
     w = np.empty(t.shape[0])
     out = np.empty(18 * len(STATISTICS) + 5 * joints.shape[0] + 1)
-    return out if _compiled_loops()[2](t, w, loads, tip_velocity, joints, out) == 0 else None
+    key = (t.flags.num, loads.flags.num, tip_velocity.flags.num, joints.flags.num)
+    status = _LAYOUT_SITE(_compiled_loops()[2], key, t, w, loads, tip_velocity, joints, out)
+    return out if status == 0 else None
+
+
+#: The call of :func:`_layout_pass`: the times of a
+#: :class:`~tailload.model.loading.JointLayout` (made float64 and one-dimensional by
+#: :func:`~tailload.model.loading.joint_layout`), the loads and tip velocity of its
+#: compiled loop, the tail's joints (``numpy.array`` of floats, a slice) and fresh
+#: outputs; the arrays' flags are the rest of their types.
+_LAYOUT_SITE = CallSite()
 
 
 def _one_pass(
