@@ -63,10 +63,12 @@ def assert_identical(a: xr.Dataset, b: xr.Dataset) -> None:
     xr.testing.assert_identical(a, b)
 
 
-def test_table_patcher_equals_apply_values():
+@pytest.mark.parametrize("shared", [False, True])
+def test_table_patcher_equals_apply_values(shared):
     """Rows after the first write at the recorded places: the same tables as walking every
     path (integers, whole arrays, an element of an array set whole just before, auxiliary
-    names skipped), and the same error for a non-integral sample count."""
+    names skipped), and the same error for a non-integral sample count. Shared, the
+    tables and arrays written to are new and the others the base's own."""
     from tailload.sweeps.design import TablePatcher, apply_values
 
     base = tomllib.loads(SWEEP.split("[parameters]")[0].replace("[base.", "["))
@@ -80,11 +82,24 @@ def test_table_patcher_equals_apply_values():
     )
     rng = np.random.default_rng(3)
     rows = np.column_stack([rng.integers(2, 500, 20), rng.normal(size=(20, 5))])
-    patch = TablePatcher(base, paths)
-    for row in rows:
+    patch = TablePatcher(base, paths, shared=shared)
+    for i, row in enumerate(rows):
         table = patch(row)
         assert table == apply_values(base, paths, row)
         assert isinstance(table["trajectory"]["samples"], int)
+        written = [
+            (table, base),
+            (table["tail"], base["tail"]),
+            (table["tail"]["segments"], base["tail"]["segments"]),
+            (table["tail"]["segments"][0], base["tail"]["segments"][0]),
+            (table["trajectory"], base["trajectory"]),
+            (table["trajectory"]["durations"], base["trajectory"]["durations"]),
+            (table["trajectory"]["segments"][1], base["trajectory"]["segments"][1]),
+            (table["trajectory"]["segments"][1]["beta"], base["trajectory"]["segments"][1]["beta"]),
+        ]
+        assert all(mine is not theirs for mine, theirs in written)
+        kept = (table["trajectory"]["segments"][0], base["trajectory"]["segments"][0])
+        assert (kept[0] is kept[1]) == (shared and i > 0)  # the first row walks a deep copy
     assert base == tomllib.loads(SWEEP.split("[parameters]")[0].replace("[base.", "["))
     bad = rows[0].copy()
     bad[0] = 40.5
@@ -691,7 +706,11 @@ def test_parallel_validation_reports_the_lowest_bad_case(monkeypatch, workers):
     masses[:] = 1.0
     samples[:] = 41.0
     design = generate_design(parse_sweep(tomllib.loads(_zip_sweep(masses, samples))))
-    execution.validate_cases(design, workers)  # every case valid: no error
+    called = []
+    execution.validate_cases(design, workers, meanwhile=lambda: called.append(1))  # no error
+    assert called == [1]  # once, while the workers validate
+    execution.validate_cases(design, 1, meanwhile=lambda: called.append(2))
+    assert called == [1]  # validating alone: nothing runs meanwhile
 
 
 @pytest.mark.parametrize("workers", [1, 2])

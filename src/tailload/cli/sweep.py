@@ -127,7 +127,13 @@ def _run(
     args: argparse.Namespace, sweep: Any, design: Any, scheduler: Any, workers: int, chunk: int
 ) -> int:
     """Validate, compute and write the sweep (``main`` after the design is made)."""
-    from tailload.results.files import atomic_paths, dataset_bytes, deferred_signals, write_bytes
+    from tailload.results.files import (
+        atomic_paths,
+        dataset_bytes,
+        deferred_signals,
+        import_writers,
+        write_bytes,
+    )
     from tailload.sweeps.design import SweepError
     from tailload.sweeps.execution import (
         PartsDirectory,
@@ -137,8 +143,13 @@ def _run(
     )
 
     try:  # every case, before any work starts (on the local cores), kept for the computation
-        built = validate_cases(
-            design, workers, chunk=chunk, keep=not args.resume, warm=not scheduler
+        built = validate_cases(  # the writer's imports while the workers validate
+            design,
+            workers,
+            chunk=chunk,
+            keep=not args.resume,
+            warm=not scheduler,
+            meanwhile=import_writers,
         )
     except SweepError as exc:
         raise SweepError(f"{args.sweep.name}: {exc}") from None

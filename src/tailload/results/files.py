@@ -401,6 +401,23 @@ def netcdf_engine() -> Literal["h5netcdf", "scipy"]:
     return "h5netcdf"
 
 
+def import_writers() -> None:
+    """Import now what :func:`dataset_bytes` needs: xarray (with pandas), h5py, h5netcdf.
+
+    About a second on a 2 GHz core, more with pyarrow installed (pandas imports it). A
+    command that computes on worker processes calls this while they work, so that the
+    file is written as soon as the results are in.
+    """
+    import xarray  # noqa: F401
+
+    if netcdf_engine() == "h5netcdf":
+        import h5py  # noqa: F401
+        import xarray.backends.h5netcdf_  # noqa: F401
+        import xarray.backends.writers  # noqa: F401
+
+        import tailload.results.netcdf4_writer  # noqa: F401
+
+
 def write_solution(solution: Solution, path: str | Path) -> None:
     """Write by suffix: ``.csv`` (base series) or ``.nc`` (everything)."""
     suffix = Path(path).suffix.lower()

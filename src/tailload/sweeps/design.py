@@ -996,11 +996,18 @@ class TablePatcher:
         A case table (not modified).
     paths : sequence of str
         Parameter paths, as for :func:`apply_values`.
+    shared : bool
+        Copy only the tables and arrays on the way to the values written; the rest of a
+        table returned is the base's own. For tables that are only read (built into
+        cases): a change to one would change the base. Default False: a deep copy.
     """
 
-    def __init__(self, base: Mapping[str, Any], paths: Sequence[str]) -> None:
+    def __init__(
+        self, base: Mapping[str, Any], paths: Sequence[str], *, shared: bool = False
+    ) -> None:
         self.base = base
         self.paths = tuple(paths)
+        self.shared = shared
         self._plan: list[tuple[str, tuple[str | int, ...], str | int, str, int]] | None = None
         self._n_values = -1
 
@@ -1008,11 +1015,23 @@ class TablePatcher:
         """A copy of the base table with ``values`` (one per path) written at the paths."""
         if self._plan is None or len(values) != self._n_values:
             return self._walk(values)
-        table = _copy(self.base)
+        if self.shared:
+            table: dict[str, Any] = dict(self.base)
+            own = {id(table)}  # the tables and arrays made by this call (alive until it returns)
+        else:
+            table = _copy(self.base)
         for (path, parents, last, kind, n), value in zip(self._plan, self._values(values)):
             node: Any = table
-            for k in parents:
-                node = node[k]
+            if self.shared:
+                for k in parents:
+                    child = node[k]
+                    if id(child) not in own:  # the base's: copied before anything is written
+                        child = node[k] = child.copy()
+                        own.add(id(child))
+                    node = child
+            else:
+                for k in parents:
+                    node = node[k]
             v = float(value)
             if kind == "int":
                 if not v.is_integer():
@@ -1020,6 +1039,8 @@ class TablePatcher:
                 node[last] = int(v)
             elif kind == "list":
                 node[last] = [v] * n
+                if self.shared:
+                    own.add(id(node[last]))
             else:
                 node[last] = v
         return table
@@ -1102,7 +1123,7 @@ def first_invalid(
         The case index and the message ``validate_design`` raises for it; None if every
         case is valid.
     """
-    patch = TablePatcher(base, names)
+    patch = TablePatcher(base, names, shared=True)  # the tables are only parsed
     for i, row in enumerate(values):
         try:
             table = patch(row)

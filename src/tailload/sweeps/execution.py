@@ -169,7 +169,7 @@ def run_chunk(task: ChunkTask) -> dict[str, Any]:
     rows: list[Any] = []
     times: list[Any] = []
     series: list[Any] = []
-    patch = TablePatcher(task.base, task.names)
+    patch = TablePatcher(task.base, task.names, shared=True)  # the tables are only read
     built: list[Case] | None = None
     if task.cases is not None:
         built = pickle.loads(task.cases)
@@ -279,6 +279,7 @@ def validate_cases(
     chunk: int | None = None,
     keep: bool = False,
     warm: bool = False,
+    meanwhile: Callable[[], None] | None = None,
 ) -> BuiltCases:
     """:func:`~tailload.sweeps.design.validate_design` on local worker processes.
 
@@ -305,6 +306,9 @@ def validate_cases(
         Meanwhile load the compiled engine in this process (:func:`warm_engine`; local
         workers forked by :func:`run_design` then inherit it); only when the workers are
         forked.
+    meanwhile : callable, optional
+        Called once in this process while worker processes validate (not when it
+        validates alone), e.g. to import the modules that will write the results.
 
     Returns
     -------
@@ -353,6 +357,8 @@ def validate_cases(
         }
         if warm and context.get_start_method() == "fork":
             warm_engine(ChunkTask(base=base, names=names, values=design.values[:1], start=0))
+        if meanwhile is not None:
+            meanwhile()
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:
