@@ -316,3 +316,35 @@ def _paths(env):
         check=True,
     ).stdout.split()
     return Path(found[0]), Path(found[1])
+
+
+def test_versions_are_those_importlib_metadata_gives(monkeypatch):
+    from importlib import metadata
+
+    for dist in ("numba", "llvmlite", "numpy"):
+        assert ahead._version(dist) == metadata.version(dist)
+    assert ahead._version("tailload_no_such_package") == "absent"
+    # no single NAME-VERSION.dist-info beside the package: importlib.metadata answers
+    monkeypatch.setattr(Path, "glob", lambda self, pattern: iter(()))
+    assert ahead._version("numba") == metadata.version("numba")
+
+
+_START = """
+import sys
+before = {name: name in sys.modules for name in ("importlib.metadata", "numpy.ma")}
+from tailload import Tail
+from tailload.actuated.rod_grid import node_positions
+from tailload.native import ahead
+ahead.fingerprint()
+node_positions(Tail.uniform(length=0.5, mass=1.0, segments=2), 11)
+print(all(before[name] or name not in sys.modules for name in before))
+"""
+
+
+def test_the_key_and_the_grid_import_nothing_heavy():
+    """The module key and the forward model's grid do not import importlib.metadata (with
+    its e-mail parser) or numpy.ma: tens of milliseconds of every command's start."""
+    out = subprocess.run(
+        [sys.executable, "-c", _START], capture_output=True, text=True, check=True
+    ).stdout
+    assert out.strip() == "True"

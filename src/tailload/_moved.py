@@ -10,12 +10,14 @@ import from the new places (README, "Layout").
 from __future__ import annotations
 
 import importlib
-import importlib.abc
 import importlib.machinery
 import sys
 import types
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
+
+if TYPE_CHECKING:
+    import importlib.abc
 
 #: Old module path -> the modules that now hold its public names, searched in order.
 MOVED: dict[str, tuple[str, ...]] = {
@@ -85,12 +87,15 @@ class _MovedModule(types.ModuleType):
         return sorted(names)
 
 
-class _Finder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+class _Finder:
+    """The finder and loader of the old paths (the import protocol's methods; not derived
+    from ``importlib.abc``, whose import costs every command about 15 ms)."""
+
     def find_spec(
         self, fullname: str, path: object = None, target: object = None
     ) -> importlib.machinery.ModuleSpec | None:
         if fullname in MOVED:
-            return importlib.machinery.ModuleSpec(fullname, self)
+            return importlib.machinery.ModuleSpec(fullname, cast("importlib.abc.Loader", self))
         return None
 
     def create_module(self, spec: importlib.machinery.ModuleSpec) -> types.ModuleType:

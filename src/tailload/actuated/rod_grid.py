@@ -32,7 +32,9 @@ def node_positions(tail: Tail, nodes: int) -> Array:
     length = tail.length
     extra = [b.s for b in tail.bodies] + list(tail.joints)
     extra += [p.start for p in tail.density_pieces()]
-    s = np.unique(np.clip(np.concatenate([np.linspace(0.0, length, nodes), extra]), 0.0, length))
+    # sorted (not numpy.unique, which imports numpy.ma: 25 ms of a command's start); the
+    # merge below drops repeated positions as numpy.unique would
+    s = np.sort(np.clip(np.concatenate([np.linspace(0.0, length, nodes), extra]), 0.0, length))
     # merge nodes closer than 1e-9 L (a body next to a grid point)
     keep = np.concatenate([[True], np.diff(s) > 1e-9 * length])
     s = s[keep]

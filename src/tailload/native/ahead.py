@@ -28,7 +28,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import importlib.machinery
-import importlib.metadata
 import importlib.util
 import json
 import os
@@ -125,14 +124,35 @@ def fingerprint() -> str:
     h.update(np.__version__.encode())  # the module is built against this numpy's C interface
     h.update((_PACKAGE / "native" / "build.py").read_bytes())  # how the exports are made
     for dist in ("numba", "llvmlite"):  # the compiler that made the machine code
-        try:
-            version = importlib.metadata.version(dist)
-        except importlib.metadata.PackageNotFoundError:
-            version = "absent"
-        h.update(f"{dist} {version}".encode())
+        h.update(f"{dist} {_version(dist)}".encode())
     for var in CODEGEN_VARIABLES:
         h.update(f"{var}={os.environ.get(var, '')}".encode())
     return h.hexdigest()
+
+
+def _version(dist: str) -> str:
+    """The installed version of the package ``dist`` (a top-level import name that is also
+    its distribution's), or ``"absent"``.
+
+    Read from the ``NAME-VERSION.dist-info`` directory beside the package, found without
+    importing it; ``importlib.metadata`` only where there is not exactly one (its import,
+    with the e-mail parser it reads metadata with, costs every command about 40 ms).
+    """
+    try:
+        spec = importlib.util.find_spec(dist)
+    except (ImportError, ValueError):
+        spec = None
+    if spec is not None and spec.submodule_search_locations:
+        for where in spec.submodule_search_locations:
+            found = list(Path(where).parent.glob(f"{dist}-*.dist-info"))
+            if len(found) == 1:
+                return found[0].name[len(dist) + 1 : -len(".dist-info")]
+    from importlib import metadata
+
+    try:
+        return metadata.version(dist)
+    except metadata.PackageNotFoundError:
+        return "absent"
 
 
 def module_paths(key: str | None = None) -> tuple[str, Path, Path]:
