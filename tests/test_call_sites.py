@@ -10,6 +10,8 @@ the arguments' own description must be the one first seen under that key.
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 
@@ -91,15 +93,19 @@ def test_base_loading_call_site_keys_determine_the_types(described):
 
 
 def test_sweep_call_sites_keys_determine_the_types(described):
+    """Cases as built (read-only waypoints) and as a worker receives them (unpickled)."""
     rng = np.random.default_rng(7)
     for k in range(12):
         case = random_case(rng, 1 + k % 3, "paper" if k % 2 else "strong")
+        received = pickle.loads(pickle.dumps(case))
+        flags = {c.trajectory.waypoints.flags.writeable for c in (case, received)}
+        assert flags == {False, True}
         metrics = case_metrics(case, series=bool(k % 2))
-        prepared = prepare_case(case)
+        prepared = prepare_case(received)
         again = prepared_metrics(prepared, series=bool(k % 2))
         np.testing.assert_array_equal(metrics.values, again.values)
     if loading._kernel_module().compiled():
-        assert len(described) == 2  # the joints' loading loop and the metrics
+        assert len(described) == 3  # the joints' layout, their loading loop and the metrics
 
 
 def test_a_call_site_looks_up_once_per_key_and_kernel():

@@ -39,7 +39,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import ModuleType
-from typing import NoReturn
+from typing import NoReturn, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -239,6 +239,11 @@ _NO_STATE = np.zeros((3, 0, 1, 2))
 #: outputs fresh ``numpy.empty`` arrays. The arrays' flags are the rest of their types.
 _RUN_SITE = CallSite()
 _JOINTS_SITE = CallSite()
+#: The compiled checked layout of :func:`joint_layout`: the times as above, the waypoints
+#: ``ascontiguousarray`` of a trajectory's (float64, three-dimensional; read-only as made,
+#: writable as unpickled), every other argument made by :func:`_joint_layout_arguments`
+#: (Python floats; fresh arrays, or cached and constant ones, of fixed dtype and dimensions).
+_CHECKED_LAYOUT_SITE = CallSite()
 
 
 @dataclass(frozen=True, slots=True)
@@ -826,9 +831,11 @@ def joint_layout(
         t_arr = _check_times(tail, trajectory, t)  # raises
     joints = tail.joints
     # the finite times and the bends checked in the compiled call, as the checks check them
-    status, ints, floats = kernels.vector_kernels()["checked_layout"](
-        t_arr, MAX_BEND_ANGLE, *_joint_layout_arguments(tail, trajectory, joints, options)
-    )
+    args = _joint_layout_arguments(tail, trajectory, joints, options)
+    waypoints = cast(Array, args[-1])
+    key = (t_arr.flags.num, waypoints.flags.num)  # the times', the waypoints' (made or unpickled)
+    layout = kernels.vector_kernels()["checked_layout"]
+    status, ints, floats = _CHECKED_LAYOUT_SITE(layout, key, t_arr, MAX_BEND_ANGLE, *args)
     if status != 0:  # their errors, in their order
         _check_times(tail, trajectory, t_arr)
         check_bend_angles(tail, trajectory.max_curvature())
