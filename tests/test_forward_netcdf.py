@@ -77,9 +77,11 @@ def _hdf5_attributes(data) -> dict[str, dict[str, str]]:
 
 def test_the_hdf5_objects_carry_the_same_attributes(result):
     direct = _hdf5_attributes(closed_loop_netcdf(result))
-    # xarray's own h5netcdf file (dataset_bytes may make it with tailload's writer, which
-    # names itself in _NCProperties)
+    # xarray's own h5netcdf file (dataset_bytes may make it with tailload's writer too)
     written = _hdf5_attributes(closed_loop_dataset(result).to_netcdf(engine="h5netcdf"))
+    # the one difference: _NCProperties names the library that wrote the file
+    assert "tailload=" in direct["/"].pop("_NCProperties")
+    assert "h5netcdf=" in written["/"].pop("_NCProperties")
     assert direct == written
 
 

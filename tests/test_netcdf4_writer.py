@@ -288,12 +288,18 @@ def test_run_results_with_internal_loads(storage):
 
 
 def test_closed_loop_results():
+    """Both ways ``tailload simulate`` can write its file: through xarray's pipeline and from
+    its plain arrays (floats, int8 flags, text coordinates), the file xarray writes."""
     from tailload.cases.actuated_case import load_actuated_case
-    from tailload.results.closed_loop import close_loop, closed_loop_dataset
+    from tailload.results.closed_loop import close_loop, closed_loop_dataset, closed_loop_netcdf
 
     actuated = load_actuated_case(EXAMPLES / "actuated_m1.toml")
     settings = replace(actuated.simulation, nodes=7, time_step=0.1)
-    check(closed_loop_dataset(close_loop(replace(actuated, simulation=settings))))
+    result = close_loop(replace(actuated, simulation=settings))
+    ds = closed_loop_dataset(result)
+    assert {ds[v].dtype.kind for v in ds.variables} == {"f", "i", "U"}
+    xarrays = check(ds)
+    assert_same_file(closed_loop_netcdf(result), xarrays)
 
 
 # -- what else the writer must get right -------------------------------------------------
@@ -450,8 +456,10 @@ def test_plain_arrays_refuse_what_they_do_not_write():
     from tailload.results.netcdf4_writer import Variable, arrays_bytes
 
     for variables, message in (
-        ({"a": Variable(("x",), np.zeros(2, np.float32))}, "not float64 or int64"),
-        ({"x": Variable(("x",), np.zeros(2))}, "not int64"),
+        ({"a": Variable(("x",), np.zeros(2, bool))}, "not numbers or text"),
+        ({"a": Variable(("x",), np.zeros(2, complex))}, "not numbers or text"),
+        ({"x": Variable(("x",), np.array([b"a", b"b"]))}, "not numbers or text"),
+        ({"a": Variable(("x",), np.zeros(2, ">f8"))}, "not numbers or text"),
         ({"a": Variable(("x", "y"), np.zeros(2))}, "2 dimensions for 1 axes"),
         (
             {"a": Variable(("x",), np.zeros(2)), "b": Variable(("x",), np.zeros(3))},

@@ -93,11 +93,12 @@ def _scales(data) -> dict[str, object]:
 
 
 def test_dimension_scales_and_root_attributes_as_xarray_writes_them(result):
-    # xarray's own h5netcdf file: dataset_bytes may make it with tailload's writer, which
-    # names itself in _NCProperties
-    assert _scales(closed_loop_netcdf(result)) == _scales(
-        closed_loop_dataset(result).to_netcdf(engine="h5netcdf")
-    )
+    # xarray's own h5netcdf file: the files differ only in the library _NCProperties names
+    ours = _scales(closed_loop_netcdf(result))
+    theirs = _scales(closed_loop_dataset(result).to_netcdf(engine="h5netcdf"))
+    assert "tailload=" in ours["/"].pop("_NCProperties")  # type: ignore[attr-defined]
+    assert "h5netcdf=" in theirs["/"].pop("_NCProperties")  # type: ignore[attr-defined]
+    assert ours == theirs
 
 
 def _no_space(*args):

@@ -479,44 +479,26 @@ def closed_loop_variables(
 def closed_loop_netcdf(result: ClosedLoop) -> memoryview:
     """The NetCDF file of :func:`closed_loop_dataset`, made in memory.
 
-    With h5netcdf installed the file is written by it directly, as xarray writes that
-    dataset (NetCDF-4: floats with the fill value NaN, strings variable-length,
-    attributes as given), without loading xarray; it reads back with xarray identical to
-    the dataset (``tests/test_forward_netcdf.py``). Otherwise
-    :func:`tailload.results.files.dataset_bytes` of the dataset (scipy's NetCDF-3).
-    Signals are deferred while the file is made.
+    With h5netcdf installed (NetCDF-4) the file is the one
+    ``closed_loop_dataset(result).to_netcdf(engine="h5netcdf")`` gives, made by
+    :func:`tailload.results.netcdf4_writer.arrays_bytes` with h5py alone: no xarray, and
+    without h5netcdf's Python layer (about 8 ms per variable here, 0.45 s for the 58 of
+    this file); ``tests/test_netcdf4_writer.py`` compares the two files object by object.
+    Otherwise :func:`tailload.results.files.dataset_bytes` of the dataset (scipy's
+    NetCDF-3). Signals are deferred while the file is made.
     """
-    import io
-
     from tailload.results.files import dataset_bytes, deferred_signals, netcdf_engine
+    from tailload.results.netcdf4_writer import Variable, arrays_bytes
 
     if netcdf_engine() != "h5netcdf":
         return dataset_bytes(closed_loop_dataset(result))
-    import h5netcdf
-    import h5py
-
     coords, data, attrs = closed_loop_variables(result)
-    buffer = io.BytesIO()
-    with deferred_signals(), h5netcdf.File(buffer, "w") as f:
-        order: list[str] = []  # as xarray numbers them: by first use, data variables first
-        for dims, _values, _attrs in (*data.values(), *coords.values()):
-            for dim in (dims,) if isinstance(dims, str) else dims:
-                if dim not in order:
-                    order.append(dim)
-        f.dimensions = {dim: np.shape(coords[dim][1])[0] for dim in order}
-        for name, (dims, values, var_attrs) in {**coords, **data}.items():
-            values = np.asarray(values)
-            dims = (dims,) if isinstance(dims, str) else tuple(dims)
-            if values.dtype.kind == "U":
-                text = h5py.string_dtype()
-                var = f.create_variable(name, dims, text, data=values.astype(object))
-            elif values.dtype.kind == "f":
-                var = f.create_variable(name, dims, values.dtype, data=values, fillvalue=np.nan)
-            else:
-                var = f.create_variable(name, dims, values.dtype, data=values)
-            var.attrs.update(var_attrs)
-        f.attrs.update(attrs)
-    return buffer.getbuffer()
+    variables = {  # xarray's order: the data variables, then the coordinates
+        name: Variable((dims,) if isinstance(dims, str) else tuple(dims), np.asarray(v), a)
+        for name, (dims, v, a) in {**data, **coords}.items()
+    }
+    with deferred_signals():
+        return arrays_bytes(variables, attrs)
 
 
 def read_inputs(path: str | Path, names: tuple[str, ...], control: str) -> tuple[Array, Array]:

@@ -156,7 +156,7 @@ class Variable:
     dims : tuple of str
         Its dimensions, one per axis of ``data``.
     data : ndarray
-        ``float64`` or ``int64`` values.
+        Numbers or text (see :func:`arrays_bytes`).
     attrs : mapping
         Its attributes (text and numbers).
     """
@@ -175,9 +175,10 @@ def arrays_bytes(variables: Mapping[str, Variable], attrs: Mapping[str, Any]) ->
     """The file ``xarray.Dataset(variables, attrs=attrs).to_netcdf(engine="h5netcdf")`` gives,
     made with h5py, without xarray.
 
-    For numpy data of two kinds, as xarray encodes them: ``float64`` (fill value NaN) and
-    ``int64`` (no fill value). A variable named as its one dimension is that dimension's
-    coordinate (``int64`` only). Variables are written in the order given: xarray's order
+    For numpy data, as xarray encodes it: floats (``float64``, ``float32``; fill value
+    NaN), integers (native byte order; no fill value) and text (``numpy.str_`` arrays;
+    variable-length UTF-8 strings, no fill value). A variable named as its one dimension is
+    that dimension's coordinate. Variables are written in the order given: xarray's order
     is the data variables, then the coordinates. ``tests/test_netcdf4_writer.py`` compares
     the file with xarray's.
 
@@ -196,7 +197,7 @@ def arrays_bytes(variables: Mapping[str, Variable], attrs: Mapping[str, Any]) ->
     Raises
     ------
     ValueError
-        Another dtype, a float coordinate, sizes that disagree.
+        Another dtype, sizes that disagree.
     Unsupported
         An attribute or dimension this writer does not write.
     """
@@ -205,12 +206,10 @@ def arrays_bytes(variables: Mapping[str, Variable], attrs: Mapping[str, Any]) ->
     sizes: dict[str, int] = {}
     for name, var in variables.items():
         data = np.asarray(var.data)
-        if data.dtype not in (np.dtype(np.float64), np.dtype(np.int64)):
-            raise ValueError(f"variable {name!r}: dtype {data.dtype}, not float64 or int64")
+        if data.dtype not in _NUMBERS and data.dtype.kind != "U":
+            raise ValueError(f"variable {name!r}: dtype {data.dtype}, not numbers or text")
         if len(var.dims) != data.ndim:
             raise ValueError(f"variable {name!r}: {len(var.dims)} dimensions for {data.ndim} axes")
-        if var.dims == (name,) and data.dtype != np.dtype(np.int64):
-            raise ValueError(f"coordinate {name!r}: dtype {data.dtype}, not int64")
         for dim, size in zip(var.dims, data.shape):
             if sizes.setdefault(dim, int(size)) != size:
                 raise ValueError(
@@ -226,9 +225,12 @@ def arrays_bytes(variables: Mapping[str, Variable], attrs: Mapping[str, Any]) ->
         writer = _Writer()
         for name, var in variables.items():
             data = np.asarray(var.data)
-            extra = {"_FillValue": np.nan} if data.dtype == np.dtype(np.float64) else {}
+            dtype: Any = data.dtype
+            if dtype.kind == "U":  # as xarray's string coder: str objects, variable length
+                data, dtype = data.astype(object), str
+            extra = {"_FillValue": np.nan} if data.dtype.kind == "f" else {}
             plain = Variable(var.dims, data, {**var.attrs, **extra})
-            dset, source = store.create_variable(name, plain, data.dtype, {})
+            dset, source = store.create_variable(name, plain, dtype, {})
             writer.add(source, dset)
         store.finish()
     return buffer.getbuffer()
