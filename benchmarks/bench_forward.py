@@ -149,7 +149,7 @@ with block:
         mark("NetCDF: bytes and file")
     else:
         write_bytes(out, closed_loop_netcdf(result))
-        mark("NetCDF: file (h5netcdf, no xarray)")
+        mark("NetCDF: file (h5py, no xarray)")
 marks.pop("second close_loop (not in the command)")
 print(json.dumps(marks))
 """
