@@ -292,28 +292,41 @@ sys.path.insert(0, {tests!r})
 from peers.cases import m4
 tail, traj = m4()
 base_loading(tail, traj, [1.0])
-print(time.perf_counter() - start)
+elapsed = time.perf_counter() - start
+from tailload.native import ahead
+print(ahead.loaded(), elapsed)
 """
 
 
 def _start_up() -> dict:
-    """Fresh-process time to import tailload and finish a first call: cold and cached cache."""
+    """Fresh-process time to import tailload and finish a first call: with numba's kernels
+    (an empty cache, then the cache it filled) and with ``tailload compile``'s module, when
+    a current one is built (else None)."""
     import tempfile
 
     code = _START.format(tests=str(ROOT / "tests"))
+
+    def fresh(env: dict) -> tuple[bool, float]:
+        out = subprocess.run(
+            [sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True
+        )
+        loaded, seconds = out.stdout.split()[-2:]
+        return loaded == "True", float(seconds)
+
     with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        runs = []
-        for _ in range(3):  # first: compiles and fills the cache; then: loads it
-            out = subprocess.run(
-                [sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True
-            )
-            runs.append(float(out.stdout.split()[-1]))
+        numba_env = dict(os.environ, NUMBA_CACHE_DIR=cache, TAILLOAD_NO_AOT="1")
+        runs = [fresh(numba_env)[1] for _ in range(3)]  # first: compiles, fills the cache
+    plain_env = {k: v for k, v in os.environ.items() if k != "TAILLOAD_NO_AOT"}
+    compiled = [fresh(plain_env) for _ in range(3)]
     return {
         "cold_compile_seconds": runs[0],
         "cached_seconds": min(runs[1:]),
-        "note": "fresh process: imports, then one base_loading call; cold = empty numba "
-        "cache (compiles the loop), cached = the cache filled by the cold run",
+        "compiled_module_seconds": (
+            min(t for _, t in compiled) if all(used for used, _ in compiled) else None
+        ),
+        "note": "fresh process: imports, then one base_loading call; numba's kernels: cold = "
+        "empty numba cache (compiles the loop), cached = the cache filled by the cold run; "
+        "compiled module = tailload compile's current module (None: none built)",
     }
 
 
@@ -553,9 +566,15 @@ def table(res: dict) -> str:
         )
     su = res["start_up"]
     rows.append("")
+    compiled = su.get("compiled_module_seconds")
     rows.append(
         f"Start-up (fresh process, imports and a first call): {su['cold_compile_seconds']:.1f} s "
-        f"with an empty numba cache (compiles the loop), {su['cached_seconds']:.2f} s cached."
+        f"with an empty numba cache (compiles the loop), {su['cached_seconds']:.2f} s cached"
+        + (
+            f", {compiled:.2f} s with `tailload compile`'s module."
+            if compiled is not None
+            else " (no compiled module built)."
+        )
     )
     rf = res["run_files"]
     rows.append(
