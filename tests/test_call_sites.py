@@ -108,7 +108,7 @@ def test_sweep_call_sites_keys_determine_the_types(described):
         assert len(described) == 3  # the joints' layout, their loading loop and the metrics
 
 
-def test_a_call_site_looks_up_once_per_key_and_kernel():
+def test_a_call_site_looks_up_once_per_key_and_kernel(monkeypatch):
     looked_up: list[str] = []
 
     def kernel(tag):
@@ -125,14 +125,12 @@ def test_a_call_site_looks_up_once_per_key_and_kernel():
         looked_up.append(k(None)[0])
         return real(k, args)
 
-    try:
-        ahead.resolve = counting  # type: ignore[assignment]
+    with monkeypatch.context() as m:
+        m.setattr(ahead, "resolve", counting)
         assert site(a, 1, "x") == ("a", "x")
         assert site(a, 1, "y") == ("a", "y")
         assert site(b, 1, "z") == ("b", "z")  # another kernel under the same key
         assert site(b, 2, "w") == ("b", "w")
-    finally:
-        ahead.resolve = real  # type: ignore[assignment]
     assert looked_up == ["a", "b", "b"]
     for key in range(CallSite.MAX_KEYS + 5):  # forgotten beyond the bound, still right
         assert site(a, ("k", key), key) == ("a", key)
