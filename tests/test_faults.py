@@ -337,6 +337,26 @@ def hidden_temporaries(directory: Path) -> list[Path]:
     return [p for p in directory.iterdir() if p.name.startswith(".") and "tmp" in p.name]
 
 
+def test_a_signal_while_the_output_is_probed_leaves_no_probe(tmp_path, monkeypatch):
+    """The writability probe of an output (a hidden file made and removed at once): an
+    interrupt that arrives between the two acts after the probe is gone."""
+    import tempfile
+
+    from tailload.results import files
+
+    real = tempfile.mkstemp
+
+    def interrupted(*args, **kwargs):
+        made = real(*args, **kwargs)
+        signal.raise_signal(signal.SIGINT)  # as if Ctrl-C came right now
+        return made
+
+    monkeypatch.setattr(files.tempfile, "mkstemp", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        files.check_output(tmp_path / "out.nc", "--out")
+    assert hidden_temporaries(tmp_path) == []
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 @pytest.mark.parametrize("old", [False, True])
 def test_signal_during_the_netcdf_write_of_run(tmp_path, sig, old):

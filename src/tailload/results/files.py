@@ -183,14 +183,17 @@ def check_output(
     if not directory.is_dir():
         where = directory if directory == path.parent else f"{directory} (the target of {path})"
         raise ValueError(f"{option}: directory {where} does not exist")
-    try:  # the only sure test: make (and remove) a file there, as the write will
-        fd, probe = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-    except OSError as exc:
-        raise ValueError(
-            f"{option}: cannot write in directory {directory} ({exc.strerror or exc})"
-        ) from None
-    os.close(fd)
-    os.unlink(probe)
+    # the only sure test: make (and remove) a file there, as the write will; deferred: a
+    # signal between making the probe and removing it would leave it behind
+    with deferred_signals():
+        try:
+            fd, probe = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+        except OSError as exc:
+            raise ValueError(
+                f"{option}: cannot write in directory {directory} ({exc.strerror or exc})"
+            ) from None
+        os.close(fd)
+        os.unlink(probe)
     return target
 
 
