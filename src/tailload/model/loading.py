@@ -230,6 +230,8 @@ def _chunks(n: int, size: int) -> list[slice]:
 
 
 _BASE = np.zeros(1)
+_BASE.setflags(write=False)
+_BASE_KEY = _BASE.tobytes()
 _DEFAULT_OPTIONS = QuadratureOptions()
 _NO_STATE = np.zeros((3, 0, 1, 2))
 
@@ -409,6 +411,9 @@ class _Prepared:
     ints: NDArray[np.int64]
     floats: Array
     waypoints: bool
+    #: ``flags.num`` of ``ints`` and ``floats`` (arrays of this module's own, never changed
+    #: after they are made): their part of a call site's key.
+    flags: tuple[int, int]
 
 
 #: The last prepared calls, by the identity of tail, trajectory and options and the
@@ -435,7 +440,7 @@ def _prepare(
 ) -> _Prepared:
     """The packed arrays of a call, from the last ones when tail, motion and sections recur."""
     waypoints = type(trajectory) is WaypointTrajectory
-    key = s_arr.tobytes()
+    key = _BASE_KEY if s_arr is _BASE else s_arr.tobytes()
     if waypoints:
         for r_tail, r_traj, r_opt, r_key, prep in _RECENT:
             if r_tail is tail and r_traj is trajectory and r_opt is options and r_key == key:
@@ -446,17 +451,21 @@ def _prepare(
     check_bend_angles(tail, k_max)
     layout = _layout_cached(tail, np.ascontiguousarray(k_max).tobytes(), key, options)
     if not waypoints:
-        return _Prepared(layout.ints, layout.floats, False)
+        return _Prepared(layout.ints, layout.floats, False, _flags(layout.ints, layout.floats))
     ints, floats = _kernel_module().with_waypoints(
         layout.ints,
         layout.floats,
         np.asarray(trajectory.durations, dtype=np.float64),  # type: ignore[attr-defined]
         np.asarray(trajectory.waypoints, dtype=np.float64),  # type: ignore[attr-defined]
     )
-    prep = _Prepared(ints, floats, True)
+    prep = _Prepared(ints, floats, True, _flags(ints, floats))
     _RECENT.insert(0, (tail, trajectory, options, key, prep))
     del _RECENT[8:]
     return prep
+
+
+def _flags(ints: NDArray[np.int64], floats: Array) -> tuple[int, int]:
+    return ints.flags.num, floats.flags.num
 
 
 def _loads(
@@ -475,23 +484,24 @@ def _loads(
     tip velocity is then still the one relative to the base frame).
     """
     n_t, n_s = t_arr.shape[0], s_arr.shape[0]
-    base = _base_samples(base_motion, t_arr, tail)
+    base = None if base_motion is None else _base_samples(base_motion, t_arr, tail)
     prep = _prepare(tail, trajectory, t_arr, s_arr, options)
     out = np.empty((n_t, 6, n_s, 3))
     tip = np.empty((n_t, 3))
     compiled = _kernel_module().kernels()
-    run = compiled["run"]
-    run_moving = compiled["run_moving"]
     if prep.waypoints and progress is None:  # one call over all samples, nothing to slice
         if base is None:  # the times' flags and the layout's: what this call's types vary by
-            key = (t_arr.flags.num, prep.ints.flags.num, prep.floats.flags.num)
-            bad = _RUN_SITE(run, key, t_arr, _NO_STATE, prep.ints, prep.floats, out, tip)
+            key = (t_arr.flags.num, prep.flags)
+            bad = _RUN_SITE(
+                compiled["run"], key, t_arr, _NO_STATE, prep.ints, prep.floats, out, tip
+            )
         else:
-            bad = run_moving(t_arr, _NO_STATE, prep.ints, prep.floats, base, out, tip)
+            bad = compiled["run_moving"](t_arr, _NO_STATE, prep.ints, prep.floats, base, out, tip)
         if bad >= 0:  # the compiled loop gives inf or nan, silently, for a motion too fast
             _too_fast(trajectory, t_arr, bad)
         return out, tip
     # a waypoint trajectory is evaluated inside the loop; any other one chunk by chunk
+    run, run_moving = compiled["run"], compiled["run_moving"]
     chunks = _chunks(n_t, options.chunk)
     bad = -1
     for sl in chunks:
@@ -710,24 +720,31 @@ _BASE_FIELDS = tuple(
 )
 
 
-def _wrench(force: Array, moment: Array) -> Wrench:
-    """``Wrench(force, moment)``, made directly (see above)."""
-    w = _new(Wrench)
-    set_force, set_moment = _WRENCH_FIELDS
-    set_force(w, force)
-    set_moment(w, moment)
-    return w
+#: The indices of :func:`load_parts` at the first section, made once (slices are built
+#: anew at every ``out[:, 4, 0]``): total force, total moment, gravity force, gravity
+#: moment, inertia force, inertia moment.
+_AT_BASE = tuple((slice(None), part, 0) for part in (4, 5, 0, 2, 1, 3))
 
 
 def _base_loading_of(t_arr: Array, out: Array) -> BaseLoading:
     """The :class:`BaseLoading` of the compiled loop's output at the base section (views)."""
-    f, m, f_g, m_g, f_i, m_i = load_parts(out[:, :, 0])
-    b = _new(BaseLoading)
+    i_f, i_m, i_fg, i_mg, i_fi, i_mi = _AT_BASE
+    set_force, set_moment = _WRENCH_FIELDS
     set_time, set_total, set_gravity, set_inertia = _BASE_FIELDS
+    b = _new(BaseLoading)
     set_time(b, t_arr)
-    set_total(b, _wrench(f, m))
-    set_gravity(b, _wrench(f_g, m_g))
-    set_inertia(b, _wrench(f_i, m_i))
+    w = _new(Wrench)
+    set_force(w, out[i_f])
+    set_moment(w, out[i_m])
+    set_total(b, w)
+    w = _new(Wrench)
+    set_force(w, out[i_fg])
+    set_moment(w, out[i_mg])
+    set_gravity(b, w)
+    w = _new(Wrench)
+    set_force(w, out[i_fi])
+    set_moment(w, out[i_mi])
+    set_inertia(b, w)
     return b
 
 
