@@ -249,21 +249,53 @@ def check(ds: xr.Dataset) -> bytes:
 
 
 # -- the datasets tailload writes --------------------------------------------------------
-def _sweep(text: str, series: bool, tmp_path: Path) -> xr.Dataset:
+def _sweep_results(text: str, series: bool, tmp_path: Path) -> Any:
     from tailload.sweeps.design import generate_design, parse_sweep
-    from tailload.sweeps.execution import run_design
+    from tailload.sweeps.execution import compute_design
 
     design = generate_design(parse_sweep(tomllib.loads(text)))
-    return run_design(design, parts_dir=tmp_path / "parts", workers=1, series=series)
+    return compute_design(design, parts_dir=tmp_path / "parts", workers=1, series=series)
+
+
+def _sweep(text: str, series: bool, tmp_path: Path) -> xr.Dataset:
+    return _sweep_results(text, series, tmp_path).to_dataset()
 
 
 @pytest.mark.parametrize("series", [False, True], ids=["metrics", "series"])
 @pytest.mark.parametrize("text", [SAMPLED, GRID], ids=["sampled", "grid"])
 def test_sweep_results(text, series, tmp_path):
-    ds = _sweep(text, series, tmp_path)
+    results = _sweep_results(text, series, tmp_path)
+    ds = results.to_dataset()
     assert ("sample" in ds.dims) == series
-    check(ds)
+    theirs = check(ds)
     assert bytes(files.dataset_bytes(ds)) == bytes(netcdf4_bytes(ds))  # the one used
+    # the command's file, from the arrays without xarray: the same file
+    assert_same_file(results.netcdf_bytes(), theirs)
+    if "lhs" not in text:  # a grid: a dimension per parameter, its values the coordinate
+        assert list(ds.sizes.items())[:2] == [
+            ("tail.segments.0.length", 3),
+            ("trajectory.segments.1.beta.1", 4),
+        ]
+
+
+def test_sweep_results_the_writer_refuses_go_through_xarray(tmp_path, monkeypatch):
+    """Arrays the plain writer refuses, and a machine without h5netcdf, still get a file
+    (xarray's)."""
+    from tailload.results import netcdf4_writer
+
+    results = _sweep_results(SAMPLED, False, tmp_path)
+    theirs = bytes(files.dataset_bytes(results.to_dataset()))
+
+    def refuse(variables, attrs):
+        raise Unsupported("something new")
+
+    monkeypatch.setattr(netcdf4_writer, "arrays_bytes", refuse)
+    assert bytes(results.netcdf_bytes()) == theirs
+    monkeypatch.setattr(files, "netcdf_engine", lambda: "scipy")
+    nc3 = bytes(results.netcdf_bytes())
+    assert nc3.startswith(b"CDF")  # NetCDF-3, scipy's
+    with xr.open_dataset(io.BytesIO(nc3), engine="scipy") as back:
+        xr.testing.assert_identical(back.load(), xr.open_dataset(io.BytesIO(theirs)).load())
 
 
 @pytest.mark.parametrize(

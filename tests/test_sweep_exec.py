@@ -320,6 +320,42 @@ print(seen, "xarray" in sys.modules)
     assert out.stdout.startswith("[[], [], []] "), out.stdout
 
 
+def test_the_sweep_command_writes_its_file_without_xarray(tmp_path):
+    """Without ``--table`` the command makes its file from the arrays (h5py alone; the
+    writer's imports while workers validate leave xarray out too); with one, through
+    xarray and pandas. Both files hold the dataset of ``run_design``."""
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(SWEEP)
+    code = f"""
+import sys
+from tailload.cli import main_cli
+from tailload.results.files import import_writers
+import_writers(with_xarray=False)
+print("h5py" in sys.modules, "xarray" in sys.modules)
+args = ["sweep", {str(sweep)!r}, "--out", sys.argv[1], "--workers", "1"] + sys.argv[2:]
+assert main_cli(args) == 0
+print("xarray" in sys.modules)
+"""
+    for out, extra, loaded in (
+        ("plain.nc", [], "False"),
+        ("table.nc", ["--table", "t.csv"], "True"),
+    ):
+        ran = subprocess.run(
+            [sys.executable, "-c", code, str(tmp_path / out), *extra],
+            capture_output=True,
+            text=True,
+            check=True,
+            cwd=tmp_path,
+        )
+        assert ran.stdout.split() == ["True", "False", loaded], ran.stdout
+    design = generate_design(parse_sweep(tomllib.loads(SWEEP)))
+    ref = run_design(design, parts_dir=tmp_path / "ref", workers=1)
+    for out in ("plain.nc", "table.nc"):
+        with xr.open_dataset(tmp_path / out) as ds:
+            xr.testing.assert_identical(ds.load(), ref)
+    assert (tmp_path / "t.csv").read_text().count("\n") == design.n_cases + 1
+
+
 def test_dask_local_cluster(design, reference, tmp_path):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(

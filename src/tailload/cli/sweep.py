@@ -8,6 +8,7 @@ interrupted sweep continues with ``--resume``.
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 import time
 from contextlib import nullcontext
@@ -137,8 +138,8 @@ def _run(
     from tailload.sweeps.design import SweepError
     from tailload.sweeps.execution import (
         PartsDirectory,
+        compute_design,
         parts_directory,
-        run_design,
         validate_cases,
     )
 
@@ -149,7 +150,7 @@ def _run(
             chunk=chunk,
             keep=not args.resume,
             warm=not scheduler,
-            meanwhile=import_writers,
+            meanwhile=functools.partial(import_writers, with_xarray=args.table is not None),
         )
     except SweepError as exc:
         raise SweepError(f"{args.sweep.name}: {exc}") from None
@@ -167,7 +168,7 @@ def _run(
                     done[0] = finished
                     progress(finished, total)
 
-                ds = run_design(
+                results = compute_design(
                     design,
                     parts_dir=parts,
                     series=args.series,
@@ -182,7 +183,11 @@ def _run(
                 )
             targets = [args.out] if args.table is None else [args.out, args.table]
             with atomic_paths(targets) as tmps:
-                data = dataset_bytes(ds)
+                if args.table is None:  # the file from the arrays, without xarray
+                    data = results.netcdf_bytes()
+                else:  # the table is pandas'; the file is the same
+                    ds = results.to_dataset()
+                    data = dataset_bytes(ds)
                 with deferred_signals():
                     write_bytes(tmps[0], data)
                 del data

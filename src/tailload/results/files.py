@@ -404,21 +404,27 @@ def netcdf_engine() -> Literal["h5netcdf", "scipy"]:
     return "h5netcdf"
 
 
-def import_writers() -> None:
+def import_writers(with_xarray: bool = True) -> None:
     """Import now what :func:`dataset_bytes` needs: xarray (with pandas), h5py, h5netcdf.
 
     About a second on a 2 GHz core, more with pyarrow installed (pandas imports it). A
     command that computes on worker processes calls this while they work, so that the
-    file is written as soon as the results are in.
+    file is written as soon as the results are in. With ``with_xarray=False``, only what
+    :func:`tailload.results.netcdf4_writer.arrays_bytes` needs (h5py: tens of
+    milliseconds); xarray all the same when h5netcdf is missing (scipy's NetCDF-3 writer
+    is used through xarray).
     """
-    import xarray  # noqa: F401
-
-    if netcdf_engine() == "h5netcdf":
+    engine = netcdf_engine()
+    if with_xarray or engine != "h5netcdf":
+        import xarray  # noqa: F401
+    if engine == "h5netcdf":
         import h5py  # noqa: F401
-        import xarray.backends.h5netcdf_  # noqa: F401
-        import xarray.backends.writers  # noqa: F401
 
         import tailload.results.netcdf4_writer  # noqa: F401
+
+        if with_xarray:
+            import xarray.backends.h5netcdf_  # noqa: F401
+            import xarray.backends.writers  # noqa: F401
 
 
 def write_solution(solution: Solution, path: str | Path) -> None:

@@ -80,10 +80,15 @@ from tailload.sweeps.robot_metrics import (
 if TYPE_CHECKING:
     import xarray
 
+    from tailload.results.netcdf4_writer import Variable
+
 __all__ = [
     "ChunkTask",
     "run_chunk",
     "run_design",
+    "compute_design",
+    "SweepResults",
+    "sweep_results",
     "validate_cases",
     "plan_chunks",
     "default_chunk",
@@ -715,6 +720,44 @@ def run_design(
 ) -> xarray.Dataset:
     """Compute every case of a design and return the results as a dataset.
 
+    :func:`compute_design` (same arguments), as an ``xarray.Dataset``
+    (:meth:`SweepResults.to_dataset`; see :func:`build_dataset`).
+    """
+    return compute_design(
+        design,
+        parts_dir=parts_dir,
+        series=series,
+        workers=workers,
+        chunk=chunk,
+        scheduler=scheduler,
+        resume=resume,
+        progress=progress,
+        on_chunk=on_chunk,
+        options=options,
+        keep_parts=keep_parts,
+        stats=stats,
+        built=built,
+    ).to_dataset()
+
+
+def compute_design(
+    design: Design,
+    *,
+    parts_dir: str | Path | PartsDirectory,
+    series: bool = False,
+    workers: int | None = None,
+    chunk: int | None = None,
+    scheduler: Any = None,
+    resume: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    on_chunk: Callable[[int], None] | None = None,
+    options: QuadratureOptions | None = None,
+    keep_parts: bool = False,
+    stats: dict[str, Any] | None = None,
+    built: BuiltCases | None = None,
+) -> SweepResults:
+    """Compute every case of a design and return the results as arrays.
+
     Parameters
     ----------
     design : Design
@@ -752,8 +795,9 @@ def run_design(
 
     Returns
     -------
-    xarray.Dataset
-        See :func:`build_dataset`.
+    SweepResults
+        The variables and attributes of the dataset of :func:`build_dataset`; its
+        :meth:`~SweepResults.netcdf_bytes` is the output file, made without xarray.
 
     Raises
     ------
@@ -772,7 +816,7 @@ def run_design(
     holder = parts_dir if isinstance(parts_dir, PartsDirectory) else PartsDirectory(parts_dir)
     holder.acquire()
     try:
-        ds = _run_locked(
+        results = _run_locked(
             design,
             holder,
             names,
@@ -792,7 +836,7 @@ def run_design(
     finally:
         if own:
             holder.release()
-    return ds
+    return results
 
 
 def _run_locked(
@@ -810,7 +854,7 @@ def _run_locked(
     options: QuadratureOptions | None,
     stats: dict[str, Any] | None,
     built: BuiltCases,
-) -> xarray.Dataset:
+) -> SweepResults:
     parts = holder.path
     manifest = _manifest(design, series, names)
     existing = _existing_parts(parts)
@@ -883,7 +927,7 @@ def _run_locked(
     t1 = time.perf_counter()
     # the chunks of this run are in memory; the parts of an earlier run are read back
     _assemble(parts, existing, collected, manifest["fingerprint"])
-    ds = build_dataset(
+    assembled = sweep_results(
         design, collected.metrics, collected.times, collected.series, metric_list=names
     )
     if stats is not None:
@@ -895,7 +939,7 @@ def _run_locked(
             compute_seconds=t1 - t0,
             assemble_seconds=time.perf_counter() - t1,
         )
-    return ds
+    return assembled
 
 
 def _execute(
@@ -1242,6 +1286,140 @@ def _assemble(
 
 
 # -- the result dataset ---------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class SweepResults:
+    """The results of a sweep as plain arrays: the variables and attributes of its dataset.
+
+    What :func:`compute_design` returns; :meth:`to_dataset` is the dataset
+    :func:`run_design` returns, and :meth:`netcdf_bytes` its NetCDF file, made without
+    importing xarray (which, with pandas, takes a second or more to import).
+
+    Attributes
+    ----------
+    variables : mapping of str to Variable
+        The data variables, then the coordinates, in the file's order (see
+        :func:`build_dataset` for what they are).
+    attrs : mapping of str to str or int
+        Global attributes.
+    """
+
+    variables: Mapping[str, Variable]
+    attrs: Mapping[str, Any]
+
+    def to_dataset(self) -> xarray.Dataset:
+        """The results as an ``xarray.Dataset`` (:func:`build_dataset`)."""
+        import xarray as xr
+
+        coords = {n: v for n, v in self.variables.items() if v.dims == (n,)}
+        data = {n: v for n, v in self.variables.items() if n not in coords}
+        ds = xr.Dataset(
+            {n: (v.dims, v.data, dict(v.attrs)) for n, v in data.items()},
+            coords={n: (v.dims, v.data, dict(v.attrs)) for n, v in coords.items()},
+        )
+        ds.attrs.update(self.attrs)
+        return ds
+
+    def netcdf_bytes(self) -> memoryview:
+        """The file :func:`tailload.results.files.dataset_bytes` makes of :meth:`to_dataset`.
+
+        With h5netcdf installed, made by
+        :func:`tailload.results.netcdf4_writer.arrays_bytes` from the arrays, without
+        xarray (``tests/test_netcdf4_writer.py`` compares the two files object by object);
+        else (or should that writer refuse them) through the dataset.
+        """
+        from tailload.results.files import dataset_bytes, netcdf_engine
+
+        if netcdf_engine() == "h5netcdf":
+            from tailload.results.netcdf4_writer import Unsupported, arrays_bytes
+
+            try:
+                with deferred_signals():  # as dataset_bytes: not inside HDF5's cleanup
+                    return arrays_bytes(self.variables, self.attrs)
+            except (Unsupported, ValueError):  # what it does not write: through xarray
+                pass
+        return dataset_bytes(self.to_dataset())
+
+
+def sweep_results(
+    design: Design,
+    metrics: NDArray[np.float64],
+    time: NDArray[np.float64] | None = None,
+    series: NDArray[np.float64] | None = None,
+    *,
+    metric_list: tuple[str, ...],
+) -> SweepResults:
+    """The results as the variables and attributes of :func:`build_dataset` (same arguments)."""
+    from tailload.cases.tail_case import dump_toml
+    from tailload.results.netcdf4_writer import Variable
+
+    dims, shape = design.dims, design.shape
+    coords: dict[str, Variable] = {}
+    data: dict[str, Variable] = {}
+    grid = dims != ("case",)
+    if grid:
+        for name in dims:
+            unit, long = parameter_unit(name)
+            coords[name] = Variable(
+                (name,),
+                np.asarray(design.coordinate(name)),
+                {"units": unit, "long_name": long, "role": "parameter"},
+            )
+    else:
+        coords["case"] = Variable(
+            ("case",), np.arange(design.n_cases, dtype=np.int64), {"long_name": "design index"}
+        )
+    swept = set(design.swept)
+    for j, name in enumerate(design.names):
+        if grid and name in dims:
+            continue
+        unit, long = parameter_unit(name)
+        role = "parameter" if name in swept else "derived"
+        attrs = {"units": unit, "long_name": long, "role": role}
+        if role == "derived":
+            attrs["expression"] = next(d.expression for d in design.sweep.derived if d.path == name)
+        data[name] = Variable(dims, design.values[:, j].reshape(shape), attrs)
+    for k, name in enumerate(metric_list):
+        attrs = dict(robot_metric_attributes(name) or metric_attributes(name), role="metric")
+        data[name] = Variable(dims, metrics[:, k].reshape(shape), attrs)
+    if series is not None and time is not None:
+        n_t = time.shape[1]
+        data["time"] = Variable(
+            dims + ("sample",),
+            time.reshape(shape + (n_t,)),
+            {"units": "s", "long_name": "time", "role": "series"},
+        )
+        for k, name in enumerate(SERIES):
+            quantity = "force" if name[0] == "f" else "moment"
+            part = {"": "total", "_grv": "gravitational part", "_inr": "inertial part"}[name[2:]]
+            data[name] = Variable(
+                dims + ("sample",),
+                series[:, :, k].reshape(shape + (n_t,)),
+                {
+                    "units": "N" if quantity == "force" else "N m",
+                    "role": "series",
+                    "long_name": f"base {quantity} {name[1]} on the robot ({part}), base frame",
+                },
+            )
+    sw = design.sweep
+    attrs_all: dict[str, Any] = {
+        "title": f"tailload sweep {sw.name}",
+        "sweep": sw.name,
+        "design": sw.method,
+        "n_cases": design.n_cases,
+        "parameters": json.dumps(list(design.swept)),
+        "derived": json.dumps({d.path: d.expression for d in sw.derived}),
+        "base_case": dump_toml(sw.base),
+        "frame": "base frame B: x up (gravity along -x), straight tail along +z",
+        "source": f"tailload {tailload.__version__}",
+        "references": "Rone & Ben-Tzvi, ASME IDETC 2014, DETC2014-34678",
+    }
+    if sw.size is not None:
+        attrs_all["size"] = sw.size
+    if sw.seed is not None:
+        attrs_all["seed"] = sw.seed
+    return SweepResults({**data, **coords}, attrs_all)
+
+
 def build_dataset(
     design: Design,
     metrics: NDArray[np.float64],
@@ -1275,77 +1453,7 @@ def build_dataset(
         ``units`` and ``long_name``; ``role`` is ``parameter``, ``derived``,
         ``metric`` or ``series``.
     """
-    import xarray as xr
-
-    from tailload.cases.tail_case import dump_toml
-
-    dims, shape = design.dims, design.shape
-    coords: dict[str, Any] = {}
-    data: dict[str, Any] = {}
-    grid = dims != ("case",)
-    if grid:
-        for name in dims:
-            unit, long = parameter_unit(name)
-            coords[name] = (
-                name,
-                design.coordinate(name),
-                {"units": unit, "long_name": long, "role": "parameter"},
-            )
-    else:
-        coords["case"] = ("case", np.arange(design.n_cases), {"long_name": "design index"})
-    swept = set(design.swept)
-    for j, name in enumerate(design.names):
-        if grid and name in dims:
-            continue
-        unit, long = parameter_unit(name)
-        role = "parameter" if name in swept else "derived"
-        attrs = {"units": unit, "long_name": long, "role": role}
-        if role == "derived":
-            attrs["expression"] = next(d.expression for d in design.sweep.derived if d.path == name)
-        data[name] = (dims, design.values[:, j].reshape(shape), attrs)
-    for k, name in enumerate(metric_list):
-        attrs = dict(robot_metric_attributes(name) or metric_attributes(name), role="metric")
-        data[name] = (dims, metrics[:, k].reshape(shape), attrs)
-    if series is not None and time is not None:
-        n_t = time.shape[1]
-        data["time"] = (
-            dims + ("sample",),
-            time.reshape(shape + (n_t,)),
-            {"units": "s", "long_name": "time", "role": "series"},
-        )
-        for k, name in enumerate(SERIES):
-            quantity = "force" if name[0] == "f" else "moment"
-            part = {"": "total", "_grv": "gravitational part", "_inr": "inertial part"}[name[2:]]
-            data[name] = (
-                dims + ("sample",),
-                series[:, :, k].reshape(shape + (n_t,)),
-                {
-                    "units": "N" if quantity == "force" else "N m",
-                    "role": "series",
-                    "long_name": f"base {quantity} {name[1]} on the robot ({part}), base frame",
-                },
-            )
-    ds = xr.Dataset(data, coords=coords)
-    sw = design.sweep
-    ds.attrs.update(
-        {
-            "title": f"tailload sweep {sw.name}",
-            "sweep": sw.name,
-            "design": sw.method,
-            "n_cases": design.n_cases,
-            "parameters": json.dumps(list(design.swept)),
-            "derived": json.dumps({d.path: d.expression for d in sw.derived}),
-            "base_case": dump_toml(sw.base),
-            "frame": "base frame B: x up (gravity along -x), straight tail along +z",
-            "source": f"tailload {tailload.__version__}",
-            "references": "Rone & Ben-Tzvi, ASME IDETC 2014, DETC2014-34678",
-        }
-    )
-    if sw.size is not None:
-        ds.attrs["size"] = sw.size
-    if sw.seed is not None:
-        ds.attrs["seed"] = sw.seed
-    return ds
+    return sweep_results(design, metrics, time, series, metric_list=metric_list).to_dataset()
 
 
 def metrics_frame(ds: xarray.Dataset) -> Any:
