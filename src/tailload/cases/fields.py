@@ -167,6 +167,8 @@ def numbers(value: Any, key: str, length: int | None = None) -> list[float]:
         raise CaseError(f"{key}: must be an array of numbers, got {type_name(value)}")
     if length is not None and len(value) != length:
         raise CaseError(f"{key}: must have {length} values, got {len(value)}")
+    if all(type(v) is float and -MAX_MAGNITUDE <= v <= MAX_MAGNITUDE for v in value):
+        return list(value)  # what number() returns of each (NaN falls through)
     return [number(v, f"{key}[{i}]") for i, v in enumerate(value)]
 
 
@@ -234,7 +236,10 @@ def tables(value: Any, key: str, most: int | None = None) -> list[dict[str, Any]
 
 def check_keys(tbl: Mapping[str, Any], key: str, required: set[str], optional: set[str]) -> None:
     """No unknown keys (with a did-you-mean hint) and every required key present."""
+    names = tbl.keys()
     allowed = required | optional
+    if names <= allowed and required <= names:  # the usual case, without a loop
+        return
     where = f"{key}." if key else ""
     for name in tbl:
         if name not in allowed:

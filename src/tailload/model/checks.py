@@ -23,8 +23,16 @@ def check_finite(name: str, value: Any) -> None:
     arr = np.asarray(value)
     if arr.dtype.kind not in "iuf":
         raise ValueError(f"{name}: must be real numbers, got {arr.dtype}")
-    if not np.all(np.isfinite(arr)):
+    if arr.size <= _FEW:  # as Python numbers: a third of numpy's time for small arrays
+        finite = all(map(math.isfinite, arr.ravel().tolist()))
+    else:
+        finite = bool(np.isfinite(arr).all())
+    if not finite:
         raise ValueError(f"{name}: must be finite (no NaN or infinity)")
+
+
+#: Arrays up to this size are checked by :func:`check_finite` as Python numbers.
+_FEW = 64
 
 
 def check_real(name: str, value: Any) -> None:

@@ -141,11 +141,14 @@ class WaypointTrajectory:
     waypoints: NDArray[np.float64]
 
     def __post_init__(self) -> None:
-        durations = tuple(float(d) for d in np.atleast_1d(np.asarray(self.durations, float)))
+        durations = self.durations
+        if type(durations) is not tuple or not all(type(d) is float for d in durations):
+            durations = tuple(float(d) for d in np.atleast_1d(np.asarray(durations, float)))
         if len(durations) < 1:
             raise ValueError("durations: need at least one span")
-        for i, d in enumerate(durations):
-            check_positive(f"durations[{i}]", d)
+        if not all(0.0 < d < math.inf for d in durations):  # then name the first bad one
+            for i, d in enumerate(durations):
+                check_positive(f"durations[{i}]", d)
         object.__setattr__(self, "durations", durations)
         wp = np.array(self.waypoints, dtype=float)
         if wp.ndim != 3 or wp.shape[2] != 2:
