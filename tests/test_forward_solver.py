@@ -237,7 +237,7 @@ def test_the_shot_and_the_sample_loops_run_without_reference_counting():
     loops = _loops_without_reference_counting()
     for loop in loops:
         assert loop.targetoptions.get("_nrt") is False, loop
-    for plain in (rod_kernels.shoot_residual, loading_kernel._JIT["run"]):
+    for plain in (rod_kernels.shoot_residual, loading_kernel._JIT["run_moving"]):
         assert plain.targetoptions.get("_nrt", True) is not False
 
     def allocates(x):

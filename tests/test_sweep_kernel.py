@@ -443,3 +443,40 @@ def test_checked_joint_layout_is_the_joint_layout():
         loading.joint_layout(tail, calm, [[0.0, 1.0]])
     with pytest.raises(ValueError, match=r"need one per tail segment"):
         loading.joint_layout(Tail.uniform(length=0.5, mass=1.0), calm, [0.0, 1.0])
+
+
+@needs_numba
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_fixed_base_loop_equals_the_scalar_reference(seed):
+    """The engine's fixed-base loop (each segment's nodes several at a time) against the
+    scalar loop it replaced, kept as its reference: random tails with bodies, density jumps
+    and tapers, one to three segments, bends on both branches of the angle functions and
+    past many pieces; sections at the base, at the joints, inside pieces; waypoint motions
+    and the same motion given as a curvature state (a trajectory of any other kind). Loads
+    and tip velocities within 1e-13 of their peaks (bit for bit where the compiler fuses
+    the same multiply-adds)."""
+    from tailload.model.loading_kernel import kernels, reference_kernels
+
+    run, ref = kernels()["run"], reference_kernels()["run"]
+    rng = np.random.default_rng(100 + seed)
+    for case in _designs(seed + 40, 40):
+        tail, traj = case.tail, case.trajectory
+        t = np.sort(rng.uniform(-0.2, traj.duration + 0.2, int(rng.integers(1, 60))))
+        sections = [np.zeros(1), np.asarray(tail.joints[:-1])]
+        sections.append(np.sort(rng.uniform(0.0, tail.length, int(rng.integers(1, 18)))))
+        for s in sections:
+            s = loading.internal_arc_lengths(tail, s)
+            prep = loading._prepare(tail, traj, t, s, QuadratureOptions())
+            state = np.array(traj.evaluate(t), dtype=float)
+            no_spans = prep.ints.copy()
+            no_spans[6] = 0  # the curvature state given instead of the waypoints
+            for ints, st_ in ((prep.ints, loading._NO_STATE), (no_spans, state)):
+                got = [np.empty((t.shape[0], 6, s.shape[0], 3)), np.empty((t.shape[0], 3))]
+                want = [np.empty_like(got[0]), np.empty_like(got[1])]
+                assert run(t, st_, ints, prep.floats, *got) == -1
+                assert ref(t, st_, ints, prep.floats, *want) == -1
+                for part in ([0, 1, 4], [2, 3, 5]):  # forces, then moments
+                    peak = max(np.abs(want[0][:, part]).max(), 1e-300)
+                    assert np.abs(got[0][:, part] - want[0][:, part]).max() <= 1e-13 * peak
+                peak = max(np.abs(want[1]).max(), 1e-300)
+                assert np.abs(got[1] - want[1]).max() <= 1e-13 * peak

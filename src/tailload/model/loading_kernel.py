@@ -11,7 +11,9 @@ the piece end, of the polynomial interpolating the integrand at the piece's node
 (weights precomputed by :func:`partial_weights`), so the cost is linear in the number
 of sections and independent of where they lie.
 
-A moving base frame runs :func:`_run_moving` instead (the fixed-base loop :func:`_run`
+The fixed base runs :func:`_run_vector`, which computes each segment's nodes several at a
+time and otherwise does what the scalar loop :func:`_run` (kept as its reference) does, in
+the same order. A moving base frame runs :func:`_run_moving` instead (the fixed-base loop
 is untouched, so without a base motion the results are bit for bit those of a fixed
 base): per sample the base motion ``(Omega, dOmega, a0, g_B)``, per node the relative
 velocity too, so that the integrands use the absolute acceleration and rates
@@ -55,7 +57,15 @@ from numpy.typing import NDArray
 from tailload.model.tail import _CONTINUITY_RTOL
 from tailload.native import ahead
 
-__all__ = ["kernels", "partial_weights", "compiled", "pack", "with_waypoints"]
+__all__ = [
+    "kernels",
+    "vector_kernels",
+    "reference_kernels",
+    "partial_weights",
+    "compiled",
+    "pack",
+    "with_waypoints",
+]
 
 Array = NDArray[np.float64]
 
@@ -980,14 +990,23 @@ def compiled() -> bool:
 
 
 def kernels() -> dict[str, Callable[..., Any]]:
-    """``{"run": ..., "run_moving": ...}``: :func:`_run`, :func:`_run_moving`, compiled on first use.
+    """``{"run": ..., "run_moving": ...}``: the fixed-base loop and :func:`_run_moving`,
+    compiled on first use.
 
-    Compilation takes a few seconds once per installation (numba's ``cache=True``
-    keeps the machine code); later processes load it in a fraction of a second. With a
-    module built by ``tailload compile`` (:mod:`tailload.native.ahead`) its exports run
-    instead, without numba.
+    The fixed-base loop is :func:`_run_vector` (``vector_kernels()["run"]``: each
+    segment's nodes several at a time), which gives what the scalar loop :func:`_run`
+    gives, to round-off (bit for bit on every case of the tests but where the compiler
+    fuses a multiply-add differently; ``tests/test_loading.py`` compares them); the scalar
+    loop is kept as its reference (:func:`reference_kernels`). Compilation takes a few
+    seconds once per installation (numba's ``cache=True`` keeps the machine code); later
+    processes load it in a fraction of a second. With a module built by ``tailload
+    compile`` (:mod:`tailload.native.ahead`) its exports run instead, without numba.
     """
-    return _COMPILED or _filled(_COMPILED, {"run": _run, "run_moving": _run_moving}, jit_kernels)
+    if not _COMPILED:
+        table = {"run": vector_kernels()["run"]}
+        table.update(_filled({}, {"run_moving": _run_moving}, jit_kernels))
+        _COMPILED.update(table)
+    return _COMPILED
 
 
 def _filled(
@@ -1055,8 +1074,29 @@ def jit_kernels() -> dict[str, Callable[..., Any]]:
         g[name] = inline(g[name])
     for name in ("_samples", "_samples_moving"):
         g[name] = borrowing(g[name])
-    _JIT.update({"run": jit(_run), "run_moving": jit(_run_moving)})
+    _JIT.update({"run_moving": jit(_run_moving)})
     return _JIT
+
+
+_REFERENCE: dict[str, Callable[..., Any]] = {}
+
+
+def reference_kernels() -> dict[str, Callable[..., Any]]:
+    """``{"run": ...}``: the scalar fixed-base loop :func:`_run`, compiled as the others
+    (numba, just in time; plain Python when compilation is off).
+
+    The reference the fixed-base loop of :func:`kernels` is tested against: the same
+    operations, one node at a time. The library never calls it, and ``tailload compile``
+    builds no export of it.
+    """
+    if not _REFERENCE:
+        if compiled():
+            jit, _inline, _borrowing = _decorators()
+            jit_kernels()  # the helpers become inline functions, the sample loops borrowing
+            _REFERENCE["run"] = jit(_run)
+        else:
+            _REFERENCE["run"] = _run
+    return _REFERENCE
 
 
 # -- the loads at a few sections with the node loop vectorised (sweeps) --------------------
