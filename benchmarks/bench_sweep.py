@@ -60,7 +60,7 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results" / "sweep.json"
 
 #: The implementation the whole command is compared with: before the sweep kernel (the loads at
-#: the joints on the general path: the numpy layout and the scalar loop; scipy.stats imported
+#: the joints on the general path: the numpy layout and the scalar loop then; scipy.stats imported
 #: for the Latin hypercube).
 BASELINE = "7f26c1b"
 
@@ -376,7 +376,8 @@ def main() -> None:
     # engine alone, 3 x 50 representative cases, in this process (CPU time: single-threaded);
     # every timed call gets a case it has not seen (no reuse of the engine's per-tail layout);
     # the engine against the general path it replaced (case_metrics_reference: the numpy
-    # layout and the scalar loop), interleaved, and the numpy implementation before both
+    # layout, then the same loading loop since the base loading took the vectorised loop;
+    # the scalar loop before), interleaved, and the numpy implementation before both
     d1 = design_of(50 * 10)
     rounds = [[parse_case(d1.table(i)) for i in range(50 * k, 50 * (k + 1))] for k in range(10)]
     cases = rounds[0]

@@ -4,8 +4,8 @@
 :func:`tailload.model.loading.joint_loading_pass` (the layout built in one compiled call,
 each segment's nodes several at a time) and the Simpson weights compiled;
 :func:`tailload.sweeps.metrics.case_metrics_reference` keeps the general path
-(:func:`tailload.model.loading.loading_pass`: the numpy layout and the scalar loop; numpy
-Simpson weights). Both do the same operations in the same order: the layouts are asserted
+(:func:`tailload.model.loading.loading_pass`: the numpy layout, then the same loading loop;
+numpy Simpson weights). Both do the same operations in the same order: the layouts are asserted
 identical, the metrics within 1e-13 of each metric's scale (they are identical bit for bit
 on the machines tested; a peak time may move only between ties), on random designs with
 density jumps and tapers, bodies, one to three segments, bends on both branches of the

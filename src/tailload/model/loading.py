@@ -757,13 +757,12 @@ def joint_loading_pass(
 ) -> tuple[InternalLoading, Array]:
     """:func:`loading_pass` at the joints ``tail.joints[:-1]`` (the base and every segment start).
 
-    The same results to round-off (the same operations in the same order), in half the
-    time: for a
+    The same results (the same operations in the same order), with less Python: for a
     :class:`~tailload.model.trajectory.WaypointTrajectory` on the compiled engine the
     layout is built in one compiled call
-    (:func:`tailload.model.loading_kernel._joint_layout`) and each segment's nodes are
-    computed several at a time (:func:`tailload.model.loading_kernel._run_vector`);
-    otherwise this is :func:`loading_pass`. What the sweeps compute for every case.
+    (:func:`tailload.model.loading_kernel._joint_layout`), then run by the same loop
+    (:func:`tailload.model.loading_kernel._run_vector`, each segment's nodes several at a
+    time); otherwise this is :func:`loading_pass`. What the sweeps compute for every case.
 
     Parameters
     ----------

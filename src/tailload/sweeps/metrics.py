@@ -369,8 +369,8 @@ def case_metrics_reference(
     """:func:`case_metrics` along the general path: the reference of the sweep kernel.
 
     :func:`tailload.model.loading.loading_pass` at the joints (the layout built with
-    numpy, the scalar loading loop), the Simpson weights with numpy, then the same one
-    pass over the samples (or the numpy passes). Same arguments and result as
+    numpy, then the engine's loading loop), the Simpson weights with numpy, then the same
+    one pass over the samples (or the numpy passes). Same arguments and result as
     :func:`case_metrics`.
     """
     tail, traj = case.tail, case.trajectory
