@@ -995,9 +995,9 @@ def kernels() -> dict[str, Callable[..., Any]]:
 
     The fixed-base loop is :func:`_run_vector` (``vector_kernels()["run"]``: each
     segment's nodes several at a time), which gives what the scalar loop :func:`_run`
-    gives, to round-off (bit for bit on every case of the tests but where the compiler
-    fuses a multiply-add differently; ``tests/test_loading.py`` compares them); the scalar
-    loop is kept as its reference (:func:`reference_kernels`). Compilation takes a few
+    gives, to round-off (where the compiler fuses a multiply-add differently;
+    ``tests/test_sweep_kernel.py`` compares them within 1e-13 of the peak loads); the
+    scalar loop is kept as its reference (:func:`reference_kernels`). Compilation takes a few
     seconds once per installation (numba's ``cache=True`` keeps the machine code); later
     processes load it in a fraction of a second. With a module built by ``tailload
     compile`` (:mod:`tailload.native.ahead`) its exports run instead, without numba.
