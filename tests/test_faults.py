@@ -355,6 +355,12 @@ def test_a_signal_while_the_output_is_probed_leaves_no_probe(tmp_path, monkeypat
     with pytest.raises(KeyboardInterrupt):
         files.check_output(tmp_path / "out.nc", "--out")
     assert hidden_temporaries(tmp_path) == []
+    # and the output directory of tailload reproduce, probed the same way
+    from tailload.paper.reproduce import prepare_out_dir
+
+    with pytest.raises(KeyboardInterrupt):
+        prepare_out_dir(tmp_path / "results")
+    assert list((tmp_path / "results").iterdir()) == []
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import os
 import platform
-import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
@@ -51,7 +50,7 @@ from tailload.paper.figures import (
 from tailload.paper.report import Claim, FigureEntry, render_html, render_markdown
 from tailload.paper.studies import STUDY_NAMES, Part, StudyRun, case_path, load_study, run_study
 from tailload.plotting.style import FORMATS, readable
-from tailload.results.files import atomic_path, write_dataset
+from tailload.results.files import atomic_path, probe_directory, write_dataset
 
 if TYPE_CHECKING:
     import xarray
@@ -148,13 +147,11 @@ def prepare_out_dir(out: str | Path, option: str = "--out") -> Path:
             f"{option}: cannot create directory {path} ({exc.strerror or exc})"
         ) from None
     try:
-        fd, probe = tempfile.mkstemp(prefix=".tailload-probe.", dir=path)
+        probe_directory(path, ".tailload-probe.")
     except OSError as exc:
         raise ValueError(
             f"{option}: directory {path} is not writable ({exc.strerror or exc})"
         ) from None
-    os.close(fd)
-    os.unlink(probe)
     return path
 
 

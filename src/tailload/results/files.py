@@ -52,6 +52,7 @@ __all__ = [
     "Terminated",
     "real_target",
     "dataset_bytes",
+    "probe_directory",
     "write_bytes",
     "write_dataset",
     "write_csv",
@@ -183,18 +184,29 @@ def check_output(
     if not directory.is_dir():
         where = directory if directory == path.parent else f"{directory} (the target of {path})"
         raise ValueError(f"{option}: directory {where} does not exist")
-    # the only sure test: make (and remove) a file there, as the write will; deferred: a
-    # signal between making the probe and removing it would leave it behind
+    try:
+        probe_directory(directory, f".{target.name}.", ".tmp")
+    except OSError as exc:
+        raise ValueError(
+            f"{option}: cannot write in directory {directory} ({exc.strerror or exc})"
+        ) from None
+    return target
+
+
+def probe_directory(directory: Path, prefix: str, suffix: str = "") -> None:
+    """Make an empty file in ``directory`` and remove it: the only sure test that a write
+    there will succeed. Signals are deferred meanwhile (one between the two steps would
+    leave the probe behind).
+
+    Raises
+    ------
+    OSError
+        The file cannot be made.
+    """
     with deferred_signals():
-        try:
-            fd, probe = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-        except OSError as exc:
-            raise ValueError(
-                f"{option}: cannot write in directory {directory} ({exc.strerror or exc})"
-            ) from None
+        fd, probe = tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=directory)
         os.close(fd)
         os.unlink(probe)
-    return target
 
 
 def _relabel(exc: OSError, name: str) -> OSError:
