@@ -484,21 +484,20 @@ def closed_loop_netcdf(result: ClosedLoop) -> memoryview:
     :func:`tailload.results.netcdf4_writer.arrays_bytes` with h5py alone: no xarray, and
     without h5netcdf's Python layer (about 8 ms per variable here, 0.45 s for the 58 of
     this file); ``tests/test_netcdf4_writer.py`` compares the two files object by object.
-    Otherwise :func:`tailload.results.files.dataset_bytes` of the dataset (scipy's
-    NetCDF-3). Signals are deferred while the file is made.
+    Otherwise (or should that writer refuse them) :func:`tailload.results.files.dataset_bytes`
+    of the dataset (scipy's NetCDF-3 without h5netcdf); both through
+    :func:`tailload.results.files.variables_bytes`. Signals are deferred while the file is
+    made.
     """
-    from tailload.results.files import dataset_bytes, deferred_signals, netcdf_engine
-    from tailload.results.netcdf4_writer import Variable, arrays_bytes
+    from tailload.results.files import variables_bytes
+    from tailload.results.netcdf4_writer import Variable
 
-    if netcdf_engine() != "h5netcdf":
-        return dataset_bytes(closed_loop_dataset(result))
     coords, data, attrs = closed_loop_variables(result)
     variables = {  # xarray's order: the data variables, then the coordinates
         name: Variable((dims,) if isinstance(dims, str) else tuple(dims), np.asarray(v), a)
         for name, (dims, v, a) in {**data, **coords}.items()
     }
-    with deferred_signals():
-        return arrays_bytes(variables, attrs)
+    return variables_bytes(variables, attrs, lambda: closed_loop_dataset(result))
 
 
 def read_inputs(path: str | Path, names: tuple[str, ...], control: str) -> tuple[Array, Array]:

@@ -30,10 +30,10 @@ import signal
 import sys
 import tempfile
 import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from types import FrameType
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,6 +42,8 @@ from tailload.results.solution import CSV_COLUMNS, Solution
 
 if TYPE_CHECKING:
     import xarray
+
+    from tailload.results.netcdf4_writer import Variable
 
 __all__ = [
     "atomic_path",
@@ -52,6 +54,7 @@ __all__ = [
     "Terminated",
     "real_target",
     "dataset_bytes",
+    "variables_bytes",
     "probe_directory",
     "write_bytes",
     "write_dataset",
@@ -405,6 +408,31 @@ def write_csv(solution: Solution, path: str | Path) -> None:
 def write_netcdf(solution: Solution, path: str | Path) -> None:
     """Write the solution's dataset (base series and internal loads) as NetCDF-4."""
     write_dataset(solution.to_dataset(), path)
+
+
+def variables_bytes(
+    variables: Mapping[str, Variable],
+    attrs: Mapping[str, Any],
+    dataset: Callable[[], xarray.Dataset],
+) -> memoryview:
+    """The NetCDF file of plain variables: the file :func:`dataset_bytes` makes of
+    ``dataset()`` (the same variables as an ``xarray.Dataset``).
+
+    With h5netcdf installed, made by :func:`tailload.results.netcdf4_writer.arrays_bytes`
+    from the arrays, without xarray (``tests/test_netcdf4_writer.py`` compares the two
+    files object by object), signals deferred; else, or should that writer refuse them
+    (:class:`~tailload.results.netcdf4_writer.Unsupported`), :func:`dataset_bytes` of
+    ``dataset()``.
+    """
+    if netcdf_engine() == "h5netcdf":
+        from tailload.results.netcdf4_writer import Unsupported, arrays_bytes
+
+        try:
+            with deferred_signals():  # as dataset_bytes: not inside HDF5's cleanup
+                return arrays_bytes(variables, attrs)
+        except Unsupported:  # what it does not write: through xarray
+            pass
+    return dataset_bytes(dataset())
 
 
 def netcdf_engine() -> Literal["h5netcdf", "scipy"]:

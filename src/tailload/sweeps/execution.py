@@ -1320,24 +1320,12 @@ class SweepResults:
         return ds
 
     def netcdf_bytes(self) -> memoryview:
-        """The file :func:`tailload.results.files.dataset_bytes` makes of :meth:`to_dataset`.
+        """The file :func:`tailload.results.files.dataset_bytes` makes of :meth:`to_dataset`,
+        made from the arrays without xarray when h5netcdf is installed
+        (:func:`tailload.results.files.variables_bytes`)."""
+        from tailload.results.files import variables_bytes
 
-        With h5netcdf installed, made by
-        :func:`tailload.results.netcdf4_writer.arrays_bytes` from the arrays, without
-        xarray (``tests/test_netcdf4_writer.py`` compares the two files object by object);
-        else (or should that writer refuse them) through the dataset.
-        """
-        from tailload.results.files import dataset_bytes, netcdf_engine
-
-        if netcdf_engine() == "h5netcdf":
-            from tailload.results.netcdf4_writer import Unsupported, arrays_bytes
-
-            try:
-                with deferred_signals():  # as dataset_bytes: not inside HDF5's cleanup
-                    return arrays_bytes(self.variables, self.attrs)
-            except (Unsupported, ValueError):  # what it does not write: through xarray
-                pass
-        return dataset_bytes(self.to_dataset())
+        return variables_bytes(self.variables, self.attrs, self.to_dataset)
 
 
 def sweep_results(
