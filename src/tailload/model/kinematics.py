@@ -458,14 +458,10 @@ def _absolute_fields(fields: dict[str, Array], base: Array) -> dict[str, Array]:
 
 def check_trajectory(tail: Tail, trajectory: Trajectory) -> None:
     """Raise ValueError unless ``trajectory`` drives exactly the tail's segments."""
-    if type(trajectory) is WaypointTrajectory:  # its waypoints: one row per segment
-        n_segments = len(trajectory.waypoints)  # (the property costs 0.5 us a call)
-    elif isinstance(trajectory, Trajectory):
-        n_segments = trajectory.n_segments
-    else:
+    if type(trajectory) is not WaypointTrajectory and not isinstance(trajectory, Trajectory):
         raise ValueError("trajectory: must provide n_segments, duration and evaluate(t)")
-    if n_segments != len(tail.segments):
+    if trajectory.n_segments != len(tail.segments):
         raise ValueError(
             f"trajectory.segments: need one per tail segment ({len(tail.segments)}), "
-            f"got {n_segments}"
+            f"got {trajectory.n_segments}"
         )

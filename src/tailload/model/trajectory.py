@@ -212,7 +212,7 @@ class WaypointTrajectory:
     @property
     def n_segments(self) -> int:
         """Number of tail segments."""
-        return int(self.waypoints.shape[0])
+        return len(self.waypoints)  # a three-dimensional array: its first axis
 
     @property
     def duration(self) -> float:
