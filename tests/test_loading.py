@@ -371,12 +371,17 @@ def test_motion_too_fast_to_represent_is_named():
         base_loading(tail, traj, [0.0, 0.5e-200])  # tau = 1/2: finite rate, zero acceleration
 
 
-@pytest.mark.parametrize("moving", [False, True])
+@pytest.mark.parametrize("loop", ["vector", "scalar", "moving"])
 @pytest.mark.parametrize("sections", [[0.0], [0.0, 0.13, 0.3, 0.41, 0.5]])
-def test_compiled_loop_returns_the_first_sample_that_is_not_finite(moving, sections):
-    """An inf at sample 7 and a nan at sample 11 (every other sample finite): 7, loads kept."""
+def test_compiled_loop_returns_the_first_sample_that_is_not_finite(loop, sections):
+    """An inf at sample 7 and a nan at sample 11 (every other sample finite): 7, loads kept.
+
+    For the fixed base's loop, its scalar reference and the moving base's loop.
+    """
     from tailload.model import loading as L
-    from tailload.model.loading_kernel import kernels
+    from tailload.model.loading_kernel import kernels, reference_kernels
+
+    moving = loop == "moving"
 
     tail, traj = _general_case()
     t = np.linspace(0.0, traj.duration, 20)
@@ -398,7 +403,8 @@ def test_compiled_loop_returns_the_first_sample_that_is_not_finite(moving, secti
             base = np.tile([0.1, -0.2, 0.3, 0.0, 0.5, 0.0, 1.0, 0.0, 0.0, -9.81, 0.0, 0.0], (20, 1))
             first = kernels()["run_moving"](t, st_, ints, prep.floats, base, out, tip)
         else:
-            first = kernels()["run"](t, st_, ints, prep.floats, out, tip)
+            run = (kernels() if loop == "vector" else reference_kernels())["run"]
+            first = run(t, st_, ints, prep.floats, out, tip)
         runs[label] = (first, out)
     assert runs["clean"][0] == -1 and np.isfinite(runs["clean"][1]).all()
     assert runs["inf"][0] == 7 and runs["both"][0] == 7 and runs["nan"][0] == 11
@@ -406,6 +412,30 @@ def test_compiled_loop_returns_the_first_sample_that_is_not_finite(moving, secti
     clean = runs["clean"][1]
     keep = np.setdiff1d(np.arange(20), [7, 11])
     np.testing.assert_array_equal(runs["both"][1][keep], clean[keep])
+
+
+def test_finite_check_reads_every_value_of_the_sample_and_no_other():
+    """The loops' check of one sample's loads: a nan, inf or -inf at any position of
+    ``out[t]`` (sections, components and the six parts), and nothing from the samples
+    beside it; a non-contiguous ``out`` is refused rather than checked through a copy
+    (the compiled loops are compiled for contiguous arrays only)."""
+    from tailload.model import loading_kernel as K
+
+    # the Python functions (once compiled, the module holds numba's inline versions)
+    rows_of, finite = (getattr(f, "py_func", f) for f in (K._rows, K._finite))
+    out = np.zeros((3, 6, 4, 3))
+    rows = rows_of(out)
+    assert finite(rows, 1)
+    for index in np.ndindex(6, 4, 3):
+        for bad in (np.nan, np.inf, -np.inf):
+            out[1][index] = bad
+            assert not finite(rows, 1), (index, bad)
+            assert finite(rows, 0) and finite(rows, 2)
+            out[1][index] = 0.0
+    out[1, 5, 3, 2] = np.finfo(float).max  # large but finite
+    assert finite(rows, 1)
+    with pytest.raises(ValueError, match="out: must be C-contiguous"):
+        rows_of(np.zeros((3, 6, 4, 6))[..., ::2])
 
 
 @pytest.mark.parametrize("n", [2, 5, 8, 16])

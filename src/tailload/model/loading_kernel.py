@@ -857,19 +857,27 @@ def _unpack(ints, floats):
     return lay, ws, dur, wp
 
 
-def _finite(block):
-    """Whether every value of the three-dimensional array ``block`` is finite.
+def _finite(flat, t):
+    """Whether every value of row ``t`` of ``flat (n_t, n)`` is finite.
 
     A count of the values outside ``[-max, max]`` (nan compares false): an integer sum,
-    which the compiler vectorises, unlike a floating-point sum kept in order (indexed in
-    place: a reshape would call out of the compiled code at every sample).
+    which the compiler vectorises, unlike a floating-point sum kept in order. The row is
+    one sample's loads as one contiguous run (a view made once per call: a reshape in
+    the sample loop would call out of the compiled code, and a loop over the three
+    axes of ``out[t]`` runs its innermost three values at a time, a sixth of the loop's
+    time at 300 sections).
     """
     n_bad = 0
-    for a in range(block.shape[0]):
-        for b in range(block.shape[1]):
-            for c in range(block.shape[2]):
-                n_bad += not (abs(block[a, b, c]) <= _FLOAT_MAX)
+    for i in range(flat.shape[1]):
+        n_bad += not (abs(flat[t, i]) <= _FLOAT_MAX)
     return n_bad == 0
+
+
+def _rows(out):
+    """``out (n_t, 6, n_s, 3)`` as ``(n_t, 6 n_s 3)``, a view of the same values."""
+    if not out.flags.c_contiguous:  # a copy would leave the check reading other values
+        raise ValueError("out: must be C-contiguous")
+    return out.reshape((out.shape[0], out.shape[1] * out.shape[2] * out.shape[3]))
 
 
 def _edges(dur):
@@ -929,10 +937,10 @@ def _run(times, state, ints, floats, out, tip_v):
     """
     lay, ws, dur, wp = _unpack(ints, floats)
     edges, k = _edges(dur), np.empty((3, ints[0], 2))
-    return _samples(times, state, lay, ws, dur, wp, edges, k, out, tip_v)
+    return _samples(times, state, lay, ws, dur, wp, edges, k, out, _rows(out), tip_v)
 
 
-def _samples(times, state, lay, ws, dur, wp, edges, k, out, tip_v):
+def _samples(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v):
     """The sample loop of :func:`_run` (compiled without reference counting: it
     allocates nothing, every array belongs to its caller)."""
     n_t = times.shape[0] if dur.shape[0] > 0 else state.shape[1]
@@ -941,7 +949,7 @@ def _samples(times, state, lay, ws, dur, wp, edges, k, out, tip_v):
         _curvatures(t, times, state, edges, dur, wp, k)
         ws[2][:, :] = 0.0
         _sample(k, lay, ws, out, tip_v, t)
-        if bad < 0 and not _finite(out[t]):  # checked while the sample is in cache
+        if bad < 0 and not _finite(rows, t):  # checked while the sample is in cache
             bad = t
     return bad
 
@@ -964,10 +972,11 @@ def _run_moving(times, state, ints, floats, base, out, tip_v):
         ws0[4],
     )
     edges, k = _edges(dur), np.empty((3, ints[0], 2))
-    return _samples_moving(times, state, lay, ws, dur, wp, edges, k, out, tip_v, base)
+    rows = _rows(out)
+    return _samples_moving(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, base)
 
 
-def _samples_moving(times, state, lay, ws, dur, wp, edges, k, out, tip_v, base):
+def _samples_moving(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, base):
     """The sample loop of :func:`_run_moving` (compiled without reference counting: it
     allocates nothing, every array belongs to its caller)."""
     n_t = times.shape[0] if dur.shape[0] > 0 else state.shape[1]
@@ -976,7 +985,7 @@ def _samples_moving(times, state, lay, ws, dur, wp, edges, k, out, tip_v, base):
         _curvatures(t, times, state, edges, dur, wp, k)
         ws[2][:, :] = 0.0
         _sample_moving(k, lay, ws, out, tip_v, t, base[t])
-        if bad < 0 and not _finite(out[t]):  # checked while the sample is in cache
+        if bad < 0 and not _finite(rows, t):  # checked while the sample is in cache
             bad = t
     return bad
 
@@ -1067,6 +1076,7 @@ def jit_kernels() -> dict[str, Callable[..., Any]]:
         "_sample_moving",
         "_unpack",
         "_finite",
+        "_rows",
         "_angle_series",
         "_local_state",
         "_node_integrands",
@@ -1348,10 +1358,11 @@ def _run_vector(times, state, ints, floats, out, tip_v):
     lay, ws, dur, wp = _unpack(ints, floats)
     vals = np.empty((8, max(ints[1], 1)))
     edges, k = _edges(dur), np.empty((3, ints[0], 2))
-    return _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, tip_v, vals)
+    rows = _rows(out)
+    return _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, vals)
 
 
-def _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, tip_v, vals):
+def _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, vals):
     """The sample loop of :func:`_run_vector` (compiled without reference counting: it
     allocates nothing, every array belongs to its caller)."""
     n_t = times.shape[0] if dur.shape[0] > 0 else state.shape[1]
@@ -1360,7 +1371,7 @@ def _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, tip_v, vals):
         _curvatures(t, times, state, edges, dur, wp, k)
         ws[2][:, :] = 0.0
         _sample_vector(k, lay, ws, out, tip_v, t, vals)
-        if bad < 0 and not _finite(out[t]):  # checked while the sample is in cache
+        if bad < 0 and not _finite(rows, t):  # checked while the sample is in cache
             bad = t
     return bad
 
