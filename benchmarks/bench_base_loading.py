@@ -258,7 +258,7 @@ def _internal_scaling(quick: bool) -> dict:
                 "base": lambda: base_loading(tail, traj, t),
                 "internal": lambda s=s: internal_loading(tail, traj, t, s),
             },
-            3,
+            5,
         )
         old = _interleaved({"old": lambda s=s: internal_loading_reference(tail, traj, t_old, s)}, 1)
         a = internal_loading(tail, traj, t_old, s)
