@@ -210,7 +210,7 @@ def test_small_solve_of_a_singular_matrix_gives_nan_not_a_division_error():
 
 
 def _loops_without_reference_counting():
-    """numba's builds of the shot and of the three sample loops (all kernels compiled)."""
+    """numba's builds of the shot and of the four sample loops (all kernels compiled)."""
     from tailload.actuated import rod_kernels
     from tailload.model import loading_kernel
 
@@ -222,6 +222,7 @@ def _loops_without_reference_counting():
         loading_kernel._samples,
         loading_kernel._samples_moving,
         loading_kernel._samples_vector,
+        loading_kernel._samples_moving_vector,
     )
 
 
@@ -237,7 +238,7 @@ def test_the_shot_and_the_sample_loops_run_without_reference_counting():
     loops = _loops_without_reference_counting()
     for loop in loops:
         assert loop.targetoptions.get("_nrt") is False, loop
-    for plain in (rod_kernels.shoot_residual, loading_kernel._JIT["run_moving"]):
+    for plain in (rod_kernels.shoot_residual, loading_kernel._JIT_VECTOR["run_moving"]):
         assert plain.targetoptions.get("_nrt", True) is not False
 
     def allocates(x):

@@ -371,17 +371,17 @@ def test_motion_too_fast_to_represent_is_named():
         base_loading(tail, traj, [0.0, 0.5e-200])  # tau = 1/2: finite rate, zero acceleration
 
 
-@pytest.mark.parametrize("loop", ["vector", "scalar", "moving"])
+@pytest.mark.parametrize("loop", ["vector", "scalar", "moving", "moving scalar"])
 @pytest.mark.parametrize("sections", [[0.0], [0.0, 0.13, 0.3, 0.41, 0.5]])
 def test_compiled_loop_returns_the_first_sample_that_is_not_finite(loop, sections):
     """An inf at sample 7 and a nan at sample 11 (every other sample finite): 7, loads kept.
 
-    For the fixed base's loop, its scalar reference and the moving base's loop.
+    For the fixed and the moving base's loops and their scalar references.
     """
     from tailload.model import loading as L
     from tailload.model.loading_kernel import kernels, reference_kernels
 
-    moving = loop == "moving"
+    moving = loop.startswith("moving")
 
     tail, traj = _general_case()
     t = np.linspace(0.0, traj.duration, 20)
@@ -401,9 +401,10 @@ def test_compiled_loop_returns_the_first_sample_that_is_not_finite(loop, section
         tip = np.empty((t.shape[0], 3))
         if moving:
             base = np.tile([0.1, -0.2, 0.3, 0.0, 0.5, 0.0, 1.0, 0.0, 0.0, -9.81, 0.0, 0.0], (20, 1))
-            first = kernels()["run_moving"](t, st_, ints, prep.floats, base, out, tip)
+            table = reference_kernels() if loop.endswith("scalar") else kernels()
+            first = table["run_moving"](t, st_, ints, prep.floats, base, out, tip)
         else:
-            run = (kernels() if loop == "vector" else reference_kernels())["run"]
+            run = (reference_kernels() if loop.endswith("scalar") else kernels())["run"]
             first = run(t, st_, ints, prep.floats, out, tip)
         runs[label] = (first, out)
     assert runs["clean"][0] == -1 and np.isfinite(runs["clean"][1]).all()

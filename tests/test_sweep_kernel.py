@@ -455,13 +455,32 @@ def test_fixed_base_loop_equals_the_scalar_reference(seed):
     and the same motion given as a curvature state (a trajectory of any other kind). Loads
     and tip velocities within 1e-13 of their peaks (bit for bit where the compiler fuses
     the same multiply-adds)."""
+
+    _loop_equals_its_reference(seed, "run")
+
+
+@needs_numba
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_moving_base_loop_equals_the_scalar_reference(seed):
+    """The moving base's loop (each segment's nodes several at a time) against its scalar
+    reference, as the fixed base's above, every sample with its own random base motion:
+    angular velocity and acceleration, base-point acceleration and a gravity vector in
+    any direction."""
+    _loop_equals_its_reference(seed, "run_moving")
+
+
+def _loop_equals_its_reference(seed, name):
     from tailload.model.loading_kernel import kernels, reference_kernels
 
-    run, ref = kernels()["run"], reference_kernels()["run"]
-    rng = np.random.default_rng(100 + seed)
+    run, ref = kernels()[name], reference_kernels()[name]
+    rng = np.random.default_rng(100 + seed + (0 if name == "run" else 50))
     for case in _designs(seed + 40, 40):
         tail, traj = case.tail, case.trajectory
         t = np.sort(rng.uniform(-0.2, traj.duration + 0.2, int(rng.integers(1, 60))))
+        base = ()
+        if name == "run_moving":  # Omega [rad/s], dOmega [rad/s^2], a0, g_B [m/s^2]
+            scales = np.repeat([3.0, 10.0, 5.0, 10.0], 3)
+            base = (rng.uniform(-1.0, 1.0, (t.shape[0], 12)) * scales,)
         sections = [np.zeros(1), np.asarray(tail.joints[:-1])]
         sections.append(np.sort(rng.uniform(0.0, tail.length, int(rng.integers(1, 18)))))
         for s in sections:
@@ -473,8 +492,8 @@ def test_fixed_base_loop_equals_the_scalar_reference(seed):
             for ints, st_ in ((prep.ints, loading._NO_STATE), (no_spans, state)):
                 got = [np.empty((t.shape[0], 6, s.shape[0], 3)), np.empty((t.shape[0], 3))]
                 want = [np.empty_like(got[0]), np.empty_like(got[1])]
-                assert run(t, st_, ints, prep.floats, *got) == -1
-                assert ref(t, st_, ints, prep.floats, *want) == -1
+                assert run(t, st_, ints, prep.floats, *base, *got) == -1
+                assert ref(t, st_, ints, prep.floats, *base, *want) == -1
                 for part in ([0, 1, 4], [2, 3, 5]):  # forces, then moments
                     peak = max(np.abs(want[0][:, part]).max(), 1e-300)
                     assert np.abs(got[0][:, part] - want[0][:, part]).max() <= 1e-13 * peak

@@ -25,10 +25,11 @@ The functions are plain Python; :func:`kernels` compiles them with numba
 processes) on first use, allowing fused multiply-adds (results then differ from the
 uncompiled loop and from :mod:`tailload.model.loading_reference` by round-off only). With
 the environment variable ``TAILLOAD_NO_NUMBA=1`` they run uncompiled (slow; for debugging
-only). The loops over samples (:func:`_samples` and its two siblings) are compiled without
+only). The loops over samples (:func:`_samples` and its three siblings) are compiled without
 numba's reference counting, which would otherwise count atomically every array each sample
 hands to the inlined helpers (a quarter to a third of the loop's time): they allocate nothing, the
-entry points :func:`_run`, :func:`_run_moving`, :func:`_run_vector` own their arrays.
+entry points :func:`_run`, :func:`_run_moving`, :func:`_run_vector`,
+:func:`_run_moving_vector` own their arrays.
 
 Layout arrays (built once per tail, curvature bound and section set by
 :func:`tailload.model.loading._layout`):
@@ -534,7 +535,7 @@ def _sample(k, lay, ws, out, tip_v, t):
             out[t, 5, j, c] = out[t, 2, j, c] + out[t, 3, j, c]
 
 
-def _sample_moving(k, lay, ws, out, tip_v, t, bm):
+def _sample_moving(k, lay, ws, out, tip_v, t, bm, vals, vector):
     """:func:`_sample` in a moving base frame: ``bm`` (12,) is Omega, dOmega, a0, g_B.
 
     Every node, section and body takes its absolute acceleration
@@ -542,6 +543,12 @@ def _sample_moving(k, lay, ws, out, tip_v, t, bm):
     ``Omega + w`` and angular acceleration ``dOmega + w_t + Omega x w``; gravity is the
     vector ``g_B``, so the gravitational loads need the first moment ``int rhoA p``
     (piece sums: a (3), p x a + h / rhoA (3), p (3); body sums: m, m p, m a, moment).
+
+    ``vector`` (a constant at every call): each segment's nodes in
+    :func:`_moving_nodes_series` when they allow it, their integrands into ``vals (9,
+    n_nodes)`` (component first) and their sums by :func:`_piece_sums`, as
+    :func:`_sample_vector` does for the fixed base; otherwise one node at a time into
+    ``ws[0] (n_nodes, 9)`` (the reference; ``vals`` is unused).
     """
     (
         gravity,
@@ -578,39 +585,39 @@ def _sample_moving(k, lay, ws, out, tip_v, t, bm):
     fr[4] = 1.0
     fr[8] = 1.0
     ws_pieces[:, :] = 0.0
+    bm_t = (bm[0], bm[1], bm[2], bm[3], bm[4], bm[5], bm[6], bm[7], bm[8])
     for i in range(n_seg):
-        for j in range(node_start[i], node_start[i + 1]):
-            lc = _local(k, i, node_sigma[j])
-            p0, p1, p2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2, t0, t1, t2 = _global(fr, lc)
-            v0, v1, v2 = _global_velocity(fr, lc)
-            a0, a1, a2, om0, om1, om2, ot0, ot1, ot2 = _absolute(
-                bm, p0, p1, p2, v0, v1, v2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2
-            )
-            tw_t = t0 * ot0 + t1 * ot1 + t2 * ot2
-            tw = t0 * om0 + t1 * om1 + t2 * om2
-            v3 = (p1 * a2 - p2 * a1) + c_rot * (ot0 + t0 * tw_t + tw * (om1 * t2 - om2 * t1))
-            v4 = (p2 * a0 - p0 * a2) + c_rot * (ot1 + t1 * tw_t + tw * (om2 * t0 - om0 * t2))
-            v5 = (p0 * a1 - p1 * a0) + c_rot * (ot2 + t2 * tw_t + tw * (om0 * t1 - om1 * t0))
-            ws_vals[j, 0] = a0
-            ws_vals[j, 1] = a1
-            ws_vals[j, 2] = a2
-            ws_vals[j, 3] = v3
-            ws_vals[j, 4] = v4
-            ws_vals[j, 5] = v5
-            ws_vals[j, 6] = p0
-            ws_vals[j, 7] = p1
-            ws_vals[j, 8] = p2
-            w = node_weight[j]
-            pc = node_piece[j]
-            ws_pieces[pc, 0] += w * a0
-            ws_pieces[pc, 1] += w * a1
-            ws_pieces[pc, 2] += w * a2
-            ws_pieces[pc, 3] += w * v3
-            ws_pieces[pc, 4] += w * v4
-            ws_pieces[pc, 5] += w * v5
-            ws_pieces[pc, 6] += w * p0
-            ws_pieces[pc, 7] += w * p1
-            ws_pieces[pc, 8] += w * p2
+        j0, j1 = node_start[i], node_start[i + 1]
+        if vector:
+            kb, kg = k[0, i, 0], k[0, i, 1]
+            series = True
+            for j in range(j0, j1):
+                a, b = -kg * node_sigma[j], kb * node_sigma[j]
+                if not a * a + b * b < _VECTOR_LIMIT:
+                    series = False
+            if series:
+                fr_t = (
+                    fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], fr[8], fr[9],
+                    fr[10], fr[11], fr[12], fr[13], fr[14], fr[15], fr[16], fr[17], fr[18],
+                    fr[19], fr[20], fr[21], fr[22], fr[23],
+                )  # fmt: skip
+                curv = (kb, kg, k[1, i, 0], k[1, i, 1], k[2, i, 0], k[2, i, 1])
+                _moving_nodes_series(curv, fr_t, c_rot, bm_t, node_sigma, j0, j1, vals)
+            else:
+                for j in range(j0, j1):
+                    v = _moving_integrands(fr, _local(k, i, node_sigma[j]), c_rot, bm_t)
+                    for c in range(9):
+                        vals[c, j] = v[c]
+            _piece_sums(node_weight, node_piece, vals, j0, j1, ws_pieces, True)
+        else:
+            for j in range(j0, j1):
+                v = _moving_integrands(fr, _local(k, i, node_sigma[j]), c_rot, bm_t)
+                for c in range(9):
+                    ws_vals[j, c] = v[c]
+                w = node_weight[j]
+                pc = node_piece[j]
+                for c in range(9):
+                    ws_pieces[pc, c] += w * v[c]
         for j in range(n_s):
             if sec_seg[j] == i:
                 if i == 0 and sec_sigma[j] == 0.0:  # the base point
@@ -693,15 +700,26 @@ def _sample_moving(k, lay, ws, out, tip_v, t, bm):
             n0 = piece_node[p]
             for q in range(piece_node[p + 1] - n0):
                 w = sec_weight[j, q]
-                s0 += w * ws_vals[n0 + q, 0]
-                s1 += w * ws_vals[n0 + q, 1]
-                s2 += w * ws_vals[n0 + q, 2]
-                s3 += w * ws_vals[n0 + q, 3]
-                s4 += w * ws_vals[n0 + q, 4]
-                s5 += w * ws_vals[n0 + q, 5]
-                s6 += w * ws_vals[n0 + q, 6]
-                s7 += w * ws_vals[n0 + q, 7]
-                s8 += w * ws_vals[n0 + q, 8]
+                if vector:
+                    s0 += w * vals[0, n0 + q]
+                    s1 += w * vals[1, n0 + q]
+                    s2 += w * vals[2, n0 + q]
+                    s3 += w * vals[3, n0 + q]
+                    s4 += w * vals[4, n0 + q]
+                    s5 += w * vals[5, n0 + q]
+                    s6 += w * vals[6, n0 + q]
+                    s7 += w * vals[7, n0 + q]
+                    s8 += w * vals[8, n0 + q]
+                else:
+                    s0 += w * ws_vals[n0 + q, 0]
+                    s1 += w * ws_vals[n0 + q, 1]
+                    s2 += w * ws_vals[n0 + q, 2]
+                    s3 += w * ws_vals[n0 + q, 3]
+                    s4 += w * ws_vals[n0 + q, 4]
+                    s5 += w * ws_vals[n0 + q, 5]
+                    s6 += w * ws_vals[n0 + q, 6]
+                    s7 += w * ws_vals[n0 + q, 7]
+                    s8 += w * ws_vals[n0 + q, 8]
         ni0, ni1, ni2 = -s0, -s1, -s2
         bi0, bi1, bi2 = s3, s4, s5
         fb = sec_body[j]
@@ -731,6 +749,22 @@ def _sample_moving(k, lay, ws, out, tip_v, t, bm):
         for c in range(3):  # totals = gravity + inertia
             out[t, 4, j, c] = out[t, 0, j, c] + out[t, 1, j, c]
             out[t, 5, j, c] = out[t, 2, j, c] + out[t, 3, j, c]
+
+
+def _moving_integrands(fr, lc, c_rot, bm):
+    """A node's absolute ``p_tt`` (3), ``p x p_tt + h / rhoA`` (3) and ``p`` (3) in a
+    moving base (``bm``: Omega, dOmega, a0; see :func:`_absolute`)."""
+    p0, p1, p2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2, t0, t1, t2 = _global(fr, lc)
+    v0, v1, v2 = _global_velocity(fr, lc)
+    a0, a1, a2, om0, om1, om2, ot0, ot1, ot2 = _absolute(
+        bm, p0, p1, p2, v0, v1, v2, a0, a1, a2, om0, om1, om2, ot0, ot1, ot2
+    )
+    tw_t = t0 * ot0 + t1 * ot1 + t2 * ot2
+    tw = t0 * om0 + t1 * om1 + t2 * om2
+    v3 = (p1 * a2 - p2 * a1) + c_rot * (ot0 + t0 * tw_t + tw * (om1 * t2 - om2 * t1))
+    v4 = (p2 * a0 - p0 * a2) + c_rot * (ot1 + t1 * tw_t + tw * (om2 * t0 - om0 * t2))
+    v5 = (p0 * a1 - p1 * a0) + c_rot * (ot2 + t2 * tw_t + tw * (om0 * t1 - om1 * t0))
+    return a0, a1, a2, v3, v4, v5, p0, p1, p2
 
 
 def _absolute(bm, p0, p1, p2, v0, v1, v2, a0, a1, a2, w0, w1, w2, z0, z1, z2):
@@ -954,6 +988,19 @@ def _samples(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v):
     return bad
 
 
+def _moving_workspace(ints, ws0):
+    """:func:`_unpack`'s work arrays widened for a moving base: the first moment's x
+    component in the node values and piece sums, the body masses in the body sums."""
+    n_nodes, n_pieces, n_b = ints[1], ints[2], ints[4]
+    return (
+        np.empty((max(n_nodes, 1), 9)),
+        np.zeros((n_pieces + 1, 9)),
+        np.zeros((n_b + 1, 10)),
+        ws0[3],
+        ws0[4],
+    )
+
+
 def _run_moving(times, state, ints, floats, base, out, tip_v):
     """:func:`_run` in a moving base frame, ``base (n_t, 12)``: Omega, dOmega, a0, g_B.
 
@@ -962,15 +1009,7 @@ def _run_moving(times, state, ints, floats, base, out, tip_v):
     velocity relative to the base frame.
     """
     lay, ws0, dur, wp = _unpack(ints, floats)
-    n_nodes, n_pieces, n_b = ints[1], ints[2], ints[4]
-    # wider sums than the fixed base's: the first moment's x component, the body masses
-    ws = (
-        np.empty((max(n_nodes, 1), 9)),
-        np.zeros((n_pieces + 1, 9)),
-        np.zeros((n_b + 1, 10)),
-        ws0[3],
-        ws0[4],
-    )
+    ws = _moving_workspace(ints, ws0)
     edges, k = _edges(dur), np.empty((3, ints[0], 2))
     rows = _rows(out)
     return _samples_moving(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, base)
@@ -984,7 +1023,7 @@ def _samples_moving(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, 
     for t in range(n_t):
         _curvatures(t, times, state, edges, dur, wp, k)
         ws[2][:, :] = 0.0
-        _sample_moving(k, lay, ws, out, tip_v, t, base[t])
+        _sample_moving(k, lay, ws, out, tip_v, t, base[t], ws[0], False)
         if bad < 0 and not _finite(rows, t):  # checked while the sample is in cache
             bad = t
     return bad
@@ -999,22 +1038,21 @@ def compiled() -> bool:
 
 
 def kernels() -> dict[str, Callable[..., Any]]:
-    """``{"run": ..., "run_moving": ...}``: the fixed-base loop and :func:`_run_moving`,
+    """``{"run": ..., "run_moving": ...}``: the fixed-base and the moving-base loops,
     compiled on first use.
 
-    The fixed-base loop is :func:`_run_vector` (``vector_kernels()["run"]``: each
-    segment's nodes several at a time), which gives what the scalar loop :func:`_run`
-    gives, to round-off (where the compiler fuses a multiply-add differently;
-    ``tests/test_sweep_kernel.py`` compares them within 1e-13 of the peak loads); the
-    scalar loop is kept as its reference (:func:`reference_kernels`). Compilation takes a few
+    They are :func:`_run_vector` and :func:`_run_moving_vector` (``vector_kernels()``: each
+    segment's nodes several at a time), which give what the scalar loops :func:`_run` and
+    :func:`_run_moving` give, to round-off (where the compiler fuses a multiply-add
+    differently; ``tests/test_sweep_kernel.py`` compares them within 1e-13 of the peak
+    loads); the scalar loops are kept as their reference (:func:`reference_kernels`). Compilation takes a few
     seconds once per installation (numba's ``cache=True`` keeps the machine code); later
     processes load it in a fraction of a second. With a module built by ``tailload
     compile`` (:mod:`tailload.native.ahead`) its exports run instead, without numba.
     """
     if not _COMPILED:
-        table = {"run": vector_kernels()["run"]}
-        table.update(_filled({}, {"run_moving": _run_moving}, jit_kernels))
-        _COMPILED.update(table)
+        vector = vector_kernels()
+        _COMPILED.update({"run": vector["run"], "run_moving": vector["run_moving"]})
     return _COMPILED
 
 
@@ -1041,7 +1079,7 @@ def _entry(
     return lambda: jitted()[key]
 
 
-_JIT: dict[str, Callable[..., Any]] = {}
+_JIT: dict[str, bool] = {}
 
 
 def _decorators() -> tuple[Callable[..., Any], Callable[..., Any], Callable[..., Any]]:
@@ -1056,9 +1094,11 @@ def _decorators() -> tuple[Callable[..., Any], Callable[..., Any], Callable[...,
 
 
 def jit_kernels() -> dict[str, Callable[..., Any]]:
-    """:func:`kernels` as numba's just-in-time dispatchers (what ``tailload compile`` builds)."""
+    """The helpers of the loops made numba's inline functions and the scalar sample loops
+    its builds without reference counting, once; returns no kernel (the loops the library
+    calls are :func:`jit_vector_kernels`', the scalar ones :func:`reference_kernels`')."""
     if _JIT:
-        return _JIT
+        return {}
     jit, inline, borrowing = _decorators()
     g = globals()
     for name in (
@@ -1080,32 +1120,35 @@ def jit_kernels() -> dict[str, Callable[..., Any]]:
         "_angle_series",
         "_local_state",
         "_node_integrands",
+        "_moving_integrands",
+        "_moving_workspace",
     ):
         g[name] = inline(g[name])
     for name in ("_samples", "_samples_moving"):
         g[name] = borrowing(g[name])
-    _JIT.update({"run_moving": jit(_run_moving)})
-    return _JIT
+    _JIT["ready"] = True
+    return {}
 
 
 _REFERENCE: dict[str, Callable[..., Any]] = {}
 
 
 def reference_kernels() -> dict[str, Callable[..., Any]]:
-    """``{"run": ...}``: the scalar fixed-base loop :func:`_run`, compiled as the others
-    (numba, just in time; plain Python when compilation is off).
+    """``{"run": ..., "run_moving": ...}``: the scalar loops :func:`_run` and
+    :func:`_run_moving`, compiled as the others (numba, just in time; plain Python when
+    compilation is off).
 
-    The reference the fixed-base loop of :func:`kernels` is tested against: the same
-    operations, one node at a time. The library never calls it, and ``tailload compile``
-    builds no export of it.
+    The references the loops of :func:`kernels` are tested against: the same operations,
+    one node at a time. The library never calls them, and ``tailload compile`` builds no
+    export of them.
     """
     if not _REFERENCE:
         if compiled():
             jit, _inline, _borrowing = _decorators()
             jit_kernels()  # the helpers become inline functions, the sample loops borrowing
-            _REFERENCE["run"] = jit(_run)
+            _REFERENCE.update({"run": jit(_run), "run_moving": jit(_run_moving)})
         else:
-            _REFERENCE["run"] = _run
+            _REFERENCE.update({"run": _run, "run_moving": _run_moving})
     return _REFERENCE
 
 
@@ -1119,7 +1162,9 @@ def reference_kernels() -> dict[str, Callable[..., Any]]:
 # tested). :func:`_joint_layout` builds the packed layout of :func:`pack` and
 # :func:`with_waypoints` for the sections at the joints in one compiled call (the operations
 # of :func:`tailload.model.loading._layout`, numpy's summation order included: identical).
-# ``tests/test_sweep_kernel.py`` compares both with the general path.
+# ``tests/test_sweep_kernel.py`` compares both with the general path. :func:`_run_moving_vector`
+# is the same arrangement of the moving base's loop (:func:`_sample_moving` with ``vector``,
+# :func:`_moving_nodes_series`), against :func:`_run_moving`.
 
 #: Largest ``theta^2`` for which a segment's nodes take the branch-free series loop (the
 #: series of :func:`_angle_functions` holds below ``_SERIES_LIMIT``; the margin keeps a
@@ -1150,18 +1195,20 @@ def _nodes_series(curv, fr, c_rot, node_sigma, j0, j1, vals):
         o7[q] = v[7]
 
 
-def _piece_sums(node_weight, node_piece, vals, j0, j1, sums):
+def _piece_sums(node_weight, node_piece, vals, j0, j1, sums, nine):
     """``sums[p, c] += node_weight[j] * vals[c, j]`` for nodes ``j0 .. j1 - 1``, node by node.
 
     The sums of a run of nodes in one piece are held in registers and stored when the
     piece changes (the same additions, in the same order, as adding into ``sums`` at every
-    node, without a store and reload between them).
+    node, without a store and reload between them). Eight components, or nine with
+    ``nine`` (a constant at every call: the moving base's).
     """
     j = j0
     while j < j1:
         pc = node_piece[j]
         s0, s1, s2, s3 = sums[pc, 0], sums[pc, 1], sums[pc, 2], sums[pc, 3]
         s4, s5, s6, s7 = sums[pc, 4], sums[pc, 5], sums[pc, 6], sums[pc, 7]
+        s8 = sums[pc, 8] if nine else 0.0
         while j < j1 and node_piece[j] == pc:
             w = node_weight[j]
             s0 += w * vals[0, j]
@@ -1172,9 +1219,41 @@ def _piece_sums(node_weight, node_piece, vals, j0, j1, sums):
             s5 += w * vals[5, j]
             s6 += w * vals[6, j]
             s7 += w * vals[7, j]
+            if nine:
+                s8 += w * vals[8, j]
             j += 1
         sums[pc, 0], sums[pc, 1], sums[pc, 2], sums[pc, 3] = s0, s1, s2, s3
         sums[pc, 4], sums[pc, 5], sums[pc, 6], sums[pc, 7] = s4, s5, s6, s7
+        if nine:
+            sums[pc, 8] = s8
+
+
+def _moving_nodes_series(curv, fr, c_rot, bm, node_sigma, j0, j1, vals):
+    """:func:`_nodes_series` in a moving base: the nine integrands of
+    :func:`_moving_integrands` into ``vals (9, n_nodes)``; ``bm``: Omega, dOmega, a0 as
+    9 numbers."""
+    kb, kg, kbt, kgt, kbtt, kgtt = curv
+    sigma = node_sigma[j0:j1]
+    o0, o1, o2, o3 = vals[0, j0:j1], vals[1, j0:j1], vals[2, j0:j1], vals[3, j0:j1]
+    o4, o5, o6, o7, o8 = (
+        vals[4, j0:j1],
+        vals[5, j0:j1],
+        vals[6, j0:j1],
+        vals[7, j0:j1],
+        vals[8, j0:j1],
+    )
+    for q in range(j1 - j0):
+        lc = _local_state(kb, kg, kbt, kgt, kbtt, kgtt, sigma[q], True)
+        v = _moving_integrands(fr, lc, c_rot, bm)
+        o0[q] = v[0]
+        o1[q] = v[1]
+        o2[q] = v[2]
+        o3[q] = v[3]
+        o4[q] = v[4]
+        o5[q] = v[5]
+        o6[q] = v[6]
+        o7[q] = v[7]
+        o8[q] = v[8]
 
 
 def _sample_vector(k, lay, ws, out, tip_v, t, vals):
@@ -1237,7 +1316,7 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals):
                 v = _node_integrands(fr, _local(k, i, node_sigma[j]), c_rot)
                 for c in range(8):
                     vals[c, j] = v[c]
-        _piece_sums(node_weight, node_piece, vals, j0, j1, ws_pieces)
+        _piece_sums(node_weight, node_piece, vals, j0, j1, ws_pieces, False)
         for j in range(n_s):
             if sec_seg[j] == i:
                 if i == 0 and sec_sigma[j] == 0.0:  # the base point
@@ -1371,6 +1450,33 @@ def _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, 
         _curvatures(t, times, state, edges, dur, wp, k)
         ws[2][:, :] = 0.0
         _sample_vector(k, lay, ws, out, tip_v, t, vals)
+        if bad < 0 and not _finite(rows, t):  # checked while the sample is in cache
+            bad = t
+    return bad
+
+
+def _run_moving_vector(times, state, ints, floats, base, out, tip_v):
+    """:func:`_run_moving` (same arguments, results and return value), each segment's
+    nodes several at a time (:func:`_sample_moving` with ``vector``)."""
+    lay, ws0, dur, wp = _unpack(ints, floats)
+    ws = _moving_workspace(ints, ws0)
+    vals = np.empty((9, max(ints[1], 1)))
+    edges, k = _edges(dur), np.empty((3, ints[0], 2))
+    rows = _rows(out)
+    return _samples_moving_vector(
+        times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, base, vals
+    )
+
+
+def _samples_moving_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, base, vals):
+    """The sample loop of :func:`_run_moving_vector` (compiled without reference counting:
+    it allocates nothing, every array belongs to its caller)."""
+    n_t = times.shape[0] if dur.shape[0] > 0 else state.shape[1]
+    bad = -1
+    for t in range(n_t):
+        _curvatures(t, times, state, edges, dur, wp, k)
+        ws[2][:, :] = 0.0
+        _sample_moving(k, lay, ws, out, tip_v, t, base[t], vals, True)
         if bad < 0 and not _finite(rows, t):  # checked while the sample is in cache
             bad = t
     return bad
@@ -1708,14 +1814,21 @@ _VECTOR: dict[str, Callable[..., Any]] = {}
 
 
 def vector_kernels() -> dict[str, Callable[..., Any]]:
-    """``{"run": ..., "checked_layout": ...}``: :func:`_run_vector` and
-    :func:`_checked_joint_layout` (the checks, then :func:`_joint_layout`), compiled.
+    """``{"run": ..., "run_moving": ..., "checked_layout": ...}``: :func:`_run_vector`,
+    :func:`_run_moving_vector` and :func:`_checked_joint_layout` (the checks, then
+    :func:`_joint_layout`), compiled.
 
     As :func:`kernels` (built ahead of time or just in time); the layout is compiled
     without contractions (the roundings of numpy's operations).
     """
     return _VECTOR or _filled(
-        _VECTOR, {"run": _run_vector, "checked_layout": _checked_joint_layout}, jit_vector_kernels
+        _VECTOR,
+        {
+            "run": _run_vector,
+            "run_moving": _run_moving_vector,
+            "checked_layout": _checked_joint_layout,
+        },
+        jit_vector_kernels,
     )
 
 
@@ -1733,16 +1846,19 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
     g = globals()
     for name in (
         "_nodes_series",
+        "_moving_nodes_series",
         "_piece_sums",
         "_sample_vector",
     ):
         g[name] = inline(g[name])
     g["_samples_vector"] = borrowing(g["_samples_vector"])
+    g["_samples_moving_vector"] = borrowing(g["_samples_moving_vector"])
     for name in ("_pairwise_sum", "_density_rows", "_rho", "_joint_layout"):
         g[name] = numba.njit(cache=True, error_model="numpy")(g[name])
     _JIT_VECTOR.update(
         {
             "run": jit(_run_vector),
+            "run_moving": jit(_run_moving_vector),
             "checked_layout": numba.njit(cache=True, error_model="numpy")(_checked_joint_layout),
         }
     )
