@@ -589,19 +589,8 @@ def _sample_moving(k, lay, ws, out, tip_v, t, bm, vals, vector):
     for i in range(n_seg):
         j0, j1 = node_start[i], node_start[i + 1]
         if vector:
-            kb, kg = k[0, i, 0], k[0, i, 1]
-            series = True
-            for j in range(j0, j1):
-                a, b = -kg * node_sigma[j], kb * node_sigma[j]
-                if not a * a + b * b < _VECTOR_LIMIT:
-                    series = False
-            if series:
-                fr_t = (
-                    fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], fr[8], fr[9],
-                    fr[10], fr[11], fr[12], fr[13], fr[14], fr[15], fr[16], fr[17], fr[18],
-                    fr[19], fr[20], fr[21], fr[22], fr[23],
-                )  # fmt: skip
-                curv = (kb, kg, k[1, i, 0], k[1, i, 1], k[2, i, 0], k[2, i, 1])
+            if _series_holds(k, i, node_sigma, j0, j1):
+                curv, fr_t = _segment_numbers(k, i, fr)
                 _moving_nodes_series(curv, fr_t, c_rot, bm_t, node_sigma, j0, j1, vals)
             else:
                 for j in range(j0, j1):
@@ -1122,6 +1111,10 @@ def jit_kernels() -> dict[str, Callable[..., Any]]:
         "_node_integrands",
         "_moving_integrands",
         "_moving_workspace",
+        "_series_holds",  # these four serve _sample_moving's vector path too
+        "_segment_numbers",
+        "_moving_nodes_series",
+        "_piece_sums",
     ):
         g[name] = inline(g[name])
     for name in ("_samples", "_samples_moving"):
@@ -1170,6 +1163,30 @@ def reference_kernels() -> dict[str, Callable[..., Any]]:
 #: series of :func:`_angle_functions` holds below ``_SERIES_LIMIT``; the margin keeps a
 #: node whose ``theta^2`` rounds differently on the way out of that loop).
 _VECTOR_LIMIT = 3.99
+
+
+def _series_holds(k, i, node_sigma, j0, j1):
+    """Whether the branch-free series holds at every node ``j0 .. j1 - 1`` of segment
+    ``i`` (``theta^2 < _VECTOR_LIMIT``; ``k``: the sample's curvature state)."""
+    kb, kg = k[0, i, 0], k[0, i, 1]
+    series = True
+    for j in range(j0, j1):
+        a, b = -kg * node_sigma[j], kb * node_sigma[j]
+        if not a * a + b * b < _VECTOR_LIMIT:
+            series = False
+    return series
+
+
+def _segment_numbers(k, i, fr):
+    """Segment ``i``'s curvature, rate and acceleration (6 numbers) and its start frame
+    ``fr`` (24 numbers) as tuples, for the series loops (values held in registers)."""
+    curv = (k[0, i, 0], k[0, i, 1], k[1, i, 0], k[1, i, 1], k[2, i, 0], k[2, i, 1])
+    fr_t = (
+        fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], fr[8], fr[9], fr[10],
+        fr[11], fr[12], fr[13], fr[14], fr[15], fr[16], fr[17], fr[18], fr[19], fr[20],
+        fr[21], fr[22], fr[23],
+    )  # fmt: skip
+    return curv, fr_t
 
 
 def _nodes_series(curv, fr, c_rot, node_sigma, j0, j1, vals):
@@ -1297,19 +1314,8 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals):
     ws_pieces[:, :] = 0.0
     for i in range(n_seg):
         j0, j1 = node_start[i], node_start[i + 1]
-        kb, kg = k[0, i, 0], k[0, i, 1]
-        series = True
-        for j in range(j0, j1):
-            a, b = -kg * node_sigma[j], kb * node_sigma[j]
-            if not a * a + b * b < _VECTOR_LIMIT:
-                series = False
-        if series:
-            fr_t = (
-                fr[0], fr[1], fr[2], fr[3], fr[4], fr[5], fr[6], fr[7], fr[8], fr[9], fr[10],
-                fr[11], fr[12], fr[13], fr[14], fr[15], fr[16], fr[17], fr[18], fr[19], fr[20],
-                fr[21], fr[22], fr[23],
-            )  # fmt: skip
-            curv = (kb, kg, k[1, i, 0], k[1, i, 1], k[2, i, 0], k[2, i, 1])
+        if _series_holds(k, i, node_sigma, j0, j1):
+            curv, fr_t = _segment_numbers(k, i, fr)
             _nodes_series(curv, fr_t, c_rot, node_sigma, j0, j1, vals)
         else:
             for j in range(j0, j1):
@@ -1846,8 +1852,6 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
     g = globals()
     for name in (
         "_nodes_series",
-        "_moving_nodes_series",
-        "_piece_sums",
         "_sample_vector",
     ):
         g[name] = inline(g[name])
