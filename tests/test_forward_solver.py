@@ -215,7 +215,7 @@ def _loops_without_reference_counting():
     from tailload.model import loading_kernel
 
     assert rod_kernels.compile_kernels()
-    loading_kernel.jit_kernels()
+    loading_kernel.jit_helpers()
     loading_kernel.jit_vector_kernels()
     return (
         rod_kernels.shoot,

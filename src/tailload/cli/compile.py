@@ -100,7 +100,6 @@ def jit_kernels() -> dict[str, Any]:
 
     rod_kernels.compile_kernels()
     found: list[Any] = [
-        *loading_kernel.jit_kernels().values(),
         *loading_kernel.jit_vector_kernels().values(),
         *metrics.jit_loops(),
         *(getattr(module, name) for name, module in rod._ROD_KERNELS.items()),

@@ -13,9 +13,10 @@ of sections and independent of where they lie.
 
 The fixed base runs :func:`_run_vector`, which computes each segment's nodes several at a
 time and otherwise does what the scalar loop :func:`_run` (kept as its reference) does, in
-the same order. A moving base frame runs :func:`_run_moving` instead (the fixed-base loop
-is untouched, so without a base motion the results are bit for bit those of a fixed
-base): per sample the base motion ``(Omega, dOmega, a0, g_B)``, per node the relative
+the same order. A moving base frame runs :func:`_run_moving_vector` instead, the same
+arrangement of the scalar loop :func:`_run_moving` (its reference; the fixed-base loops are
+untouched, so without a base motion the results are bit for bit those of a fixed base): per
+sample the base motion ``(Omega, dOmega, a0, g_B)``, per node the relative
 velocity too, so that the integrands use the absolute acceleration and rates
 (:func:`_absolute`), and the sums carry the first moment for a gravity vector in any
 direction (``docs/conventions.md``, "Moving base").
@@ -535,7 +536,7 @@ def _sample(k, lay, ws, out, tip_v, t):
             out[t, 5, j, c] = out[t, 2, j, c] + out[t, 3, j, c]
 
 
-def _sample_moving(k, lay, ws, out, tip_v, t, bm, vals, vector):
+def _sample_moving(k, lay, ws, out, tip_v, t, bm, vector):
     """:func:`_sample` in a moving base frame: ``bm`` (12,) is Omega, dOmega, a0, g_B.
 
     Every node, section and body takes its absolute acceleration
@@ -544,11 +545,10 @@ def _sample_moving(k, lay, ws, out, tip_v, t, bm, vals, vector):
     vector ``g_B``, so the gravitational loads need the first moment ``int rhoA p``
     (piece sums: a (3), p x a + h / rhoA (3), p (3); body sums: m, m p, m a, moment).
 
-    ``vector`` (a constant at every call): each segment's nodes in
-    :func:`_moving_nodes_series` when they allow it, their integrands into ``vals (9,
-    n_nodes)`` (component first) and their sums by :func:`_piece_sums`, as
-    :func:`_sample_vector` does for the fixed base; otherwise one node at a time into
-    ``ws[0] (n_nodes, 9)`` (the reference; ``vals`` is unused).
+    The node integrands go into ``ws[0] (9, n_nodes)`` (component first). ``vector`` (a
+    constant at every call): each segment's nodes in :func:`_moving_nodes_series` when
+    they allow it and their sums by :func:`_piece_sums`, as :func:`_sample_vector` does
+    for the fixed base; otherwise one node at a time (the reference).
     """
     (
         gravity,
@@ -591,18 +591,18 @@ def _sample_moving(k, lay, ws, out, tip_v, t, bm, vals, vector):
         if vector:
             if _series_holds(k, i, node_sigma, j0, j1):
                 curv, fr_t = _segment_numbers(k, i, fr)
-                _moving_nodes_series(curv, fr_t, c_rot, bm_t, node_sigma, j0, j1, vals)
+                _moving_nodes_series(curv, fr_t, c_rot, bm_t, node_sigma, j0, j1, ws_vals)
             else:
                 for j in range(j0, j1):
                     v = _moving_integrands(fr, _local(k, i, node_sigma[j]), c_rot, bm_t)
                     for c in range(9):
-                        vals[c, j] = v[c]
-            _piece_sums(node_weight, node_piece, vals, j0, j1, ws_pieces, True)
+                        ws_vals[c, j] = v[c]
+            _piece_sums(node_weight, node_piece, ws_vals, j0, j1, ws_pieces, True)
         else:
             for j in range(j0, j1):
                 v = _moving_integrands(fr, _local(k, i, node_sigma[j]), c_rot, bm_t)
                 for c in range(9):
-                    ws_vals[j, c] = v[c]
+                    ws_vals[c, j] = v[c]
                 w = node_weight[j]
                 pc = node_piece[j]
                 for c in range(9):
@@ -689,26 +689,15 @@ def _sample_moving(k, lay, ws, out, tip_v, t, bm, vals, vector):
             n0 = piece_node[p]
             for q in range(piece_node[p + 1] - n0):
                 w = sec_weight[j, q]
-                if vector:
-                    s0 += w * vals[0, n0 + q]
-                    s1 += w * vals[1, n0 + q]
-                    s2 += w * vals[2, n0 + q]
-                    s3 += w * vals[3, n0 + q]
-                    s4 += w * vals[4, n0 + q]
-                    s5 += w * vals[5, n0 + q]
-                    s6 += w * vals[6, n0 + q]
-                    s7 += w * vals[7, n0 + q]
-                    s8 += w * vals[8, n0 + q]
-                else:
-                    s0 += w * ws_vals[n0 + q, 0]
-                    s1 += w * ws_vals[n0 + q, 1]
-                    s2 += w * ws_vals[n0 + q, 2]
-                    s3 += w * ws_vals[n0 + q, 3]
-                    s4 += w * ws_vals[n0 + q, 4]
-                    s5 += w * ws_vals[n0 + q, 5]
-                    s6 += w * ws_vals[n0 + q, 6]
-                    s7 += w * ws_vals[n0 + q, 7]
-                    s8 += w * ws_vals[n0 + q, 8]
+                s0 += w * ws_vals[0, n0 + q]
+                s1 += w * ws_vals[1, n0 + q]
+                s2 += w * ws_vals[2, n0 + q]
+                s3 += w * ws_vals[3, n0 + q]
+                s4 += w * ws_vals[4, n0 + q]
+                s5 += w * ws_vals[5, n0 + q]
+                s6 += w * ws_vals[6, n0 + q]
+                s7 += w * ws_vals[7, n0 + q]
+                s8 += w * ws_vals[8, n0 + q]
         ni0, ni1, ni2 = -s0, -s1, -s2
         bi0, bi1, bi2 = s3, s4, s5
         fb = sec_body[j]
@@ -979,10 +968,11 @@ def _samples(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v):
 
 def _moving_workspace(ints, ws0):
     """:func:`_unpack`'s work arrays widened for a moving base: the first moment's x
-    component in the node values and piece sums, the body masses in the body sums."""
+    component in the node values (component first) and piece sums, the body masses in the
+    body sums."""
     n_nodes, n_pieces, n_b = ints[1], ints[2], ints[4]
     return (
-        np.empty((max(n_nodes, 1), 9)),
+        np.empty((9, max(n_nodes, 1))),
         np.zeros((n_pieces + 1, 9)),
         np.zeros((n_b + 1, 10)),
         ws0[3],
@@ -1012,7 +1002,7 @@ def _samples_moving(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, 
     for t in range(n_t):
         _curvatures(t, times, state, edges, dur, wp, k)
         ws[2][:, :] = 0.0
-        _sample_moving(k, lay, ws, out, tip_v, t, base[t], ws[0], False)
+        _sample_moving(k, lay, ws, out, tip_v, t, base[t], False)
         if bad < 0 and not _finite(rows, t):  # checked while the sample is in cache
             bad = t
     return bad
@@ -1068,7 +1058,7 @@ def _entry(
     return lambda: jitted()[key]
 
 
-_JIT: dict[str, bool] = {}
+_HELPERS_JIT = [False]  # whether jit_helpers has run
 
 
 def _decorators() -> tuple[Callable[..., Any], Callable[..., Any], Callable[..., Any]]:
@@ -1082,12 +1072,12 @@ def _decorators() -> tuple[Callable[..., Any], Callable[..., Any], Callable[...,
     return numba.njit(**options), numba.njit(**options, inline="always"), numba.njit(**borrowing)
 
 
-def jit_kernels() -> dict[str, Callable[..., Any]]:
-    """The helpers of the loops made numba's inline functions and the scalar sample loops
-    its builds without reference counting, once; returns no kernel (the loops the library
-    calls are :func:`jit_vector_kernels`', the scalar ones :func:`reference_kernels`')."""
-    if _JIT:
-        return {}
+def jit_helpers() -> None:
+    """Make the loops' helpers numba's inline functions and the scalar sample loops its
+    builds without reference counting, once (the loops the library calls are
+    :func:`jit_vector_kernels`', the scalar ones :func:`reference_kernels`')."""
+    if _HELPERS_JIT[0]:
+        return
     jit, inline, borrowing = _decorators()
     g = globals()
     for name in (
@@ -1119,8 +1109,7 @@ def jit_kernels() -> dict[str, Callable[..., Any]]:
         g[name] = inline(g[name])
     for name in ("_samples", "_samples_moving"):
         g[name] = borrowing(g[name])
-    _JIT["ready"] = True
-    return {}
+    _HELPERS_JIT[0] = True
 
 
 _REFERENCE: dict[str, Callable[..., Any]] = {}
@@ -1138,7 +1127,7 @@ def reference_kernels() -> dict[str, Callable[..., Any]]:
     if not _REFERENCE:
         if compiled():
             jit, _inline, _borrowing = _decorators()
-            jit_kernels()  # the helpers become inline functions, the sample loops borrowing
+            jit_helpers()  # the helpers become inline functions, the sample loops borrowing
             _REFERENCE.update({"run": jit(_run), "run_moving": jit(_run_moving)})
         else:
             _REFERENCE.update({"run": _run, "run_moving": _run_moving})
@@ -1466,15 +1455,12 @@ def _run_moving_vector(times, state, ints, floats, base, out, tip_v):
     nodes several at a time (:func:`_sample_moving` with ``vector``)."""
     lay, ws0, dur, wp = _unpack(ints, floats)
     ws = _moving_workspace(ints, ws0)
-    vals = np.empty((9, max(ints[1], 1)))
     edges, k = _edges(dur), np.empty((3, ints[0], 2))
     rows = _rows(out)
-    return _samples_moving_vector(
-        times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, base, vals
-    )
+    return _samples_moving_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, base)
 
 
-def _samples_moving_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, base, vals):
+def _samples_moving_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, base):
     """The sample loop of :func:`_run_moving_vector` (compiled without reference counting:
     it allocates nothing, every array belongs to its caller)."""
     n_t = times.shape[0] if dur.shape[0] > 0 else state.shape[1]
@@ -1482,7 +1468,7 @@ def _samples_moving_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, 
     for t in range(n_t):
         _curvatures(t, times, state, edges, dur, wp, k)
         ws[2][:, :] = 0.0
-        _sample_moving(k, lay, ws, out, tip_v, t, base[t], vals, True)
+        _sample_moving(k, lay, ws, out, tip_v, t, base[t], True)
         if bad < 0 and not _finite(rows, t):  # checked while the sample is in cache
             bad = t
     return bad
@@ -1847,7 +1833,7 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
         return _JIT_VECTOR
     import numba
 
-    jit_kernels()  # the helpers above become inline functions
+    jit_helpers()  # the helpers above become inline functions
     jit, inline, borrowing = _decorators()
     g = globals()
     for name in (
