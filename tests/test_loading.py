@@ -1,5 +1,7 @@
 """Base and internal loading against closed forms and the rod equations (paper Eqs. 1-5)."""
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -437,6 +439,32 @@ def test_finite_check_reads_every_value_of_the_sample_and_no_other():
     assert finite(rows, 1)
     with pytest.raises(ValueError, match="out: must be C-contiguous"):
         rows_of(np.zeros((3, 6, 4, 6))[..., ::2])
+
+
+def test_partial_sums_are_the_weighted_sums_in_any_order():
+    """The vector loops' sums over the part of a piece beyond a section (compiled allowing
+    reassociation): every row's weighted sum within round-off of the sum taken in order,
+    for every length from none to past the vector width, with the weights row longer than
+    the piece (a section's row holds the widest piece's count) and values of mixed signs
+    and magnitudes; the uncompiled functions agree too. Exactly the sum in order where
+    that sum is exact (small integers)."""
+    from tailload.model import loading_kernel as K
+
+    if K.compiled():
+        K.jit_helpers()  # numba's builds of the two helpers (with their own flags)
+    plain = [getattr(f, "py_func", f) for f in (K._partial_sums, K._partial_sum)]
+    rng = np.random.default_rng(5)
+    for fn_sums, fn_one in ((K._partial_sums, K._partial_sum), plain):
+        for n in range(0, 41):
+            w = rng.standard_normal(n + 5) * 10.0 ** rng.uniform(-3, 3, n + 5)
+            v = rng.standard_normal((9, n)) * 10.0 ** rng.uniform(-3, 3, (9, n))
+            got = np.array(fn_sums(w, *v[:8]) + (fn_one(w, v[8]),))
+            ordered = np.array([math.fsum(w[:n] * row) for row in v])
+            scale = np.abs(w[:n] * v).sum(axis=1)
+            assert np.all(np.abs(got - ordered) <= 4 * n * np.finfo(float).eps * scale), n
+            wi, vi = rng.integers(-8, 9, n + 5).astype(float), rng.integers(-8, 9, (9, n))
+            exact = np.array(fn_sums(wi, *vi[:8].astype(float)) + (fn_one(wi, vi[8] * 1.0),))
+            np.testing.assert_array_equal(exact, (wi[:n] * vi).sum(axis=1))
 
 
 @pytest.mark.parametrize("n", [2, 5, 8, 16])

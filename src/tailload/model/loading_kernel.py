@@ -678,6 +678,8 @@ def _sample_moving(k, lay, ws, out, tip_v, t, bm, vector):
     for b in range(n_b - 2, -1, -1):
         for c in range(10):
             ws_bodies[b, c] += ws_bodies[b + 1, c]
+    last = -1  # (vector) the partial piece whose rows of node values v0 .. v8 are
+    v0 = v1 = v2 = v3 = v4 = v5 = v6 = v7 = v8 = ws_vals[0, 0:0]
     for j in range(n_s):
         pf = sec_first[j]
         s0, s1, s2 = ws_pieces[pf, 0], ws_pieces[pf, 1], ws_pieces[pf, 2]
@@ -685,7 +687,19 @@ def _sample_moving(k, lay, ws, out, tip_v, t, bm, vector):
         s6, s7, s8 = ws_pieces[pf, 6], ws_pieces[pf, 7], ws_pieces[pf, 8]
         mb = mass_beyond[j]
         p = sec_part[j]
-        if p >= 0:
+        if p >= 0 and vector:  # as _sample_vector
+            if p != last:
+                last = p
+                n0, n1 = piece_node[p], piece_node[p + 1]
+                v0, v1, v2 = ws_vals[0, n0:n1], ws_vals[1, n0:n1], ws_vals[2, n0:n1]
+                v3, v4, v5 = ws_vals[3, n0:n1], ws_vals[4, n0:n1], ws_vals[5, n0:n1]
+                v6, v7, v8 = ws_vals[6, n0:n1], ws_vals[7, n0:n1], ws_vals[8, n0:n1]
+            w = sec_weight[j]
+            d0, d1, d2, d3, d4, d5, d6, d7 = _partial_sums(w, v0, v1, v2, v3, v4, v5, v6, v7)
+            s0, s1, s2, s3 = s0 + d0, s1 + d1, s2 + d2, s3 + d3
+            s4, s5, s6, s7 = s4 + d4, s5 + d5, s6 + d6, s7 + d7
+            s8 = s8 + _partial_sum(w, v8)
+        elif p >= 0:
             n0 = piece_node[p]
             for q in range(piece_node[p + 1] - n0):
                 w = sec_weight[j, q]
@@ -1073,11 +1087,14 @@ def _decorators() -> tuple[Callable[..., Any], Callable[..., Any], Callable[...,
 
 
 def jit_helpers() -> None:
-    """Make the loops' helpers numba's inline functions and the scalar sample loops its
-    builds without reference counting, once (the loops the library calls are
-    :func:`jit_vector_kernels`', the scalar ones :func:`reference_kernels`')."""
+    """Make the loops' helpers numba's inline functions (:func:`_partial_sums` and
+    :func:`_partial_sum` functions of their own, compiled allowing reassociation) and the
+    scalar sample loops its builds without reference counting, once (the loops the library
+    calls are :func:`jit_vector_kernels`', the scalar ones :func:`reference_kernels`')."""
     if _HELPERS_JIT[0]:
         return
+    import numba
+
     jit, inline, borrowing = _decorators()
     g = globals()
     for name in (
@@ -1107,6 +1124,11 @@ def jit_helpers() -> None:
         "_piece_sums",
     ):
         g[name] = inline(g[name])
+    reassociating = numba.njit(
+        cache=True, fastmath={"contract", "reassoc"}, error_model="numpy"
+    )  # not inlined by numba: the flags stay with these two functions' operations
+    for name in ("_partial_sums", "_partial_sum"):
+        g[name] = reassociating(g[name])
     for name in ("_samples", "_samples_moving"):
         g[name] = borrowing(g[name])
     _HELPERS_JIT[0] = True
@@ -1152,6 +1174,39 @@ def reference_kernels() -> dict[str, Callable[..., Any]]:
 #: series of :func:`_angle_functions` holds below ``_SERIES_LIMIT``; the margin keeps a
 #: node whose ``theta^2`` rounds differently on the way out of that loop).
 _VECTOR_LIMIT = 3.99
+
+
+def _partial_sums(w, v0, v1, v2, v3, v4, v5, v6, v7):
+    """``sum_q w[q] v_c[q]`` for the eight rows ``v_c`` of a piece's node values [of the
+    integrands' units x kg] and a section's partial weights ``w`` (at least as many):
+    the integral over the part of the piece beyond the section.
+
+    Compiled allowing reassociation (the only loop here that does): the compiler then
+    adds each row in several vector lanes and sums the lanes at the end, instead of one
+    multiply-add waiting on the one before (the vector loops' sections, 1.1-1.2x faster
+    at 101 and 301 sections on this machine); the sums differ from the scalar loop's in
+    order only, by round-off.
+    """
+    s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
+    for q in range(v0.shape[0]):
+        x = w[q]
+        s0 += x * v0[q]
+        s1 += x * v1[q]
+        s2 += x * v2[q]
+        s3 += x * v3[q]
+        s4 += x * v4[q]
+        s5 += x * v5[q]
+        s6 += x * v6[q]
+        s7 += x * v7[q]
+    return s0, s1, s2, s3, s4, s5, s6, s7
+
+
+def _partial_sum(w, v):
+    """:func:`_partial_sums` of one row ``v`` (the moving base's ninth component)."""
+    total = 0.0
+    for q in range(v.shape[0]):
+        total += w[q] * v[q]
+    return total
 
 
 def _series_holds(k, i, node_sigma, j0, j1):
@@ -1379,23 +1434,24 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals):
     for b in range(n_b - 2, -1, -1):
         for c in range(9):
             ws_bodies[b, c] += ws_bodies[b + 1, c]
+    last = -1  # the partial piece whose rows of node values v0 .. v7 are
+    v0 = v1 = v2 = v3 = v4 = v5 = v6 = v7 = vals[0, 0:0]
     for j in range(n_s):
         pf = sec_first[j]
         s0, s1, s2, s3 = ws_pieces[pf, 0], ws_pieces[pf, 1], ws_pieces[pf, 2], ws_pieces[pf, 3]
         s4, s5, s6, s7 = ws_pieces[pf, 4], ws_pieces[pf, 5], ws_pieces[pf, 6], ws_pieces[pf, 7]
         p = sec_part[j]
         if p >= 0:
-            n0 = piece_node[p]
-            for q in range(piece_node[p + 1] - n0):
-                w = sec_weight[j, q]
-                s0 += w * vals[0, n0 + q]
-                s1 += w * vals[1, n0 + q]
-                s2 += w * vals[2, n0 + q]
-                s3 += w * vals[3, n0 + q]
-                s4 += w * vals[4, n0 + q]
-                s5 += w * vals[5, n0 + q]
-                s6 += w * vals[6, n0 + q]
-                s7 += w * vals[7, n0 + q]
+            if p != last:  # slices made once per piece (making them costs what a sum does)
+                last = p
+                n0, n1 = piece_node[p], piece_node[p + 1]
+                v0, v1, v2, v3 = vals[0, n0:n1], vals[1, n0:n1], vals[2, n0:n1], vals[3, n0:n1]
+                v4, v5, v6, v7 = vals[4, n0:n1], vals[5, n0:n1], vals[6, n0:n1], vals[7, n0:n1]
+            d0, d1, d2, d3, d4, d5, d6, d7 = _partial_sums(
+                sec_weight[j], v0, v1, v2, v3, v4, v5, v6, v7
+            )
+            s0, s1, s2, s3 = s0 + d0, s1 + d1, s2 + d2, s3 + d3
+            s4, s5, s6, s7 = s4 + d4, s5 + d5, s6 + d6, s7 + d7
         ng0 = -gravity * mass_beyond[j]
         ni0, ni1, ni2 = -s0, -s1, -s2
         bi0, bi1, bi2 = s3, s4, s5
