@@ -451,8 +451,10 @@ def test_fixed_base_loop_equals_the_scalar_reference(seed):
     """The engine's fixed-base loop (each segment's nodes several at a time) against the
     scalar loop it replaced, kept as its reference: random tails with bodies, density jumps
     and tapers, one to three segments, bends on both branches of the angle functions and
-    past many pieces; sections at the base, at the joints, inside pieces; waypoint motions
-    and the same motion given as a curvature state (a trajectory of any other kind). Loads
+    past many pieces; sections at the base, at the joints, inside pieces, in order and out
+    of it (four or more of a segment's sections in order take the branch-free positions);
+    waypoint motions and the same motion given as a curvature state (a trajectory of any
+    other kind). Loads
     and tip velocities within 1e-13 of their peaks (bit for bit where the compiler fuses
     the same multiply-adds)."""
 
@@ -483,6 +485,7 @@ def _loop_equals_its_reference(seed, name):
             base = (rng.uniform(-1.0, 1.0, (t.shape[0], 12)) * scales,)
         sections = [np.zeros(1), np.asarray(tail.joints[:-1])]
         sections.append(np.sort(rng.uniform(0.0, tail.length, int(rng.integers(1, 18)))))
+        sections.append(rng.permutation(np.r_[sections[-1], rng.uniform(0.0, tail.length, 9)]))
         for s in sections:
             s = loading.internal_arc_lengths(tail, s)
             prep = loading._prepare(tail, traj, t, s, QuadratureOptions())

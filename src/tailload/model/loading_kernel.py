@@ -1317,10 +1317,44 @@ def _moving_nodes_series(curv, fr, c_rot, bm, node_sigma, j0, j1, vals):
         o8[q] = v[8]
 
 
-def _sample_vector(k, lay, ws, out, tip_v, t, vals):
-    """:func:`_sample`, each segment's nodes in :func:`_nodes_series` when they allow it.
+def _positions_series(curv, fr, sec_sigma, j0, j1, pos):
+    """The base-frame positions [m] of sections ``j0 .. j1 - 1`` (all of one segment) into
+    ``pos (3, n_s)``, branch-free, as :func:`_nodes_series` computes its nodes' (the
+    local state of the series; the compiler keeps what the position needs)."""
+    kb, kg, kbt, kgt, kbtt, kgtt = curv
+    sigma = sec_sigma[j0:j1]
+    o0, o1, o2 = pos[0, j0:j1], pos[1, j0:j1], pos[2, j0:j1]
+    for q in range(j1 - j0):
+        lc = _local_state(kb, kg, kbt, kgt, kbtt, kgtt, sigma[q], True)
+        o0[q] = fr[9] + (fr[0] * lc[0] + fr[1] * lc[1] + fr[2] * lc[2])
+        o1[q] = fr[10] + (fr[3] * lc[0] + fr[4] * lc[1] + fr[5] * lc[2])
+        o2[q] = fr[11] + (fr[6] * lc[0] + fr[7] * lc[1] + fr[8] * lc[2])
 
-    ``vals (8, n_nodes)``: the integrands by node (component first); ``ws[0]`` is unused.
+
+def _section_starts(sec_seg, n_seg):
+    """The first section of every segment and the end, ``(n_seg + 1,)``, when the sections
+    come segment by segment (``sec_seg`` not decreasing: arc lengths in order); else all
+    ``-1`` (the loop then finds each segment's sections one by one)."""
+    starts = np.full(n_seg + 1, -1, np.int64)
+    for j in range(1, sec_seg.shape[0]):
+        if sec_seg[j] < sec_seg[j - 1]:
+            return starts
+    j = 0
+    for i in range(n_seg):
+        starts[i] = j
+        while j < sec_seg.shape[0] and sec_seg[j] == i:
+            j += 1
+    starts[n_seg] = sec_seg.shape[0]
+    return starts
+
+
+def _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, sec_start):
+    """:func:`_sample`, each segment's nodes in :func:`_nodes_series` and its sections'
+    positions in :func:`_positions_series` when they allow it.
+
+    ``vals (8, n_nodes)``: the integrands by node (component first); ``pos (3, n_s)``: the
+    sections' positions [m] (component first); ``sec_start (n_seg + 1,)``: the first
+    section of every segment (:func:`_section_starts`); ``ws[0]`` and ``ws[3]`` are unused.
     """
     (
         gravity,
@@ -1343,7 +1377,7 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals):
         body_mass,
         body_inertia,
     ) = lay
-    _ws_vals, ws_pieces, ws_bodies, ws_pos, scratch = ws
+    _ws_vals, ws_pieces, ws_bodies, _ws_pos, scratch = ws
     n_seg = seg_len.shape[0]
     n_pieces = piece_node.shape[0] - 1
     n_b = body_seg.shape[0]
@@ -1367,17 +1401,22 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals):
                 for c in range(8):
                     vals[c, j] = v[c]
         _piece_sums(node_weight, node_piece, vals, j0, j1, ws_pieces, False)
-        for j in range(n_s):
-            if sec_seg[j] == i:
-                if i == 0 and sec_sigma[j] == 0.0:  # the base point
-                    ws_pos[j, 0] = 0.0
-                    ws_pos[j, 1] = 0.0
-                    ws_pos[j, 2] = 0.0
-                else:
-                    gl = _global(fr, _local(k, i, sec_sigma[j]))
-                    ws_pos[j, 0] = gl[0]
-                    ws_pos[j, 1] = gl[1]
-                    ws_pos[j, 2] = gl[2]
+        a, b = sec_start[i], sec_start[i + 1]
+        if a >= 0 and b - a >= 4 and _series_holds(k, i, sec_sigma, a, b):  # a few: one by one
+            curv, fr_t = _segment_numbers(k, i, fr)
+            _positions_series(curv, fr_t, sec_sigma, a, b, pos)
+        else:
+            for j in range(n_s):
+                if sec_seg[j] == i:
+                    if i == 0 and sec_sigma[j] == 0.0:  # the base point
+                        pos[0, j] = 0.0
+                        pos[1, j] = 0.0
+                        pos[2, j] = 0.0
+                    else:
+                        gl = _global(fr, _local(k, i, sec_sigma[j]))
+                        pos[0, j] = gl[0]
+                        pos[1, j] = gl[1]
+                        pos[2, j] = gl[2]
         for b in range(n_b):
             if body_seg[b] == i:
                 lc = _local(k, i, body_sigma[b])
@@ -1464,7 +1503,7 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals):
             bi0 = bi0 + ws_bodies[fb, 6]
             bi1 = bi1 + ws_bodies[fb, 7]
             bi2 = bi2 + ws_bodies[fb, 8]
-        x0, x1, x2 = ws_pos[j, 0], ws_pos[j, 1], ws_pos[j, 2]
+        x0, x1, x2 = pos[0, j], pos[1, j], pos[2, j]
         # m = -big - p x n, with n_grv = (ng0, 0, 0); + 0.0 turns negative zeros into zeros
         out[t, 0, j, 0] = ng0 + 0.0
         out[t, 0, j, 1] = 0.0
@@ -1487,20 +1526,24 @@ def _run_vector(times, state, ints, floats, out, tip_v):
     """:func:`_run` (same arguments, results and return value) with :func:`_sample_vector`."""
     lay, ws, dur, wp = _unpack(ints, floats)
     vals = np.empty((8, max(ints[1], 1)))
+    pos = np.empty((3, ints[3]))
+    starts = _section_starts(lay[8], ints[0])
     edges, k = _edges(dur), np.empty((3, ints[0], 2))
     rows = _rows(out)
-    return _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, vals)
+    work = (vals, pos, starts)
+    return _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, work)
 
 
-def _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, vals):
+def _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, work):
     """The sample loop of :func:`_run_vector` (compiled without reference counting: it
     allocates nothing, every array belongs to its caller)."""
     n_t = times.shape[0] if dur.shape[0] > 0 else state.shape[1]
+    vals, pos, starts = work
     bad = -1
     for t in range(n_t):
         _curvatures(t, times, state, edges, dur, wp, k)
         ws[2][:, :] = 0.0
-        _sample_vector(k, lay, ws, out, tip_v, t, vals)
+        _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, starts)
         if bad < 0 and not _finite(rows, t):  # checked while the sample is in cache
             bad = t
     return bad
@@ -1894,6 +1937,8 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
     g = globals()
     for name in (
         "_nodes_series",
+        "_positions_series",
+        "_section_starts",
         "_sample_vector",
     ):
         g[name] = inline(g[name])
