@@ -260,7 +260,8 @@ def test_the_shot_and_the_sample_loops_run_without_reference_counting():
 def test_the_loops_without_reference_counting_call_only_inlined_functions():
     """numba refuses an allocation written in such a loop or inlined into it, not one made by
     a separately compiled function it calls (which would leak): every compiled function
-    these loops call, and every one those call, is inlined into them."""
+    these loops call, and every one those call, is inlined into them or is itself built
+    without reference counting (and so refuses to allocate too)."""
     from numba.core.registry import CPUDispatcher
 
     def callees(kernel):
@@ -276,5 +277,6 @@ def test_the_loops_without_reference_counting_call_only_inlined_functions():
             if id(f) in seen:
                 continue
             seen.add(id(f))
-            assert f.targetoptions.get("inline") == "always", (loop, f)
+            inlined = f.targetoptions.get("inline") == "always"
+            assert inlined or f.targetoptions.get("_nrt") is False, (loop, f)
             todo.extend(callees(f))

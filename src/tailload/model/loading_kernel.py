@@ -11,12 +11,15 @@ the piece end, of the polynomial interpolating the integrand at the piece's node
 (weights precomputed by :func:`partial_weights`), so the cost is linear in the number
 of sections and independent of where they lie.
 
-The fixed base runs :func:`_run_vector`, which computes each segment's nodes several at a
-time and otherwise does what the scalar loop :func:`_run` (kept as its reference) does, in
-the same order. A moving base frame runs :func:`_run_moving_vector` instead, the same
-arrangement of the scalar loop :func:`_run_moving` (its reference; the fixed-base loops are
-untouched, so without a base motion the results are bit for bit those of a fixed base): per
-sample the base motion ``(Omega, dOmega, a0, g_B)``, per node the relative
+The fixed base runs :func:`_run_vector`, which computes each segment's nodes (and, four or
+more in order, its sections' positions) several at a time and otherwise does what the
+scalar loop :func:`_run` (kept as its reference) does, in the same order, but for a
+section's sum over the part of its piece beyond it, which :func:`_partial_sums` takes in
+vector lanes (compiled allowing reassociation: the same sums to round-off). A moving base
+frame runs :func:`_run_moving_vector` instead, the same arrangement (its sections'
+positions one by one) of the scalar loop :func:`_run_moving` (its reference; the
+fixed-base loops are untouched, so without a base motion the results are bit for bit
+those of a fixed base): per sample the base motion ``(Omega, dOmega, a0, g_B)``, per node the relative
 velocity too, so that the integrands use the absolute acceleration and rates
 (:func:`_absolute`), and the sums carry the first moment for a gravity vector in any
 direction (``docs/conventions.md``, "Moving base").
@@ -1124,9 +1127,9 @@ def jit_helpers() -> None:
         "_piece_sums",
     ):
         g[name] = inline(g[name])
-    reassociating = numba.njit(
-        cache=True, fastmath={"contract", "reassoc"}, error_model="numpy"
-    )  # not inlined by numba: the flags stay with these two functions' operations
+    reassociating = numba.njit(  # not inlined by numba: the flags stay with their operations
+        cache=True, fastmath={"contract", "reassoc"}, error_model="numpy", _nrt=False
+    )  # and, as the sample loops that call them, without reference counting (no allocation)
     for name in ("_partial_sums", "_partial_sum"):
         g[name] = reassociating(g[name])
     for name in ("_samples", "_samples_moving"):
