@@ -1127,9 +1127,10 @@ def jit_helpers() -> None:
         "_piece_sums",
     ):
         g[name] = inline(g[name])
-    reassociating = numba.njit(  # not inlined by numba: the flags stay with their operations
-        cache=True, fastmath={"contract", "reassoc"}, error_model="numpy", _nrt=False
-    )  # and, as the sample loops that call them, without reference counting (no allocation)
+    # not inlined by numba (the flags stay with their operations) and, as the sample loops
+    # that call them, without reference counting (they cannot allocate)
+    options: dict[str, Any] = {"fastmath": {"contract", "reassoc"}, "_nrt": False}
+    reassociating = numba.njit(cache=True, error_model="numpy", **options)
     for name in ("_partial_sums", "_partial_sum"):
         g[name] = reassociating(g[name])
     for name in ("_samples", "_samples_moving"):
@@ -1320,6 +1321,11 @@ def _moving_nodes_series(curv, fr, c_rot, bm, node_sigma, j0, j1, vals):
         o8[q] = v[8]
 
 
+#: Fewest sections of a segment (in order) that take :func:`_positions_series`; fewer are
+#: taken one by one (the series loop's set-up costs more than it saves on them).
+_SERIES_SECTIONS = 4
+
+
 def _positions_series(curv, fr, sec_sigma, j0, j1, pos):
     """The base-frame positions [m] of sections ``j0 .. j1 - 1`` (all of one segment) into
     ``pos (3, n_s)``, branch-free, as :func:`_nodes_series` computes its nodes' (the
@@ -1356,8 +1362,9 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, sec_start):
     positions in :func:`_positions_series` when they allow it.
 
     ``vals (8, n_nodes)``: the integrands by node (component first); ``pos (3, n_s)``: the
-    sections' positions [m] (component first); ``sec_start (n_seg + 1,)``: the first
-    section of every segment (:func:`_section_starts`); ``ws[0]`` and ``ws[3]`` are unused.
+    sections' positions [m] (component first, in the memory of ``ws[3]``); ``sec_start
+    (n_seg + 1,)``: the first section of every segment (:func:`_section_starts`); ``ws[0]``
+    is unused.
     """
     (
         gravity,
@@ -1380,7 +1387,7 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, sec_start):
         body_mass,
         body_inertia,
     ) = lay
-    _ws_vals, ws_pieces, ws_bodies, _ws_pos, scratch = ws
+    _ws_vals, ws_pieces, ws_bodies, _pos_rows, scratch = ws
     n_seg = seg_len.shape[0]
     n_pieces = piece_node.shape[0] - 1
     n_b = body_seg.shape[0]
@@ -1405,7 +1412,7 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, sec_start):
                     vals[c, j] = v[c]
         _piece_sums(node_weight, node_piece, vals, j0, j1, ws_pieces, False)
         a, b = sec_start[i], sec_start[i + 1]
-        if a >= 0 and b - a >= 4 and _series_holds(k, i, sec_sigma, a, b):  # a few: one by one
+        if a >= 0 and b - a >= _SERIES_SECTIONS and _series_holds(k, i, sec_sigma, a, b):
             curv, fr_t = _segment_numbers(k, i, fr)
             _positions_series(curv, fr_t, sec_sigma, a, b, pos)
         else:
@@ -1529,7 +1536,7 @@ def _run_vector(times, state, ints, floats, out, tip_v):
     """:func:`_run` (same arguments, results and return value) with :func:`_sample_vector`."""
     lay, ws, dur, wp = _unpack(ints, floats)
     vals = np.empty((8, max(ints[1], 1)))
-    pos = np.empty((3, ints[3]))
+    pos = ws[3].reshape((3, ints[3]))  # the scalar loop's (n_s, 3) positions, component first
     starts = _section_starts(lay[8], ints[0])
     edges, k = _edges(dur), np.empty((3, ints[0], 2))
     rows = _rows(out)
