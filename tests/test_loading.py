@@ -481,6 +481,13 @@ def test_partial_weights_integrate_polynomials_exactly(n):
     # u = -1: the Gauss weights; u = 1: nothing
     np.testing.assert_allclose(w[0], np.polynomial.legendre.leggauss(n)[1], rtol=0, atol=1e-15)
     np.testing.assert_array_equal(w[-1], 0.0)
+    # the nodes' part is computed once per n and shared: read-only, and a call one limit at
+    # a time gives the rows of the call with all of them, bit for bit
+    from tailload.model.loading_kernel import _legendre_nodes
+
+    assert not any(a.flags.writeable for a in _legendre_nodes(n))
+    for k, uk in enumerate(u):
+        np.testing.assert_array_equal(partial_weights(n, np.array([uk]))[0], w[k])
 
 
 def test_sections_inside_pieces_converge_to_a_fine_quadrature():

@@ -179,6 +179,29 @@ def test_base_moment_is_the_angular_momentum_rate_plus_the_weight_moment(two_seg
     np.testing.assert_allclose(sol.base_moment[1:-1], predicted, atol=0.005 * amp)  # 1.1e-3
 
 
+def test_a_progress_callback_changes_nothing_but_the_calls(two_segment_motion):
+    # With a progress callback the steps run in calls of a few steps, reported after
+    # each; without one, in one call. The same steps in the same order: bit for bit.
+    rod, sol = two_segment_motion
+    seen = []
+
+    def forces(t):
+        a = math.sin(math.pi * min(t, 1.0)) ** 2
+        return np.array([300.0, -150.0, -150.0, 900.0, 0.0, 600.0]) * a
+
+    again = rod.simulate(
+        duration=1.0,
+        time_step=0.004,
+        alpha=0.0,
+        forces=forces,
+        progress=lambda step, steps: seen.append((step, steps)),
+    )
+    assert len(seen) > 5 and seen[-1] == (250, 250)
+    assert [s for s, _ in seen] == sorted({s for s, _ in seen})  # increasing, each once
+    for name in ("tip_position", "base_force", "base_moment", "actuator_force", "iterations"):
+        np.testing.assert_array_equal(getattr(again, name), getattr(sol, name), err_msg=name)
+
+
 def test_position_control_follows_the_force_controlled_motion(two_segment_motion):
     # Feeding the displacements of the force-driven run back as servo positions
     # reproduces the motion (the tendon-length constraint solved with the rod).

@@ -746,7 +746,9 @@ class RodModel:
             self._record_initial(initial, work, ends, results)
             start, first_step = np.zeros(n_static), 1
         grid = self._kernel_grid()
-        chunk = max(1, min(500, steps // 20))
+        # a progress bar is updated between calls of the step loop; without one, calls of
+        # up to 50,000 steps (the inputs of a call are gathered first)
+        chunk = max(1, min(500, steps // 20)) if progress is not None else 50_000
         first = first_step
         while first <= steps:
             last = min(first + chunk, steps + 1)

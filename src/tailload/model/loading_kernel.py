@@ -51,6 +51,7 @@ Layout arrays (built once per tail, curvature bound and section set by
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from collections.abc import Callable
@@ -124,19 +125,35 @@ def partial_weights(n: int, u: Array) -> Array:
     (``1 - u`` for ``k = 0``), so
     ``W_j(u) = w_j [(1 - u) + sum_{k>=1} P_k(x_j) (P_{k-1}(u) - P_{k+1}(u))] / 2``.
     """
-    x, w = np.polynomial.legendre.leggauss(n)
+    w, px = _legendre_nodes(n)
     u = np.asarray(u, dtype=float)
-    # Legendre values P_0 .. P_n at u and P_0 .. P_{n-1} at the nodes (three-term recurrence)
+    # Legendre values P_0 .. P_n at u (three-term recurrence)
     pu = np.empty((n + 1, u.shape[0]))
-    px = np.empty((n, n))
-    pu[0], px[0] = 1.0, 1.0
-    pu[1], px[1] = u, x
+    pu[0] = 1.0
+    pu[1] = u
     for k in range(1, n):
         pu[k + 1] = ((2 * k + 1) * u * pu[k] - k * pu[k - 1]) / (k + 1)
-        if k + 1 < n:
-            px[k + 1] = ((2 * k + 1) * x * px[k] - k * px[k - 1]) / (k + 1)
     inner = (1.0 - u)[:, None] + np.einsum("kj,ku->uj", px[1:], pu[:-2] - pu[2:])
     return 0.5 * w[None, :] * inner
+
+
+@functools.lru_cache(maxsize=16)
+def _legendre_nodes(n: int) -> tuple[Array, Array]:
+    """Gauss-Legendre weights ``w_j`` (n,) and ``P_0 .. P_{n-1}`` at the nodes (n, n).
+
+    Cached (read-only): ``leggauss`` costs about 0.5 ms, and a layout with sections
+    inside its pieces asks for the same ``n`` once per section.
+    """
+    x, w = np.polynomial.legendre.leggauss(n)
+    px = np.empty((n, n))
+    px[0] = 1.0
+    if n > 1:
+        px[1] = x
+    for k in range(1, n - 1):
+        px[k + 1] = ((2 * k + 1) * x * px[k] - k * px[k - 1]) / (k + 1)
+    w.setflags(write=False)
+    px.setflags(write=False)
+    return w, px
 
 
 def _angle_series(x):

@@ -171,9 +171,11 @@ def close_loop(
         if not np.all(np.diff(t_in) > 0):
             raise ValueError("inputs: the times must be strictly increasing")
 
+    rows = {v: j for j, v in enumerate(t_in.tolist())}  # the table's times (increasing)
+
     def drive(tt: float) -> Array:
-        j = int(np.searchsorted(t_in, tt, side="right")) - 1
-        if j >= 0 and t_in[j] == tt:  # a time of the table: its row, as np.interp gives it
+        j = rows.get(tt)
+        if j is not None:  # a time of the table: its row, as np.interp gives it
             return table[j].copy()
         return np.array([np.interp(tt, t_in, table[:, k]) for k in range(table.shape[1])])
 
