@@ -55,7 +55,7 @@ import pinocchio as pin  # noqa: E402
 import scipy  # noqa: E402
 
 import tailload  # noqa: E402
-from machine import bytecode  # noqa: E402
+from machine import bytecode, cpu_model, gauge  # noqa: E402
 from peers.cases import bodies, density_jump, m4  # noqa: E402
 from peers.ivp import base_loading_ivp  # noqa: E402
 from peers.pinocchio_chain import build_chain, chain_base_loading  # noqa: E402
@@ -505,7 +505,9 @@ def run(quick: bool = False) -> dict:
             "tailload": tailload.__version__,
             "machine": platform.machine(),
             "processor": platform.processor() or platform.machine(),
+            "cpu": cpu_model(),
             "cpus": os.cpu_count(),
+            "gauge_seconds_end": gauge(),
         },
     }
 

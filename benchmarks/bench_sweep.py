@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import simpson
 
-from machine import baseline_tree, bytecode
+from machine import baseline_tree, bytecode, cpu_model, gauge
 from tailload.cases.tail_case import parse_case
 from tailload.model.kinematics import compute_kinematics
 from tailload.model.loading_reference import internal_loading_reference
@@ -354,8 +354,12 @@ def main() -> None:
     n = args.cases
     workers = default_workers()
     load0 = os.getloadavg()
+    gauge0 = gauge()
     bytecode(ROOT / "src")  # also the worker processes' imports
-    print(f"machine: {os.cpu_count()} cores, {workers} usable; load average {load0[0]:.2f}")
+    print(
+        f"machine: {os.cpu_count()} cores, {workers} usable; load average {load0[0]:.2f}; "
+        f"speed gauge {gauge0:.3f} s (a 3,000,000-iteration Python loop)"
+    )
     res: dict = {
         "benchmark": "benchmarks/bench_sweep.py",
         "design": (
@@ -368,8 +372,10 @@ def main() -> None:
         "machine": {
             "cores": os.cpu_count(),
             "usable": workers,
+            "cpu": cpu_model(),
             "python": platform.python_version(),
             "load_average_start": list(load0),
+            "gauge_seconds_start": gauge0,
         },
     }
 
@@ -555,6 +561,7 @@ def main() -> None:
             f"  {samples:5d} samples: {t:6.1f} s  {t / 1000 / samples * 1e6:6.2f} us/sample; {info}"
         )
     res["machine"]["load_average_end"] = list(os.getloadavg())
+    res["machine"]["gauge_seconds_end"] = gauge()
     target = args.json if args.json is not None else (None if args.quick else RESULTS)
     if target is not None:
         write_results(res, target)

@@ -6,19 +6,52 @@ import compileall
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def machine(load_start: tuple[float, float, float]) -> dict[str, object]:
-    """Cores, Python, and the load average at the start (given) and now."""
+    """Cores, CPU, Python, the load average at the start (given) and now, and the speed gauge."""
     return {
         "cores": os.cpu_count(),
+        "cpu": cpu_model(),
         "python": sys.version.split()[0],
         "load_average_start": list(load_start),
         "load_average_end": list(os.getloadavg()),
+        "gauge_seconds_end": gauge(),
     }
+
+
+def cpu_model() -> str:
+    """The CPU's model name, family and model as Linux reports them (``unknown`` elsewhere)."""
+    fields: dict[str, str] = {}
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                key, _, value = line.partition(":")
+                fields.setdefault(key.strip(), value.strip())
+    except OSError:
+        return "unknown"
+    name = fields.get("model name", "unknown")
+    return f"{name} (family {fields.get('cpu family', '?')}, model {fields.get('model', '?')})"
+
+
+def gauge() -> float:
+    """Seconds for an empty Python loop of 3,000,000 iterations, best of 3.
+
+    The virtual machines these scripts run on change speed by up to 3x from one hour to
+    the next; this number, recorded beside every result, says how fast the machine was
+    (0.09 s on the fastest machine seen, 0.7-1.1 s on the slowest).
+    """
+    best = float("inf")
+    for _ in range(3):
+        start = time.perf_counter()
+        for _ in range(3_000_000):
+            pass
+        best = min(best, time.perf_counter() - start)
+    return best
 
 
 def bytecode(src: Path) -> Path:
