@@ -43,7 +43,7 @@ def gauge() -> float:
 
     The virtual machines these scripts run on change speed by up to 3x from one hour to
     the next; this number, recorded beside every result, says how fast the machine was
-    (0.09 s on the fastest machine seen, 0.7-1.1 s on the slowest).
+    (0.09-0.25 s on a 2.45 GHz AMD EPYC of CPU family 25).
     """
     best = float("inf")
     for _ in range(3):
