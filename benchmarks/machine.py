@@ -43,7 +43,7 @@ def gauge() -> float:
 
     The virtual machines these scripts run on change speed by up to 3x from one hour to
     the next; this number, recorded beside every result, says how fast the machine was
-    (0.09-0.25 s on a 2.45 GHz AMD EPYC of CPU family 25).
+    (0.05-0.08 s on a 2.45 GHz AMD EPYC of CPU family 25, one loop alone up to 0.25 s).
     """
     best = float("inf")
     for _ in range(3):
