@@ -316,7 +316,14 @@ def test_run_results_with_internal_loads(storage):
     ds = solution.to_dataset()
     if storage.get("compression"):
         assert any(v.encoding.get("zlib") for v in ds.variables.values())
-    check(ds)
+    theirs = check(ds)
+    # the command's file, from the arrays without xarray (float32 and zlib included)
+    assert_same_file(solution.netcdf_bytes(), theirs)
+    with h5py.File(io.BytesIO(bytes(solution.netcdf_bytes())), "r") as f:
+        stored = f["internal_force"]
+        assert stored.dtype == np.dtype(storage.get("dtype", "float64"))
+        assert stored.compression == ("gzip" if storage.get("compression") else None)
+        assert f["base_force"].dtype == np.float64
 
 
 def test_closed_loop_results():
@@ -500,6 +507,32 @@ def test_plain_arrays_refuse_what_they_do_not_write():
     ):
         with pytest.raises(ValueError, match=message):
             arrays_bytes(variables, {})
+    for variable, message in (
+        (Variable(("x",), np.zeros(2), encoding={"scale_factor": 2.0}), "encoding scale_factor"),
+        (Variable(("x",), np.zeros(2), encoding={"dtype": "int16"}), "float64 stored as"),
+        (Variable(("x",), np.arange(2), encoding={"dtype": "float32"}), "int64 stored as"),
+    ):
+        with pytest.raises(Unsupported, match=message):
+            arrays_bytes({"a": variable}, {})
+
+
+def test_plain_arrays_stored_as_float32_and_compressed_as_xarray_stores_them():
+    from tailload.results.netcdf4_writer import Variable, arrays_bytes
+
+    values = np.random.default_rng(3).standard_normal((5, 4))
+    values[1, 2] = np.nan
+    for encoding in (
+        {"dtype": "float32"},
+        {"zlib": True, "complevel": 3},
+        {"dtype": "float32", "zlib": True, "complevel": 9},
+    ):
+        ds = xr.Dataset({"a": (("x", "y"), values)}, coords={"x": np.arange(5.0)})
+        ds["a"].encoding.update(encoding)
+        plain = {
+            "a": Variable(("x", "y"), values, encoding=encoding),
+            "x": Variable(("x",), np.arange(5.0)),
+        }
+        assert_same_file(arrays_bytes(plain, {}), ds.to_netcdf(engine="h5netcdf"))
 
 
 @pytest.mark.parametrize("series", [False, True])

@@ -407,7 +407,10 @@ def write_csv(solution: Solution, path: str | Path) -> None:
 
 def write_netcdf(solution: Solution, path: str | Path) -> None:
     """Write the solution's dataset (base series and internal loads) as NetCDF-4."""
-    write_dataset(solution.to_dataset(), path)
+    with atomic_path(path) as tmp:
+        data = solution.netcdf_bytes()  # made in memory: see write_dataset
+        with deferred_signals():
+            write_bytes(tmp, data)
 
 
 def variables_bytes(

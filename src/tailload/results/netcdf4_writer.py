@@ -70,6 +70,12 @@ _RESERVED = frozenset(
     )
 )
 
+#: The keys of :attr:`Variable.encoding` that :func:`arrays_bytes` writes.
+_ENCODING = frozenset(("dtype", "zlib", "complevel"))
+
+#: The storage types a float variable can be cast to (:attr:`Variable.encoding`).
+_FLOATS = frozenset((np.dtype("f4"), np.dtype("f8")))
+
 #: The h5py keywords h5netcdf's xarray store passes on (others are never passed).
 _FILTERS = ("compression", "compression_opts", "shuffle", "chunks", "fletcher32")
 
@@ -159,11 +165,17 @@ class Variable:
         Numbers or text (see :func:`arrays_bytes`).
     attrs : mapping
         Its attributes (text and numbers).
+    encoding : mapping
+        How it is stored, as xarray's ``encoding`` of a variable: ``dtype``
+        (``"float32"`` or ``"float64"``, for float data: stored cast to it), ``zlib``
+        (bool) and ``complevel`` (0..9); empty (the default): as the data is,
+        uncompressed.
     """
 
     dims: tuple[str, ...]
     data: NDArray[Any]
     attrs: Mapping[str, Any] = field(default_factory=dict)
+    encoding: Mapping[str, Any] = field(default_factory=dict)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -177,7 +189,8 @@ def arrays_bytes(variables: Mapping[str, Variable], attrs: Mapping[str, Any]) ->
 
     For numpy data, as xarray encodes it: floats (``float64``, ``float32``; fill value
     NaN), integers (native byte order; no fill value) and text (``numpy.str_`` arrays;
-    variable-length UTF-8 strings, no fill value). A variable named as its one dimension is
+    variable-length UTF-8 strings, no fill value); floats stored as float32 and zlib
+    compression as the variable's ``encoding`` asks. A variable named as its one dimension is
     that dimension's coordinate. Variables are written in the order given: xarray's order
     is the data variables, then the coordinates. ``tests/test_netcdf4_writer.py`` compares
     the file with xarray's.
@@ -199,7 +212,7 @@ def arrays_bytes(variables: Mapping[str, Variable], attrs: Mapping[str, Any]) ->
     ValueError
         Another dtype, sizes that disagree.
     Unsupported
-        An attribute or dimension this writer does not write.
+        An attribute, dimension or encoding this writer does not write.
     """
     import h5py
 
@@ -215,6 +228,12 @@ def arrays_bytes(variables: Mapping[str, Variable], attrs: Mapping[str, Any]) ->
                 raise ValueError(
                     f"variable {name!r}: dimension {dim!r} of size {size}, not {sizes[dim]}"
                 )
+        unknown = set(var.encoding) - _ENCODING
+        if unknown:
+            raise Unsupported(f"variable {name!r}: encoding {', '.join(sorted(unknown))}")
+        stored = var.encoding.get("dtype")
+        if stored is not None and (data.dtype.kind != "f" or np.dtype(stored) not in _FLOATS):
+            raise Unsupported(f"variable {name!r}: {data.dtype} stored as {stored!r}")
     buffer = io.BytesIO()
     with h5py.File(buffer, "w", track_order=True) as f:
         store = _Store(f)
@@ -225,12 +244,16 @@ def arrays_bytes(variables: Mapping[str, Variable], attrs: Mapping[str, Any]) ->
         writer = _Writer()
         for name, var in variables.items():
             data = np.asarray(var.data)
+            encoding = dict(var.encoding)
+            stored = encoding.pop("dtype", None)
+            if stored is not None:  # as xarray's CF encoding: the values cast to it
+                data = data.astype(np.dtype(stored), copy=False)
             dtype: Any = data.dtype
             if dtype.kind == "U":  # as xarray's string coder: str objects, variable length
                 data, dtype = data.astype(object), str
             extra = {"_FillValue": np.nan} if data.dtype.kind == "f" else {}
             plain = Variable(var.dims, data, {**var.attrs, **extra})
-            dset, source = store.create_variable(name, plain, dtype, {})
+            dset, source = store.create_variable(name, plain, dtype, encoding)
             writer.add(source, dset)
         store.finish()
     return buffer.getbuffer()

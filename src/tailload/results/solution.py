@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -251,14 +251,46 @@ class Solution:
         """A labelled dataset: dims ``time``, ``s``, ``component``; units as attributes."""
         import xarray as xr
 
+        data, coords, attrs, encodings = self._dataset_parts()
+        ds = xr.Dataset(data_vars=data, coords=coords)
+        ds.attrs.update(attrs)
+        for name, encoding in encodings.items():
+            ds[name].encoding.update(encoding)
+        return ds
+
+    def netcdf_bytes(self) -> memoryview:
+        """The NetCDF file of :meth:`to_dataset`, made in memory.
+
+        With h5netcdf installed, made from the arrays by
+        :func:`tailload.results.netcdf4_writer.arrays_bytes` without xarray (the file
+        xarray's pipeline gives; ``tests/test_netcdf4_writer.py`` compares them object by
+        object); else :func:`tailload.results.files.dataset_bytes` of the dataset (both
+        through :func:`tailload.results.files.variables_bytes`).
+        """
+        from tailload.results.files import variables_bytes
+        from tailload.results.netcdf4_writer import Variable
+
+        data, coords, attrs, encodings = self._dataset_parts()
+        variables = {  # xarray's order: the data variables, then the coordinates
+            name: Variable((dims,) if isinstance(dims, str) else tuple(dims), v, a,
+                           encodings.get(name, {}))
+            for name, (dims, v, a) in {**data, **coords}.items()
+        }  # fmt: skip
+        return variables_bytes(variables, attrs, self.to_dataset)
+
+    def _dataset_parts(
+        self,
+    ) -> tuple[dict[str, Any], dict[str, Any], dict[str, object], dict[str, dict[str, object]]]:
+        """The dataset's data variables and coordinates ``{name: (dims, values, attrs)}``,
+        its attributes and the storage encodings of its internal-load variables."""
         import tailload
 
         b = self.base
-        coords: dict[str, object] = {
+        coords: dict[str, Any] = {
             "time": ("time", b.time, {"units": "s", "long_name": "time"}),
             "component": ("component", np.array(["x", "y", "z"]), {"long_name": "base-frame axis"}),
         }
-        data: dict[str, object] = {}
+        data: dict[str, Any] = {}
         parts = {"": b.total, "_gravity": b.gravity, "_inertia": b.inertia}
         what = {
             "": "total",
@@ -300,20 +332,18 @@ class Solution:
             data.update(internal)
         # the CSV's columns as named series too, so both files read alike
         data.update(csv_series_variables(self.table()))
-        ds = xr.Dataset(data_vars=data, coords=coords)
-        ds.attrs.update(
-            {
-                "title": f"tailload loading of case {self.case.name}",
-                "case": self.case.name,
-                "frame": "base frame B: x up (gravity along -x), straight tail along +z",
-                "source": f"tailload {tailload.__version__}",
-                "references": "Rone & Ben-Tzvi, ASME IDETC 2014, DETC2014-34678, Eqs. 2-5",
-            }
-        )
+        attrs: dict[str, object] = {
+            "title": f"tailload loading of case {self.case.name}",
+            "case": self.case.name,
+            "frame": "base frame B: x up (gravity along -x), straight tail along +z",
+            "source": f"tailload {tailload.__version__}",
+            "references": "Rone & Ben-Tzvi, ASME IDETC 2014, DETC2014-34678, Eqs. 2-5",
+        }
+        encodings: dict[str, dict[str, object]] = {}
         if self.storage is not None and self.internal is not None:
             st = self.storage
             stride = self.internal_stride()
-            ds.attrs.update(
+            attrs.update(
                 {
                     "internal_time_stride": stride,
                     "internal_dtype": st.dtype,
@@ -335,8 +365,9 @@ class Solution:
                     encoding["dtype"] = "float32"
                 if st.compression:
                     encoding.update(zlib=True, complevel=st.compression)
-                ds[name].encoding.update(encoding)
-        return ds
+                if encoding:
+                    encodings[name] = encoding
+        return data, coords, attrs, encodings
 
     def internal_stride(self) -> int:
         """The time stride of the internal loads (1: every sample)."""
