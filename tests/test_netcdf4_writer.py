@@ -318,12 +318,28 @@ def test_run_results_with_internal_loads(storage):
         assert any(v.encoding.get("zlib") for v in ds.variables.values())
     theirs = check(ds)
     # the command's file, from the arrays without xarray (float32 and zlib included)
-    assert_same_file(solution.netcdf_bytes(), theirs)
-    with h5py.File(io.BytesIO(bytes(solution.netcdf_bytes())), "r") as f:
+    assert_same_file(files.solution_bytes(solution), theirs)
+    with h5py.File(io.BytesIO(bytes(files.solution_bytes(solution))), "r") as f:
         stored = f["internal_force"]
         assert stored.dtype == np.dtype(storage.get("dtype", "float64"))
         assert stored.compression == ("gzip" if storage.get("compression") else None)
         assert f["base_force"].dtype == np.float64
+
+
+def test_run_results_without_h5netcdf_go_through_xarray(monkeypatch):
+    """A machine without h5netcdf still gets the run's file: scipy's NetCDF-3 of the dataset."""
+    from tailload.cases.tail_case import parse_case
+    from tailload.results.solution import InternalStorage, default_arc_lengths, solve
+
+    table = tomllib.loads((EXAMPLES / "m4.toml").read_text())
+    table["trajectory"]["samples"] = 21
+    case = parse_case(table)
+    solution = solve(case, arc_lengths=default_arc_lengths(case, 5), storage=InternalStorage())
+    monkeypatch.setattr(files, "netcdf_engine", lambda: "scipy")
+    nc3 = bytes(files.solution_bytes(solution))
+    assert nc3.startswith(b"CDF")
+    with xr.open_dataset(io.BytesIO(nc3), engine="scipy") as back:
+        xr.testing.assert_allclose(back.load(), solution.to_dataset(), rtol=0, atol=0)
 
 
 def test_closed_loop_results():

@@ -405,10 +405,31 @@ def write_csv(solution: Solution, path: str | Path) -> None:
     write_table_csv(path, CSV_COLUMNS, solution.table())
 
 
+def solution_bytes(solution: Solution) -> memoryview:
+    """The NetCDF file of ``solution.to_dataset()``, made in memory.
+
+    With h5netcdf installed, made from the arrays by
+    :func:`tailload.results.netcdf4_writer.arrays_bytes`, without xarray (the file xarray's
+    pipeline gives; ``tests/test_netcdf4_writer.py`` compares them object by object, for
+    float64, float32 and compressed internal loads); else :func:`dataset_bytes` of the
+    dataset (both through :func:`variables_bytes`).
+    """
+    from tailload.results.netcdf4_writer import Variable
+
+    data, coords, attrs, encodings = solution.dataset_parts()
+    variables = {  # xarray's order: the data variables, then the coordinates
+        name: Variable(
+            (dims,) if isinstance(dims, str) else tuple(dims), v, a, encodings.get(name, {})
+        )
+        for name, (dims, v, a) in {**data, **coords}.items()
+    }
+    return variables_bytes(variables, attrs, solution.to_dataset)
+
+
 def write_netcdf(solution: Solution, path: str | Path) -> None:
     """Write the solution's dataset (base series and internal loads) as NetCDF-4."""
     with atomic_path(path) as tmp:
-        data = solution.netcdf_bytes()  # made in memory: see write_dataset
+        data = solution_bytes(solution)  # made in memory: see write_dataset
         with deferred_signals():
             write_bytes(tmp, data)
 

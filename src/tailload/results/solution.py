@@ -251,38 +251,29 @@ class Solution:
         """A labelled dataset: dims ``time``, ``s``, ``component``; units as attributes."""
         import xarray as xr
 
-        data, coords, attrs, encodings = self._dataset_parts()
+        data, coords, attrs, encodings = self.dataset_parts()
         ds = xr.Dataset(data_vars=data, coords=coords)
         ds.attrs.update(attrs)
         for name, encoding in encodings.items():
             ds[name].encoding.update(encoding)
         return ds
 
-    def netcdf_bytes(self) -> memoryview:
-        """The NetCDF file of :meth:`to_dataset`, made in memory.
-
-        With h5netcdf installed, made from the arrays by
-        :func:`tailload.results.netcdf4_writer.arrays_bytes` without xarray (the file
-        xarray's pipeline gives; ``tests/test_netcdf4_writer.py`` compares them object by
-        object); else :func:`tailload.results.files.dataset_bytes` of the dataset (both
-        through :func:`tailload.results.files.variables_bytes`).
-        """
-        from tailload.results.files import variables_bytes
-        from tailload.results.netcdf4_writer import Variable
-
-        data, coords, attrs, encodings = self._dataset_parts()
-        variables = {  # xarray's order: the data variables, then the coordinates
-            name: Variable((dims,) if isinstance(dims, str) else tuple(dims), v, a,
-                           encodings.get(name, {}))
-            for name, (dims, v, a) in {**data, **coords}.items()
-        }  # fmt: skip
-        return variables_bytes(variables, attrs, self.to_dataset)
-
-    def _dataset_parts(
+    def dataset_parts(
         self,
     ) -> tuple[dict[str, Any], dict[str, Any], dict[str, object], dict[str, dict[str, object]]]:
-        """The dataset's data variables and coordinates ``{name: (dims, values, attrs)}``,
-        its attributes and the storage encodings of its internal-load variables."""
+        """What :meth:`to_dataset` is made of, as plain data.
+
+        Returns
+        -------
+        data, coords : dict
+            The data variables and the coordinates, ``{name: (dims, values, attrs)}``
+            (values in N, N m, s, m as their ``units`` attribute says).
+        attrs : dict
+            The dataset's attributes.
+        encodings : dict
+            ``{name: encoding}`` of the internal-load variables stored as float32 or
+            compressed (xarray's ``encoding`` keys ``dtype``, ``zlib``, ``complevel``).
+        """
         import tailload
 
         b = self.base
