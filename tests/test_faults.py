@@ -99,22 +99,24 @@ def snapshot(directory: Path) -> dict[str, bytes]:
 
 # -- concurrency ------------------------------------------------------------------------------
 def test_two_sweeps_on_one_output_never_mix(tmp_path):
-    """Two different sweeps started 0.3 s apart on one --out: one of them refuses (naming
-    --out), the other finishes, and the file holds exactly the cases of the one that ran."""
-    masses_a = [round(0.5 + 0.05 * i, 2) for i in range(48)]
+    """Two different sweeps on one --out, the second started while the first runs (it has
+    written its first chunk and has hundreds to go): the second refuses (naming --out), the
+    first finishes, and the file holds exactly the cases of the one that ran."""
+    masses_a = [round(0.5 + 0.004 * i, 3) for i in range(480)]
     masses_b = [round(3.0 + 0.05 * i, 2) for i in range(48)]
     a = sweep_file(tmp_path / "a.toml", "a", masses_a)
     b = sweep_file(tmp_path / "b.toml", "b", masses_b)
     out = tmp_path / "r.nc"
     common = ("--out", str(out), "--workers", "1", "--chunk", "2")
     first = cli("sweep", str(a), *common)
-    time.sleep(0.3)
+    parts = tmp_path / "r.nc.parts"
+    wait_for(lambda: len(list(parts.glob("cases-*.nc"))) >= 1, first)
     second = cli("sweep", str(b), *common)
     err = {}
     for name, proc in (("a", first), ("b", second)):
         _, err[name] = proc.communicate(timeout=300)
     codes = {"a": first.returncode, "b": second.returncode}
-    assert sorted(codes.values())[0] == 0 and sorted(codes.values())[1] in (1, 2), (codes, err)
+    assert codes["a"] == 0 and codes["b"] in (1, 2), (codes, err)
     winner = "a" if codes["a"] == 0 else "b"
     loser = "b" if winner == "a" else "a"
     assert len(lines(err[loser])) == 1 and "Traceback" not in err[loser]
