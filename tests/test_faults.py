@@ -398,10 +398,10 @@ def cpu_seconds(pid: int) -> float:
 @pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="needs Linux /proc")
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_during_the_computation_of_run(tmp_path, sig):
-    """A signal while the loads are computed (1.5 s of CPU: imported, several seconds of
-    work left): exit 130 / 143, one line, no file at all."""
+    """A signal while the loads are computed or written (1.5 s of CPU: imported, many
+    seconds of work left, even on a fast machine): exit 130 / 143, one line, no file at all."""
     case = tmp_path / "long.toml"
-    case.write_text(EXAMPLE.read_text().replace("samples = 501", "samples = 300001"))
+    case.write_text(EXAMPLE.read_text().replace("samples = 501", "samples = 3000001"))
     out = tmp_path / "long.csv"
     proc = cli("run", str(case), "--out", str(out))
     wait_for(lambda: cpu_seconds(proc.pid) >= 1.5, proc)
