@@ -467,6 +467,52 @@ def test_partial_sums_are_the_weighted_sums_in_any_order():
             np.testing.assert_array_equal(exact, (wi[:n] * vi).sum(axis=1))
 
 
+@pytest.mark.parametrize("case", ["m4", "density_jump", "bodies"])
+def test_runs_of_sections_match_the_scalar_loop(case):
+    """Sections in runs of eight or more inside a 16-node piece take their partial sums
+    together (:func:`_partial_block`, several sections per instruction, padding after the
+    run); shorter runs, other node counts and sections in any order take them one by one.
+    Every arrangement within round-off of the scalar reference loop, and the runs found
+    are the ones expected."""
+    from peers import cases
+    from tailload.model import loading as L
+    from tailload.model import loading_kernel as K
+
+    tail, traj = getattr(cases, case)()
+    t = np.linspace(0.0, traj.duration, 41)
+    rng = np.random.default_rng(11)
+    state = np.array(traj.evaluate(t), dtype=float)
+    for n_s, options, fewest, most in (
+        (101, QuadratureOptions(), 2, 9),  # at least a run per segment
+        (23, QuadratureOptions(), 0, 9),
+        (7, QuadratureOptions(), 0, 0),
+        (101, QuadratureOptions(nodes=5), 0, 0),  # pieces of 10 nodes: one by one
+        (64, QuadratureOptions(max_piece_angle=0.3), 0, 99),
+    ):
+        grid = np.linspace(0.0, tail.length, n_s)
+        for s in (grid, rng.permutation(grid), np.concatenate([grid[::2], grid[1::2]])):
+            s_arr = L.internal_arc_lengths(tail, s)
+            prep = L._prepare(tail, traj, t, s_arr, options)
+            lay = K._unpack(prep.ints, prep.floats)[0]
+            groups, blocked = (np.asarray(a) for a in K._section_groups(lay[11], lay[7]))
+            if s is grid:
+                assert fewest <= groups.shape[0] <= most, groups
+            for a, b, p in groups:  # each run: one piece of 16 nodes, eight sections or more
+                assert b - a >= 8 and np.all(lay[11][a:b] == p)
+                assert lay[7][p + 1] - lay[7][p] == 16
+            assert blocked.sum() == sum(b - a for a, b, _ in groups)
+            ref = np.empty((t.size, 6, s_arr.size, 3))
+            K.reference_kernels()["run"](
+                t, state, prep.ints, prep.floats, ref, np.empty((t.size, 3))
+            )
+            got = internal_loading(tail, traj, t, s, options=options)
+            peak = np.abs(ref).max()
+            for i, part in enumerate(
+                (got.gravity.force, got.inertia.force, got.gravity.moment, got.inertia.moment)
+            ):
+                assert np.abs(part - ref[:, i]).max() <= 1e-14 * peak, (n_s, i)
+
+
 @pytest.mark.parametrize("n", [2, 5, 8, 16])
 def test_partial_weights_integrate_polynomials_exactly(n):
     """int_u^1 of the interpolating polynomial through n Gauss nodes: exact to degree n - 1."""
@@ -514,11 +560,14 @@ def test_uncompiled_loop_gives_the_same_loads(plain_and_compiled):
         "traj = WaypointTrajectory.from_beta(durations=[0.5], beta=[[0, 9], [0, -7]], "
         "gamma=[[0, 2], [0, 4]])\n"
         "il = internal_loading(tail, traj, [0.1, 0.27, 0.4], [0.0, 0.1, 0.2, 0.33])\n"
-        "print(json.dumps([il.total.force.tolist(), il.total.moment.tolist()]))\n"
+        "run = internal_loading(tail, traj, [0.1, 0.4], np.linspace(0.0, 0.5, 40))\n"
+        "print(json.dumps([il.total.force.tolist(), il.total.moment.tolist(),\n"
+        "                  run.total.force.tolist(), run.total.moment.tolist()]))\n"
     )
-    plain, compiled = (np.array(x) for x in plain_and_compiled(code))
-    scale = np.abs(compiled).max()
-    np.testing.assert_allclose(plain, compiled, rtol=0, atol=1e-15 * scale)
+    plain, compiled = plain_and_compiled(code)
+    for a, b in zip(plain, compiled):  # the few sections, then the runs of forty
+        a, b = np.array(a), np.array(b)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-15 * np.abs(b).max())
 
 
 @pytest.mark.parametrize("n", [1, 5, 32, 33, 2000])

@@ -14,8 +14,11 @@ of sections and independent of where they lie.
 The fixed base runs :func:`_run_vector`, which computes each segment's nodes (and, four or
 more in order, its sections' positions) several at a time and otherwise does what the
 scalar loop :func:`_run` (kept as its reference) does, in the same order, but for a
-section's sum over the part of its piece beyond it, which :func:`_partial_sums` takes in
-vector lanes (compiled allowing reassociation: the same sums to round-off). A moving base
+section's sum over the part of its piece beyond it: :func:`_partial_sums` takes it in
+vector lanes (compiled allowing reassociation: the same sums to round-off), and a run of
+eight or more sections inside one 16-node piece has its sums taken together by
+:func:`_partial_block`, several sections per instruction (each sum in the scalar loop's
+order; 1.2x faster at 101 and 301 sections on a CPU with AVX-512). A moving base
 frame runs :func:`_run_moving_vector` instead, the same arrangement (its sections'
 positions one by one) of the scalar loop :func:`_run_moving` (its reference; the
 fixed-base loops are untouched, so without a base motion the results are bit for bit
@@ -1150,6 +1153,12 @@ def jit_helpers() -> None:
     reassociating = numba.njit(cache=True, error_model="numpy", **options)
     for name in ("_partial_sums", "_partial_sum"):
         g[name] = reassociating(g[name])
+    # a function of its own too (inlined, the compiler keeps its loop scalar), contractions
+    # only: each section's sum in the scalar loop's order
+    contracting: dict[str, Any] = {"fastmath": {"contract"}, "_nrt": False}
+    g["_partial_block"] = numba.njit(cache=True, error_model="numpy", **contracting)(
+        g["_partial_block"]
+    )
     for name in ("_samples", "_samples_moving"):
         g[name] = borrowing(g[name])
     _HELPERS_JIT[0] = True
@@ -1228,6 +1237,92 @@ def _partial_sum(w, v):
     for q in range(v.shape[0]):
         total += w[q] * v[q]
     return total
+
+
+#: Doubles in one vector register of the widest machines (AVX-512): the sums of a run of
+#: sections are taken in whole vectors, into padding after the last section.
+_LANES = 8
+
+#: Fewest sections of one run in one piece that :func:`_partial_block` takes together
+#: (fewer are taken one by one, by :func:`_partial_sums`: the block's set-up costs more).
+_BLOCK_SECTIONS = 8
+
+#: Nodes of a piece that holds sections (twice the default 8): the block's row count.
+_BLOCK_NODES = 16
+
+
+def _section_groups(sec_part, piece_node):
+    """The runs of consecutive sections inside one piece of ``_BLOCK_NODES`` nodes, at
+    least ``_BLOCK_SECTIONS`` long: ``groups (n_g, 3)`` rows (first section, end, piece),
+    and ``blocked (n_s,)``: 1 for the sections of a run, else 0 (layout only: the same at
+    every sample)."""
+    n_s = sec_part.shape[0]
+    blocked = np.zeros(n_s, np.int64)
+    found = np.zeros((n_s, 3), np.int64)
+    n_g = 0
+    j = 0
+    while j < n_s:
+        p = sec_part[j]
+        e = j + 1
+        while e < n_s and sec_part[e] == p:
+            e += 1
+        if (
+            p >= 0
+            and e - j >= _BLOCK_SECTIONS
+            and piece_node[p + 1] - piece_node[p] == _BLOCK_NODES
+        ):
+            found[n_g, 0], found[n_g, 1], found[n_g, 2] = j, e, p
+            n_g += 1
+            for jj in range(j, e):
+                blocked[jj] = 1
+        j = e
+    return found[:n_g].copy(), blocked
+
+
+def _partial_block(wt, vals, n0, a, b, part):
+    """The eight sums of :func:`_partial_sums` of sections ``a .. b - 1`` of one piece
+    (nodes ``n0 .. n0 + 15``) into ``part[:, a:b]``, several sections at a time.
+
+    For each component the 16 node values are numbers held in registers and the loop runs
+    over the sections, whose weights ``wt (16, n_s + _LANES)`` are stored section last:
+    the compiler takes ``_LANES`` sections per instruction, with no sum across lanes, in
+    whole vectors (up to ``_LANES - 1`` padding sections after ``b``, whose values the
+    caller ignores or a later run overwrites). Each sum is the sections' own, node by node
+    from the first (contractions only: the scalar loop's order), so it differs from
+    :func:`_partial_sums` by round-off.
+    """
+    n = ((b - a + _LANES - 1) // _LANES) * _LANES
+    w0, w1, w2, w3 = wt[0, a : a + n], wt[1, a : a + n], wt[2, a : a + n], wt[3, a : a + n]
+    w4, w5, w6, w7 = wt[4, a : a + n], wt[5, a : a + n], wt[6, a : a + n], wt[7, a : a + n]
+    w8, w9, w10, w11 = wt[8, a : a + n], wt[9, a : a + n], wt[10, a : a + n], wt[11, a : a + n]
+    w12, w13 = wt[12, a : a + n], wt[13, a : a + n]
+    w14, w15 = wt[14, a : a + n], wt[15, a : a + n]
+    for c in range(8):
+        v0, v1, v2, v3 = vals[c, n0], vals[c, n0 + 1], vals[c, n0 + 2], vals[c, n0 + 3]
+        v4, v5, v6, v7 = vals[c, n0 + 4], vals[c, n0 + 5], vals[c, n0 + 6], vals[c, n0 + 7]
+        v8, v9, v10 = vals[c, n0 + 8], vals[c, n0 + 9], vals[c, n0 + 10]
+        v11, v12, v13 = vals[c, n0 + 11], vals[c, n0 + 12], vals[c, n0 + 13]
+        v14, v15 = vals[c, n0 + 14], vals[c, n0 + 15]
+        o = part[c, a : a + n]
+        for j in range(n):
+            d = 0.0
+            d += w0[j] * v0
+            d += w1[j] * v1
+            d += w2[j] * v2
+            d += w3[j] * v3
+            d += w4[j] * v4
+            d += w5[j] * v5
+            d += w6[j] * v6
+            d += w7[j] * v7
+            d += w8[j] * v8
+            d += w9[j] * v9
+            d += w10[j] * v10
+            d += w11[j] * v11
+            d += w12[j] * v12
+            d += w13[j] * v13
+            d += w14[j] * v14
+            d += w15[j] * v15
+            o[j] = d
 
 
 def _series_holds(k, i, node_sigma, j0, j1):
@@ -1374,14 +1469,17 @@ def _section_starts(sec_seg, n_seg):
     return starts
 
 
-def _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, sec_start):
+def _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, sec_start, groups, blocked, wt, part):
     """:func:`_sample`, each segment's nodes in :func:`_nodes_series` and its sections'
-    positions in :func:`_positions_series` when they allow it.
+    positions in :func:`_positions_series` when they allow it, and the sums over partial
+    pieces of the runs of sections :func:`_section_groups` finds by :func:`_partial_block`.
 
     ``vals (8, n_nodes)``: the integrands by node (component first); ``pos (3, n_s)``: the
     sections' positions [m] (component first, in the memory of ``ws[3]``); ``sec_start
-    (n_seg + 1,)``: the first section of every segment (:func:`_section_starts`); ``ws[0]``
-    is unused.
+    (n_seg + 1,)``: the first section of every segment (:func:`_section_starts`);
+    ``groups``, ``blocked``: :func:`_section_groups`; ``wt (n_max, n_s + _LANES)``: the
+    partial weights, section last; ``part (8, n_s + _LANES)``: the sums of the blocked
+    sections; ``ws[0]`` is unused.
     """
     (
         gravity,
@@ -1500,6 +1598,9 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, sec_start):
     for b in range(n_b - 2, -1, -1):
         for c in range(9):
             ws_bodies[b, c] += ws_bodies[b + 1, c]
+    for g in range(groups.shape[0]):  # runs of sections in one piece of 16 nodes
+        a, b, p = groups[g, 0], groups[g, 1], groups[g, 2]
+        _partial_block(wt, vals, piece_node[p], a, b, part)
     last = -1  # the partial piece whose rows of node values v0 .. v7 are
     v0 = v1 = v2 = v3 = v4 = v5 = v6 = v7 = vals[0, 0:0]
     for j in range(n_s):
@@ -1507,7 +1608,10 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, sec_start):
         s0, s1, s2, s3 = ws_pieces[pf, 0], ws_pieces[pf, 1], ws_pieces[pf, 2], ws_pieces[pf, 3]
         s4, s5, s6, s7 = ws_pieces[pf, 4], ws_pieces[pf, 5], ws_pieces[pf, 6], ws_pieces[pf, 7]
         p = sec_part[j]
-        if p >= 0:
+        if p >= 0 and blocked[j]:
+            s0, s1, s2, s3 = s0 + part[0, j], s1 + part[1, j], s2 + part[2, j], s3 + part[3, j]
+            s4, s5, s6, s7 = s4 + part[4, j], s5 + part[5, j], s6 + part[6, j], s7 + part[7, j]
+        elif p >= 0:
             if p != last:  # slices made once per piece (making them costs what a sum does)
                 last = p
                 n0, n1 = piece_node[p], piece_node[p + 1]
@@ -1557,7 +1661,14 @@ def _run_vector(times, state, ints, floats, out, tip_v):
     starts = _section_starts(lay[8], ints[0])
     edges, k = _edges(dur), np.empty((3, ints[0], 2))
     rows = _rows(out)
-    work = (vals, pos, starts)
+    groups, blocked = _section_groups(lay[11], lay[7])
+    # the partial weights node first, section last (whole vectors of padding after)
+    wt = np.zeros((lay[12].shape[1], ints[3] + _LANES))
+    for j in range(ints[3]):
+        for q in range(lay[12].shape[1]):
+            wt[q, j] = lay[12][j, q]
+    part = np.empty((8, ints[3] + _LANES))
+    work = (vals, pos, starts, groups, blocked, wt, part)
     return _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, work)
 
 
@@ -1565,12 +1676,12 @@ def _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, 
     """The sample loop of :func:`_run_vector` (compiled without reference counting: it
     allocates nothing, every array belongs to its caller)."""
     n_t = times.shape[0] if dur.shape[0] > 0 else state.shape[1]
-    vals, pos, starts = work
+    vals, pos, starts, groups, blocked, wt, part = work
     bad = -1
     for t in range(n_t):
         _curvatures(t, times, state, edges, dur, wp, k)
         ws[2][:, :] = 0.0
-        _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, starts)
+        _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, starts, groups, blocked, wt, part)
         if bad < 0 and not _finite(rows, t):  # checked while the sample is in cache
             bad = t
     return bad
@@ -1966,6 +2077,7 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
         "_nodes_series",
         "_positions_series",
         "_section_starts",
+        "_section_groups",
         "_sample_vector",
     ):
         g[name] = inline(g[name])
