@@ -1608,7 +1608,7 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, sec_start, groups, bloc
         s0, s1, s2, s3 = ws_pieces[pf, 0], ws_pieces[pf, 1], ws_pieces[pf, 2], ws_pieces[pf, 3]
         s4, s5, s6, s7 = ws_pieces[pf, 4], ws_pieces[pf, 5], ws_pieces[pf, 6], ws_pieces[pf, 7]
         p = sec_part[j]
-        if p >= 0 and blocked[j]:
+        if blocked[j]:  # a section of a run (inside its piece): taken by _partial_block
             s0, s1, s2, s3 = s0 + part[0, j], s1 + part[1, j], s2 + part[2, j], s3 + part[3, j]
             s4, s5, s6, s7 = s4 + part[4, j], s5 + part[5, j], s6 + part[6, j], s7 + part[7, j]
         elif p >= 0:
@@ -1664,9 +1664,7 @@ def _run_vector(times, state, ints, floats, out, tip_v):
     groups, blocked = _section_groups(lay[11], lay[7])
     # the partial weights node first, section last (whole vectors of padding after)
     wt = np.zeros((lay[12].shape[1], ints[3] + _LANES))
-    for j in range(ints[3]):
-        for q in range(lay[12].shape[1]):
-            wt[q, j] = lay[12][j, q]
+    wt[:, : ints[3]] = lay[12].T
     part = np.empty((8, ints[3] + _LANES))
     work = (vals, pos, starts, groups, blocked, wt, part)
     return _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, work)

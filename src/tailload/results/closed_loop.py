@@ -491,15 +491,12 @@ def closed_loop_netcdf(result: ClosedLoop) -> memoryview:
     :func:`tailload.results.files.variables_bytes`. Signals are deferred while the file is
     made.
     """
-    from tailload.results.files import variables_bytes
-    from tailload.results.netcdf4_writer import Variable
+    from tailload.results.files import plain_variables, variables_bytes
 
     coords, data, attrs = closed_loop_variables(result)
-    variables = {  # xarray's order: the data variables, then the coordinates
-        name: Variable((dims,) if isinstance(dims, str) else tuple(dims), np.asarray(v), a)
-        for name, (dims, v, a) in {**data, **coords}.items()
-    }
-    return variables_bytes(variables, attrs, lambda: closed_loop_dataset(result))
+    return variables_bytes(
+        plain_variables(data, coords), attrs, lambda: closed_loop_dataset(result)
+    )
 
 
 def read_inputs(path: str | Path, names: tuple[str, ...], control: str) -> tuple[Array, Array]:

@@ -388,8 +388,14 @@ def write_dataset(ds: xarray.Dataset, path: str | Path) -> None:
     :func:`write_bytes`: the HDF5 library, when its writes fail at close, can crash the
     process, so it never writes to disk itself. Peak memory is the dataset plus its file.
     """
+    _write_made(path, lambda: dataset_bytes(ds))
+
+
+def _write_made(path: str | Path, make: Callable[[], bytes | memoryview]) -> None:
+    """Write the bytes ``make()`` returns to ``path``, atomically: made in memory first,
+    then written with signals deferred (see :func:`write_dataset`)."""
     with atomic_path(path) as tmp:
-        data = dataset_bytes(ds)
+        data = make()
         with deferred_signals():
             write_bytes(tmp, data)
 
@@ -414,24 +420,35 @@ def solution_bytes(solution: Solution) -> memoryview:
     float64, float32 and compressed internal loads); else :func:`dataset_bytes` of the
     dataset (both through :func:`variables_bytes`).
     """
-    from tailload.results.netcdf4_writer import Variable
-
     data, coords, attrs, encodings = solution.dataset_parts()
-    variables = {  # xarray's order: the data variables, then the coordinates
-        name: Variable(
-            (dims,) if isinstance(dims, str) else tuple(dims), v, a, encodings.get(name, {})
-        )
-        for name, (dims, v, a) in {**data, **coords}.items()
-    }
-    return variables_bytes(variables, attrs, solution.to_dataset)
+    return variables_bytes(plain_variables(data, coords, encodings), attrs, solution.to_dataset)
 
 
 def write_netcdf(solution: Solution, path: str | Path) -> None:
     """Write the solution's dataset (base series and internal loads) as NetCDF-4."""
-    with atomic_path(path) as tmp:
-        data = solution_bytes(solution)  # made in memory: see write_dataset
-        with deferred_signals():
-            write_bytes(tmp, data)
+    _write_made(path, lambda: solution_bytes(solution))
+
+
+def plain_variables(
+    data: Mapping[str, Any],
+    coords: Mapping[str, Any],
+    encodings: Mapping[str, Mapping[str, Any]] | None = None,
+) -> dict[str, Variable]:
+    """Data variables and coordinates given as xarray takes them, ``{name: (dims, values,
+    attrs)}`` (``dims`` a name or a tuple of names), as :class:`Variable` objects in
+    xarray's order (the data variables, then the coordinates), with their ``encodings``."""
+    from tailload.results.netcdf4_writer import Variable
+
+    encodings = encodings or {}
+    return {
+        name: Variable(
+            (dims,) if isinstance(dims, str) else tuple(dims),
+            np.asarray(values),
+            attrs,
+            encodings.get(name, {}),
+        )
+        for name, (dims, values, attrs) in {**data, **coords}.items()
+    }
 
 
 def variables_bytes(
