@@ -39,7 +39,7 @@ LAYERS = (
 #: (``os`` in the rod model and the loading loop reads one environment switch:
 #: TAILLOAD_NO_NUMBA.)
 NUMERICAL_LAYERS = {
-    "model": {"numpy", "scipy", "numba", "os"},
+    "model": {"numpy", "scipy", "numba", "llvmlite", "os"},
     "actuated": {"numpy", "scipy", "numba", "os"},
 }
 PURE_STDLIB = {"__future__", "dataclasses", "typing", "types", "math", "collections", "functools"}

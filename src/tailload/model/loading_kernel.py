@@ -17,8 +17,9 @@ scalar loop :func:`_run` (kept as its reference) does, in the same order, but fo
 section's sum over the part of its piece beyond it: :func:`_partial_sums` takes it in
 vector lanes (compiled allowing reassociation: the same sums to round-off), and a run of
 eight or more sections inside one 16-node piece has its sums taken together by
-:func:`_partial_block`, several sections per instruction (each sum in the scalar loop's
-order; 1.2x faster at 101 and 301 sections on a CPU with AVX-512). A moving base
+:func:`_partial_block`, 16 sections at a time, 128 running sums held in vector registers
+(:mod:`tailload.model.loading_tiles`; each sum in the scalar loop's order; the internal
+loads at 301 sections 1.5x faster than one section at a time). A moving base
 frame runs :func:`_run_moving_vector` instead, the same arrangement (its sections'
 positions one by one) of the scalar loop :func:`_run_moving` (its reference; the
 fixed-base loops are untouched, so without a base motion the results are bit for bit
@@ -1153,12 +1154,10 @@ def jit_helpers() -> None:
     reassociating = numba.njit(cache=True, error_model="numpy", **options)
     for name in ("_partial_sums", "_partial_sum"):
         g[name] = reassociating(g[name])
-    # a function of its own too (inlined, the compiler keeps its loop scalar), contractions
-    # only: each section's sum in the scalar loop's order
-    contracting: dict[str, Any] = {"fastmath": {"contract"}, "_nrt": False}
-    g["_partial_block"] = numba.njit(cache=True, error_model="numpy", **contracting)(
-        g["_partial_block"]
-    )
+    # the tiles of a run's sums, written as vector instructions (the same sums, bit for bit)
+    from tailload.model import loading_tiles
+
+    g["_partial_block"] = loading_tiles.partial_block
     for name in ("_samples", "_samples_moving"):
         g[name] = borrowing(g[name])
     _HELPERS_JIT[0] = True
@@ -1239,9 +1238,10 @@ def _partial_sum(w, v):
     return total
 
 
-#: Doubles in one vector register of the widest machines (AVX-512): the sums of a run of
-#: sections are taken in whole vectors, into padding after the last section.
-_LANES = 8
+#: Sections whose sums :func:`_partial_block` takes together (two vectors of eight
+#: doubles: :data:`tailload.model.loading_tiles.TILE`); a run is taken in whole tiles, into
+#: padding after its last section.
+_TILE = 16
 
 #: Fewest sections of one run in one piece that :func:`_partial_block` takes together
 #: (fewer are taken one by one, by :func:`_partial_sums`: the block's set-up costs more).
@@ -1283,46 +1283,21 @@ def _partial_block(wt, vals, n0, a, b, part):
     """The eight sums of :func:`_partial_sums` of sections ``a .. b - 1`` of one piece
     (nodes ``n0 .. n0 + 15``) into ``part[:, a:b]``, several sections at a time.
 
-    For each component the 16 node values are numbers held in registers and the loop runs
-    over the sections, whose weights ``wt (16, n_s + _LANES)`` are stored section last:
-    the compiler takes ``_LANES`` sections per instruction, with no sum across lanes, in
-    whole vectors (up to ``_LANES - 1`` padding sections after ``b``, whose values the
-    caller ignores or a later run overwrites). Each sum is the sections' own, node by node
-    from the first (contractions only: the scalar loop's order), so it differs from
-    :func:`_partial_sums` by round-off.
+    The weights ``wt (16, n_s + _TILE)`` are stored section last, and the sections are
+    taken in tiles of ``_TILE`` (up to ``_TILE - 1`` padding sections after ``b``, whose
+    values the caller ignores or a later run overwrites). Each sum is the section's own,
+    node by node from the first (contractions only: the scalar loop's order), so it differs
+    from :func:`_partial_sums` by round-off. Compiled, the loop is
+    :func:`tailload.model.loading_tiles.partial_block`, which gives these numbers bit for
+    bit with the tile's 16 x 8 sums held in vector registers.
     """
-    n = ((b - a + _LANES - 1) // _LANES) * _LANES
-    w0, w1, w2, w3 = wt[0, a : a + n], wt[1, a : a + n], wt[2, a : a + n], wt[3, a : a + n]
-    w4, w5, w6, w7 = wt[4, a : a + n], wt[5, a : a + n], wt[6, a : a + n], wt[7, a : a + n]
-    w8, w9, w10, w11 = wt[8, a : a + n], wt[9, a : a + n], wt[10, a : a + n], wt[11, a : a + n]
-    w12, w13 = wt[12, a : a + n], wt[13, a : a + n]
-    w14, w15 = wt[14, a : a + n], wt[15, a : a + n]
-    for c in range(8):
-        v0, v1, v2, v3 = vals[c, n0], vals[c, n0 + 1], vals[c, n0 + 2], vals[c, n0 + 3]
-        v4, v5, v6, v7 = vals[c, n0 + 4], vals[c, n0 + 5], vals[c, n0 + 6], vals[c, n0 + 7]
-        v8, v9, v10 = vals[c, n0 + 8], vals[c, n0 + 9], vals[c, n0 + 10]
-        v11, v12, v13 = vals[c, n0 + 11], vals[c, n0 + 12], vals[c, n0 + 13]
-        v14, v15 = vals[c, n0 + 14], vals[c, n0 + 15]
-        o = part[c, a : a + n]
-        for j in range(n):
-            d = 0.0
-            d += w0[j] * v0
-            d += w1[j] * v1
-            d += w2[j] * v2
-            d += w3[j] * v3
-            d += w4[j] * v4
-            d += w5[j] * v5
-            d += w6[j] * v6
-            d += w7[j] * v7
-            d += w8[j] * v8
-            d += w9[j] * v9
-            d += w10[j] * v10
-            d += w11[j] * v11
-            d += w12[j] * v12
-            d += w13[j] * v13
-            d += w14[j] * v14
-            d += w15[j] * v15
-            o[j] = d
+    for j in range(a, b, _TILE):
+        for c in range(8):
+            for i in range(j, j + _TILE):
+                d = 0.0
+                for q in range(16):
+                    d += wt[q, i] * vals[c, n0 + q]
+                part[c, i] = d
 
 
 def _series_holds(k, i, node_sigma, j0, j1):
@@ -1477,8 +1452,8 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, sec_start, groups, bloc
     ``vals (8, n_nodes)``: the integrands by node (component first); ``pos (3, n_s)``: the
     sections' positions [m] (component first, in the memory of ``ws[3]``); ``sec_start
     (n_seg + 1,)``: the first section of every segment (:func:`_section_starts`);
-    ``groups``, ``blocked``: :func:`_section_groups`; ``wt (n_max, n_s + _LANES)``: the
-    partial weights, section last; ``part (8, n_s + _LANES)``: the sums of the blocked
+    ``groups``, ``blocked``: :func:`_section_groups`; ``wt (n_max, n_s + _TILE)``: the
+    partial weights, section last; ``part (8, n_s + _TILE)``: the sums of the blocked
     sections; ``ws[0]`` is unused.
     """
     (
@@ -1663,9 +1638,9 @@ def _run_vector(times, state, ints, floats, out, tip_v):
     rows = _rows(out)
     groups, blocked = _section_groups(lay[11], lay[7])
     # the partial weights node first, section last (whole vectors of padding after)
-    wt = np.zeros((lay[12].shape[1], ints[3] + _LANES))
+    wt = np.zeros((lay[12].shape[1], ints[3] + _TILE))
     wt[:, : ints[3]] = lay[12].T
-    part = np.empty((8, ints[3] + _LANES))
+    part = np.empty((8, ints[3] + _TILE))
     work = (vals, pos, starts, groups, blocked, wt, part)
     return _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, work)
 

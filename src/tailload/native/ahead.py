@@ -57,6 +57,7 @@ __all__ = [
 #: a built module hashes them, so an edit of any makes the module stale.
 KERNEL_SOURCES = (
     "model/loading_kernel.py",
+    "model/loading_tiles.py",
     "actuated/rod_kernels.py",
     "actuated/rod_stepping.py",
     "sweeps/metrics.py",
