@@ -501,6 +501,15 @@ def test_runs_of_sections_match_the_scalar_loop(case):
                 assert b - a >= 8 and np.all(lay[11][a:b] == p)
                 assert lay[7][p + 1] - lay[7][p] == 16
             assert blocked.sum() == sum(b - a for a, b, _ in groups)
+            # the runs of loads: every section once, in order, each run one first piece and
+            # one first body, and maximal (the next section differs in one of them)
+            runs = np.asarray(K._output_runs(lay[10], lay[13]))
+            key = np.stack([lay[10], lay[13]], axis=1)
+            assert runs[0, 0] == 0 and runs[-1, 1] == s_arr.size
+            assert np.array_equal(runs[1:, 0], runs[:-1, 1])
+            for a, b in runs:
+                assert np.all(key[a:b] == key[a])
+                assert b == s_arr.size or np.any(key[b] != key[a])
             ref = np.empty((t.size, 6, s_arr.size, 3))
             K.reference_kernels()["run"](
                 t, state, prep.ints, prep.floats, ref, np.empty((t.size, 3))
@@ -511,6 +520,82 @@ def test_runs_of_sections_match_the_scalar_loop(case):
                 (got.gravity.force, got.inertia.force, got.gravity.moment, got.inertia.moment)
             ):
                 assert np.abs(part - ref[:, i]).max() <= 1e-14 * peak, (n_s, i)
+
+
+@pytest.mark.parametrize("case", ["m4", "bodies"])
+def test_tiles_of_loads_match_the_scalar_loop(case):
+    """Runs of eight or more sections with one first piece and one first body have their
+    loads written eight at a time (the last tile overlapping the one before it): with runs
+    of 8 to 33 sections, split by bodies or not, the scalar reference loop's numbers within
+    1e-14 of the peak, and the structural zeros exact."""
+    from peers import cases
+    from tailload.model import loading as L
+    from tailload.model import loading_kernel as K
+
+    tail, traj = getattr(cases, case)()
+    t = np.linspace(0.0, traj.duration, 23)
+    state = np.array(traj.evaluate(t), dtype=float)
+    lengths = set()
+    for n_s in (9, 17, 18, 19, 25, 33, 34, 40, 66):
+        s_arr = L.internal_arc_lengths(tail, np.linspace(0.0, tail.length, n_s))
+        prep = L._prepare(tail, traj, t, s_arr, QuadratureOptions())
+        lay = K._unpack(prep.ints, prep.floats)[0]
+        lengths |= {int(b - a) for a, b in np.asarray(K._output_runs(lay[10], lay[13]))}
+        got = np.empty((t.size, 6, n_s, 3))
+        K.kernels()["run"](t, state, prep.ints, prep.floats, got, np.empty((t.size, 3)))
+        ref = np.empty((t.size, 6, n_s, 3))
+        K.reference_kernels()["run"](t, state, prep.ints, prep.floats, ref, np.empty((t.size, 3)))
+        assert np.abs(got - ref).max() <= 1e-14 * np.abs(ref).max(), n_s
+        np.testing.assert_array_equal(got[:, 0, :, 1:], 0.0)  # gravity force along x
+        np.testing.assert_array_equal(got[:, 2, :, 0], 0.0)  # gravity moment about x
+    assert {8, 9, 15, 16, 17} & lengths and max(lengths) >= 17, sorted(lengths)
+
+
+def test_the_kernel_names_the_tiles_it_was_compiled_with():
+    # numba caches a function by its own file's contents: the compiled loops of
+    # loading_kernel hold copies of loading_tiles' functions and must be recompiled when
+    # it changes
+    import hashlib
+    from pathlib import Path
+
+    from tailload.model import loading_kernel as K
+
+    source = (Path(K.__file__).parent / "loading_tiles.py").read_bytes()
+    assert hashlib.sha256(source).hexdigest() == K.TILES_DIGEST, (
+        "update loading_kernel.TILES_DIGEST to the SHA-256 of loading_tiles.py"
+    )
+
+
+def test_output_tiles_give_the_loop_numbers_and_write_only_their_run():
+    """The vector code of the loads (eight sections per instruction) against the one-by-one
+    loop compiled as the kernels are, on random sums, bodies and positions: runs of 8 to 33
+    sections at any start, the same numbers to round-off, nothing written outside the run
+    or for another sample."""
+    from tailload.model import loading_kernel as K
+
+    if not K.compiled():
+        pytest.skip("the tiles are compiled code")
+    from tailload.model import loading_tiles as T
+
+    K.jit_vector_kernels()  # the one-by-one loop becomes numba's (inlined) function
+    rng = np.random.default_rng(5)
+    n_t, n_s = 3, 60
+    part = rng.standard_normal((8, n_s + 16))
+    pos = rng.standard_normal((3, n_s)) * 0.3
+    mass = rng.uniform(0.0, 2.0, n_s)
+    pieces = rng.standard_normal((4, 8)) * 10.0
+    bodies = np.vstack([rng.standard_normal((2, 9)), np.zeros(9)])
+    for a, b, pf, fb in ((0, 8, 1, 2), (3, 12, 0, 0), (5, 21, 2, 1), (27, 60, 3, 2), (1, 17, 1, 0)):
+        tiled = np.full((n_t, 6, n_s, 3), np.nan)
+        loop = np.full((n_t, 6, n_s, 3), np.nan)
+        args = (part, pos, mass, pieces, pf, bodies, fb, 9.81)
+        T.output_tiles(tiled, 1, a, b, *args)
+        K._section_outputs(loop, 1, a, b, *args)
+        inside = np.zeros((n_t, 6, n_s, 3), bool)
+        inside[1, :, a:b] = True
+        assert np.all(np.isnan(tiled[~inside])) and np.all(np.isnan(loop[~inside]))
+        scale = np.abs(loop[inside]).max()
+        assert np.abs(tiled[inside] - loop[inside]).max() <= 8 * np.finfo(float).eps * scale
 
 
 @pytest.mark.parametrize("n", [2, 5, 8, 16])

@@ -18,8 +18,13 @@ section's sum over the part of its piece beyond it: :func:`_partial_sums` takes 
 vector lanes (compiled allowing reassociation: the same sums to round-off), and a run of
 eight or more sections inside one 16-node piece has its sums taken together by
 :func:`_partial_block`, 16 sections at a time, 128 running sums held in vector registers
-(:mod:`tailload.model.loading_tiles`; each sum in the scalar loop's order; the internal
-loads at 301 sections 1.5x faster than one section at a time). A moving base
+(:mod:`tailload.model.loading_tiles`; each sum in the scalar loop's order). The loads are
+then written run by run of sections sharing their first piece beyond and their first
+body beyond (:func:`_output_runs`), eight sections per instruction in runs of eight or
+more (:func:`_output_tiles`), else one by one (:func:`_section_outputs`). Together the two
+make the internal loads 1.6x faster at 301 sections and 1.5x at 101 than the same steps
+written as Python loops for the compiler (the same numbers, bit for bit, on the paper's
+mode M4). A moving base
 frame runs :func:`_run_moving_vector` instead, the same arrangement (its sections'
 positions one by one) of the scalar loop :func:`_run_moving` (its reference; the
 fixed-base loops are untouched, so without a base motion the results are bit for bit
@@ -1238,6 +1243,12 @@ def _partial_sum(w, v):
     return total
 
 
+#: SHA-256 of ``loading_tiles.py``. numba's disk cache of a function is keyed by its own
+#: file's contents only, and this module's compiled loops hold compiled copies of
+#: ``loading_tiles``' functions: this digest makes an edit there recompile them here
+#: (``tests/test_loading.py`` checks it; update it with every edit of ``loading_tiles.py``).
+TILES_DIGEST = "9adeb5c1bfc099292310b37140392c0cf9a5eeaf4f8dec3367837bf35fd80726"
+
 #: Sections whose sums :func:`_partial_block` takes together (two vectors of eight
 #: doubles: :data:`tailload.model.loading_tiles.TILE`); a run is taken in whole tiles, into
 #: padding after its last section.
@@ -1444,18 +1455,22 @@ def _section_starts(sec_seg, n_seg):
     return starts
 
 
-def _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, sec_start, groups, blocked, wt, part):
+def _sample_vector(k, lay, ws, out, tip_v, t, work):
     """:func:`_sample`, each segment's nodes in :func:`_nodes_series` and its sections'
-    positions in :func:`_positions_series` when they allow it, and the sums over partial
-    pieces of the runs of sections :func:`_section_groups` finds by :func:`_partial_block`.
+    positions in :func:`_positions_series` when they allow it, the sums over partial
+    pieces of the runs of sections :func:`_section_groups` finds by :func:`_partial_block`,
+    and the loads written run by run of :func:`_output_runs` (:func:`_output_tiles` or
+    :func:`_section_outputs`).
 
-    ``vals (8, n_nodes)``: the integrands by node (component first); ``pos (3, n_s)``: the
-    sections' positions [m] (component first, in the memory of ``ws[3]``); ``sec_start
-    (n_seg + 1,)``: the first section of every segment (:func:`_section_starts`);
-    ``groups``, ``blocked``: :func:`_section_groups`; ``wt (n_max, n_s + _TILE)``: the
-    partial weights, section last; ``part (8, n_s + _TILE)``: the sums of the blocked
-    sections; ``ws[0]`` is unused.
+    ``work`` holds (:func:`_run_vector`): ``vals (8, n_nodes)``, the integrands by node
+    (component first); ``pos (3, n_s)``, the sections' positions [m] (component first, in
+    the memory of ``ws[3]``); ``sec_start (n_seg + 1,)``, the first section of every
+    segment (:func:`_section_starts`); ``groups``, ``blocked`` (:func:`_section_groups`);
+    ``wt (n_max, n_s + _TILE)``, the partial weights, section last; ``part (8, n_s +
+    _TILE)``, every section's sums over its partial piece; ``runs``
+    (:func:`_output_runs`). ``ws[0]`` is unused.
     """
+    vals, pos, sec_start, groups, blocked, wt, part, runs = work
     (
         gravity,
         c_rot,
@@ -1578,15 +1593,11 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, sec_start, groups, bloc
         _partial_block(wt, vals, piece_node[p], a, b, part)
     last = -1  # the partial piece whose rows of node values v0 .. v7 are
     v0 = v1 = v2 = v3 = v4 = v5 = v6 = v7 = vals[0, 0:0]
-    for j in range(n_s):
-        pf = sec_first[j]
-        s0, s1, s2, s3 = ws_pieces[pf, 0], ws_pieces[pf, 1], ws_pieces[pf, 2], ws_pieces[pf, 3]
-        s4, s5, s6, s7 = ws_pieces[pf, 4], ws_pieces[pf, 5], ws_pieces[pf, 6], ws_pieces[pf, 7]
+    for j in range(n_s):  # the other sections' sums over their partial pieces (or none)
+        if blocked[j]:
+            continue
         p = sec_part[j]
-        if blocked[j]:  # a section of a run (inside its piece): taken by _partial_block
-            s0, s1, s2, s3 = s0 + part[0, j], s1 + part[1, j], s2 + part[2, j], s3 + part[3, j]
-            s4, s5, s6, s7 = s4 + part[4, j], s5 + part[5, j], s6 + part[6, j], s7 + part[7, j]
-        elif p >= 0:
+        if p >= 0:
             if p != last:  # slices made once per piece (making them costs what a sum does)
                 last = p
                 n0, n1 = piece_node[p], piece_node[p + 1]
@@ -1595,37 +1606,92 @@ def _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, sec_start, groups, bloc
             d0, d1, d2, d3, d4, d5, d6, d7 = _partial_sums(
                 sec_weight[j], v0, v1, v2, v3, v4, v5, v6, v7
             )
-            s0, s1, s2, s3 = s0 + d0, s1 + d1, s2 + d2, s3 + d3
-            s4, s5, s6, s7 = s4 + d4, s5 + d5, s6 + d6, s7 + d7
-        ng0 = -gravity * mass_beyond[j]
-        ni0, ni1, ni2 = -s0, -s1, -s2
-        bi0, bi1, bi2 = s3, s4, s5
-        bg1, bg2 = gravity * s7, -gravity * s6
-        fb = sec_body[j]
-        if fb < n_b:
-            ng0 = ng0 - ws_bodies[fb, 0]
-            ni0, ni1, ni2 = ni0 - ws_bodies[fb, 1], ni1 - ws_bodies[fb, 2], ni2 - ws_bodies[fb, 3]
-            bg1, bg2 = bg1 + ws_bodies[fb, 4], bg2 + ws_bodies[fb, 5]
-            bi0 = bi0 + ws_bodies[fb, 6]
-            bi1 = bi1 + ws_bodies[fb, 7]
-            bi2 = bi2 + ws_bodies[fb, 8]
+            part[0, j], part[1, j], part[2, j], part[3, j] = d0, d1, d2, d3
+            part[4, j], part[5, j], part[6, j], part[7, j] = d4, d5, d6, d7
+        else:
+            for c in range(8):
+                part[c, j] = 0.0
+    for r in range(runs.shape[0]):  # the loads, run by run of one first piece and body
+        a, b = runs[r, 0], runs[r, 1]
+        pf, fb = sec_first[a], sec_body[a]
+        if b - a >= _OUTPUT_TILE:
+            _output_tiles(
+                out, t, a, b, part, pos, mass_beyond, ws_pieces, pf, ws_bodies, fb, gravity
+            )
+        else:
+            _section_outputs(
+                out, t, a, b, part, pos, mass_beyond, ws_pieces, pf, ws_bodies, fb, gravity
+            )
+
+
+#: Fewest sections of a run of :func:`_output_runs` whose loads :func:`_output_tiles`
+#: writes (eight at a time; :data:`tailload.model.loading_tiles.OUTPUT_TILE`).
+_OUTPUT_TILE = 8
+
+
+def _output_runs(sec_first, sec_body):
+    """The runs of consecutive sections with the same first piece wholly beyond them and
+    the same first body at or beyond them: ``runs (n_r, 2)`` rows (first section, end),
+    covering every section in order (layout only: the same at every sample)."""
+    n_s = sec_first.shape[0]
+    found = np.zeros((n_s, 2), np.int64)
+    n_r = 0
+    j = 0
+    while j < n_s:
+        e = j + 1
+        while e < n_s and sec_first[e] == sec_first[j] and sec_body[e] == sec_body[j]:
+            e += 1
+        found[n_r, 0], found[n_r, 1] = j, e
+        n_r += 1
+        j = e
+    return found[:n_r].copy()
+
+
+def _section_outputs(out, t, a, b, part, pos, mass_beyond, pieces, pf, bodies, fb, gravity):
+    """The loads [N, N m] of sections ``a .. b - 1`` into ``out[t, :, a:b]``: the sums
+    beyond the first piece wholly beyond them (``pieces[pf]``, the same for all of them)
+    and over their partial pieces (``part[:, j]``, zero where none), the terms of the
+    bodies at or beyond them (``bodies[fb]``; the row of zeros after the last body where
+    none), the mass beyond them [kg] and their positions ``pos[:, j]`` [m].
+
+    ``n_grv = (-g m_beyond - q_g, 0, 0)``, ``n_in = -s_F - q_F``, and the moments about
+    the section ``m = -(big) - p x n`` (``docs/conventions.md``, "Loading"). The compiled
+    loop writes runs of eight or more sections with :func:`_output_tiles` instead (the
+    same operations on eight sections at a time).
+    """
+    p0, p1, p2, p3 = pieces[pf, 0], pieces[pf, 1], pieces[pf, 2], pieces[pf, 3]
+    p4, p5, p6, p7 = pieces[pf, 4], pieces[pf, 5], pieces[pf, 6], pieces[pf, 7]
+    q0, q1, q2, q3, q4 = bodies[fb, 0], bodies[fb, 1], bodies[fb, 2], bodies[fb, 3], bodies[fb, 4]
+    q5, q6, q7, q8 = bodies[fb, 5], bodies[fb, 6], bodies[fb, 7], bodies[fb, 8]
+    for j in range(a, b):
+        s0, s1, s2, s3 = p0 + part[0, j], p1 + part[1, j], p2 + part[2, j], p3 + part[3, j]
+        s4, s5, s6, s7 = p4 + part[4, j], p5 + part[5, j], p6 + part[6, j], p7 + part[7, j]
+        ng0 = -gravity * mass_beyond[j] - q0
+        ni0, ni1, ni2 = -s0 - q1, -s1 - q2, -s2 - q3
+        bi0, bi1, bi2 = s3 + q6, s4 + q7, s5 + q8
+        bg1, bg2 = gravity * s7 + q4, -gravity * s6 + q5
         x0, x1, x2 = pos[0, j], pos[1, j], pos[2, j]
         # m = -big - p x n, with n_grv = (ng0, 0, 0); + 0.0 turns negative zeros into zeros
-        out[t, 0, j, 0] = ng0 + 0.0
-        out[t, 0, j, 1] = 0.0
-        out[t, 0, j, 2] = 0.0
-        out[t, 1, j, 0] = ni0 + 0.0
-        out[t, 1, j, 1] = ni1 + 0.0
-        out[t, 1, j, 2] = ni2 + 0.0
-        out[t, 2, j, 0] = 0.0
-        out[t, 2, j, 1] = -bg1 - x2 * ng0 + 0.0
-        out[t, 2, j, 2] = -bg2 + x1 * ng0 + 0.0
-        out[t, 3, j, 0] = -bi0 - (x1 * ni2 - x2 * ni1) + 0.0
-        out[t, 3, j, 1] = -bi1 - (x2 * ni0 - x0 * ni2) + 0.0
-        out[t, 3, j, 2] = -bi2 - (x0 * ni1 - x1 * ni0) + 0.0
-        for c in range(3):  # totals = gravity + inertia
-            out[t, 4, j, c] = out[t, 0, j, c] + out[t, 1, j, c]
-            out[t, 5, j, c] = out[t, 2, j, c] + out[t, 3, j, c]
+        g0, i0, i1, i2 = ng0 + 0.0, ni0 + 0.0, ni1 + 0.0, ni2 + 0.0
+        m1, m2 = -bg1 - x2 * ng0 + 0.0, -bg2 + x1 * ng0 + 0.0
+        k0 = -bi0 - (x1 * ni2 - x2 * ni1) + 0.0
+        k1 = -bi1 - (x2 * ni0 - x0 * ni2) + 0.0
+        k2 = -bi2 - (x0 * ni1 - x1 * ni0) + 0.0
+        out[t, 0, j, 0], out[t, 0, j, 1], out[t, 0, j, 2] = g0, 0.0, 0.0
+        out[t, 1, j, 0], out[t, 1, j, 1], out[t, 1, j, 2] = i0, i1, i2
+        out[t, 2, j, 0], out[t, 2, j, 1], out[t, 2, j, 2] = 0.0, m1, m2
+        out[t, 3, j, 0], out[t, 3, j, 1], out[t, 3, j, 2] = k0, k1, k2
+        # totals = gravity + inertia
+        out[t, 4, j, 0], out[t, 4, j, 1], out[t, 4, j, 2] = g0 + i0, 0.0 + i1, 0.0 + i2
+        out[t, 5, j, 0], out[t, 5, j, 1], out[t, 5, j, 2] = 0.0 + k0, m1 + k1, m2 + k2
+
+
+def _output_tiles(out, t, a, b, part, pos, mass_beyond, pieces, pf, bodies, fb, gravity):
+    """:func:`_section_outputs` of a run of at least ``_OUTPUT_TILE`` sections (``out``
+    C-contiguous, as :func:`_rows` requires). Compiled, it is
+    :func:`tailload.model.loading_tiles.output_tiles` (eight sections per instruction, the
+    same operations: the same numbers to round-off); uncompiled, this loop."""
+    _section_outputs(out, t, a, b, part, pos, mass_beyond, pieces, pf, bodies, fb, gravity)
 
 
 def _run_vector(times, state, ints, floats, out, tip_v):
@@ -1637,11 +1703,12 @@ def _run_vector(times, state, ints, floats, out, tip_v):
     edges, k = _edges(dur), np.empty((3, ints[0], 2))
     rows = _rows(out)
     groups, blocked = _section_groups(lay[11], lay[7])
-    # the partial weights node first, section last (whole vectors of padding after)
+    # the partial weights node first, section last (whole tiles of padding after)
     wt = np.zeros((lay[12].shape[1], ints[3] + _TILE))
     wt[:, : ints[3]] = lay[12].T
     part = np.empty((8, ints[3] + _TILE))
-    work = (vals, pos, starts, groups, blocked, wt, part)
+    runs = _output_runs(lay[10], lay[13])
+    work = (vals, pos, starts, groups, blocked, wt, part, runs)
     return _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, work)
 
 
@@ -1649,12 +1716,11 @@ def _samples_vector(times, state, lay, ws, dur, wp, edges, k, out, rows, tip_v, 
     """The sample loop of :func:`_run_vector` (compiled without reference counting: it
     allocates nothing, every array belongs to its caller)."""
     n_t = times.shape[0] if dur.shape[0] > 0 else state.shape[1]
-    vals, pos, starts, groups, blocked, wt, part = work
     bad = -1
     for t in range(n_t):
         _curvatures(t, times, state, edges, dur, wp, k)
         ws[2][:, :] = 0.0
-        _sample_vector(k, lay, ws, out, tip_v, t, vals, pos, starts, groups, blocked, wt, part)
+        _sample_vector(k, lay, ws, out, tip_v, t, work)
         if bad < 0 and not _finite(rows, t):  # checked while the sample is in cache
             bad = t
     return bad
@@ -2046,11 +2112,16 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
     jit_helpers()  # the helpers above become inline functions
     jit, inline, borrowing = _decorators()
     g = globals()
+    from tailload.model import loading_tiles
+
+    g["_output_tiles"] = loading_tiles.output_tiles  # eight sections per instruction
     for name in (
         "_nodes_series",
         "_positions_series",
         "_section_starts",
         "_section_groups",
+        "_output_runs",
+        "_section_outputs",
         "_sample_vector",
     ):
         g[name] = inline(g[name])
