@@ -1467,7 +1467,8 @@ def _sample_vector(k, lay, ws, out, tip_v, t, work):
     the memory of ``ws[3]``); ``sec_start (n_seg + 1,)``, the first section of every
     segment (:func:`_section_starts`); ``groups``, ``blocked`` (:func:`_section_groups`);
     ``wt (n_max, n_s + _TILE)``, the partial weights, section last; ``part (8, n_s +
-    _TILE)``, every section's sums over its partial piece; ``runs``
+    _TILE)``, the sections' sums over their partial pieces (zero where none), filled for
+    the runs written by tiles; ``runs``
     (:func:`_output_runs`). ``ws[0]`` is unused.
     """
     vals, pos, sec_start, groups, blocked, wt, part, runs = work
@@ -1593,33 +1594,46 @@ def _sample_vector(k, lay, ws, out, tip_v, t, work):
         _partial_block(wt, vals, piece_node[p], a, b, part)
     last = -1  # the partial piece whose rows of node values v0 .. v7 are
     v0 = v1 = v2 = v3 = v4 = v5 = v6 = v7 = vals[0, 0:0]
-    for j in range(n_s):  # the other sections' sums over their partial pieces (or none)
-        if blocked[j]:
-            continue
-        p = sec_part[j]
-        if p >= 0:
-            if p != last:  # slices made once per piece (making them costs what a sum does)
-                last = p
-                n0, n1 = piece_node[p], piece_node[p + 1]
-                v0, v1, v2, v3 = vals[0, n0:n1], vals[1, n0:n1], vals[2, n0:n1], vals[3, n0:n1]
-                v4, v5, v6, v7 = vals[4, n0:n1], vals[5, n0:n1], vals[6, n0:n1], vals[7, n0:n1]
-            d0, d1, d2, d3, d4, d5, d6, d7 = _partial_sums(
-                sec_weight[j], v0, v1, v2, v3, v4, v5, v6, v7
-            )
-            part[0, j], part[1, j], part[2, j], part[3, j] = d0, d1, d2, d3
-            part[4, j], part[5, j], part[6, j], part[7, j] = d4, d5, d6, d7
-        else:
-            for c in range(8):
-                part[c, j] = 0.0
     for r in range(runs.shape[0]):  # the loads, run by run of one first piece and body
         a, b = runs[r, 0], runs[r, 1]
+        tile = b - a >= _OUTPUT_TILE
         pf, fb = sec_first[a], sec_body[a]
-        if b - a >= _OUTPUT_TILE:
-            _output_tiles(
-                out, t, a, b, part, pos, mass_beyond, ws_pieces, pf, ws_bodies, fb, gravity
+        p0, p1, p2, p3 = ws_pieces[pf, 0], ws_pieces[pf, 1], ws_pieces[pf, 2], ws_pieces[pf, 3]
+        p4, p5, p6, p7 = ws_pieces[pf, 4], ws_pieces[pf, 5], ws_pieces[pf, 6], ws_pieces[pf, 7]
+        q = _body_terms(ws_bodies, fb)
+        for j in range(a, b):  # one by one, or the sums over partial pieces for the tiles
+            s0, s1, s2, s3, s4, s5, s6, s7 = p0, p1, p2, p3, p4, p5, p6, p7
+            p = sec_part[j]
+            if blocked[j]:  # a section of a run inside its piece: taken by _partial_block
+                if tile:
+                    continue
+                s0, s1, s2, s3 = s0 + part[0, j], s1 + part[1, j], s2 + part[2, j], s3 + part[3, j]
+                s4, s5, s6, s7 = s4 + part[4, j], s5 + part[5, j], s6 + part[6, j], s7 + part[7, j]
+            elif p >= 0:
+                if p != last:  # slices made once per piece (they cost what a sum does)
+                    last = p
+                    n0, n1 = piece_node[p], piece_node[p + 1]
+                    v0, v1, v2, v3 = vals[0, n0:n1], vals[1, n0:n1], vals[2, n0:n1], vals[3, n0:n1]
+                    v4, v5, v6, v7 = vals[4, n0:n1], vals[5, n0:n1], vals[6, n0:n1], vals[7, n0:n1]
+                d0, d1, d2, d3, d4, d5, d6, d7 = _partial_sums(
+                    sec_weight[j], v0, v1, v2, v3, v4, v5, v6, v7
+                )
+                if tile:  # kept for the tiles
+                    part[0, j], part[1, j], part[2, j], part[3, j] = d0, d1, d2, d3
+                    part[4, j], part[5, j], part[6, j], part[7, j] = d4, d5, d6, d7
+                    continue
+                s0, s1, s2, s3 = s0 + d0, s1 + d1, s2 + d2, s3 + d3
+                s4, s5, s6, s7 = s4 + d4, s5 + d5, s6 + d6, s7 + d7
+            elif tile:
+                for c in range(8):
+                    part[c, j] = 0.0
+                continue
+            sums = (s0, s1, s2, s3, s4, s5, s6, s7)
+            _store_loads(
+                out, t, j, gravity, mass_beyond[j], pos[0, j], pos[1, j], pos[2, j], sums, q
             )
-        else:
-            _section_outputs(
+        if tile:
+            _output_tiles(
                 out, t, a, b, part, pos, mass_beyond, ws_pieces, pf, ws_bodies, fb, gravity
             )
 
@@ -1647,43 +1661,57 @@ def _output_runs(sec_first, sec_body):
     return found[:n_r].copy()
 
 
-def _section_outputs(out, t, a, b, part, pos, mass_beyond, pieces, pf, bodies, fb, gravity):
-    """The loads [N, N m] of sections ``a .. b - 1`` into ``out[t, :, a:b]``: the sums
-    beyond the first piece wholly beyond them (``pieces[pf]``, the same for all of them)
-    and over their partial pieces (``part[:, j]``, zero where none), the terms of the
-    bodies at or beyond them (``bodies[fb]``; the row of zeros after the last body where
-    none), the mass beyond them [kg] and their positions ``pos[:, j]`` [m].
+def _body_terms(bodies, fb):
+    """Row ``fb`` of the bodies' sums ``bodies (n_b + 1, 9)`` as 9 numbers (the row of
+    zeros after the last body where none lies at or beyond a section)."""
+    return (
+        bodies[fb, 0], bodies[fb, 1], bodies[fb, 2], bodies[fb, 3], bodies[fb, 4],
+        bodies[fb, 5], bodies[fb, 6], bodies[fb, 7], bodies[fb, 8],
+    )  # fmt: skip
+
+
+def _store_loads(out, t, j, gravity, mass, x0, x1, x2, sums, q):
+    """The loads [N, N m] of section ``j`` into ``out[t, :, j]``: from the sums beyond it
+    ``sums`` (8 numbers: inertia force, the base moment's inertial part, the first moments
+    the gravity moment takes), the terms of the bodies at or beyond it ``q``
+    (:func:`_body_terms`), the mass beyond it [kg] and its position ``(x0, x1, x2)`` [m].
 
     ``n_grv = (-g m_beyond - q_g, 0, 0)``, ``n_in = -s_F - q_F``, and the moments about
-    the section ``m = -(big) - p x n`` (``docs/conventions.md``, "Loading"). The compiled
-    loop writes runs of eight or more sections with :func:`_output_tiles` instead (the
-    same operations on eight sections at a time).
+    the section ``m = -(big) - p x n`` (``docs/conventions.md``, "Loading").
     """
-    p0, p1, p2, p3 = pieces[pf, 0], pieces[pf, 1], pieces[pf, 2], pieces[pf, 3]
-    p4, p5, p6, p7 = pieces[pf, 4], pieces[pf, 5], pieces[pf, 6], pieces[pf, 7]
-    q0, q1, q2, q3, q4 = bodies[fb, 0], bodies[fb, 1], bodies[fb, 2], bodies[fb, 3], bodies[fb, 4]
-    q5, q6, q7, q8 = bodies[fb, 5], bodies[fb, 6], bodies[fb, 7], bodies[fb, 8]
+    s0, s1, s2, s3, s4, s5, s6, s7 = sums
+    ng0 = -gravity * mass - q[0]
+    ni0, ni1, ni2 = -s0 - q[1], -s1 - q[2], -s2 - q[3]
+    bi0, bi1, bi2 = s3 + q[6], s4 + q[7], s5 + q[8]
+    bg1, bg2 = gravity * s7 + q[4], -gravity * s6 + q[5]
+    # m = -big - p x n, with n_grv = (ng0, 0, 0); + 0.0 turns negative zeros into zeros
+    g0, i0, i1, i2 = ng0 + 0.0, ni0 + 0.0, ni1 + 0.0, ni2 + 0.0
+    m1, m2 = -bg1 - x2 * ng0 + 0.0, -bg2 + x1 * ng0 + 0.0
+    k0 = -bi0 - (x1 * ni2 - x2 * ni1) + 0.0
+    k1 = -bi1 - (x2 * ni0 - x0 * ni2) + 0.0
+    k2 = -bi2 - (x0 * ni1 - x1 * ni0) + 0.0
+    out[t, 0, j, 0], out[t, 0, j, 1], out[t, 0, j, 2] = g0, 0.0, 0.0
+    out[t, 1, j, 0], out[t, 1, j, 1], out[t, 1, j, 2] = i0, i1, i2
+    out[t, 2, j, 0], out[t, 2, j, 1], out[t, 2, j, 2] = 0.0, m1, m2
+    out[t, 3, j, 0], out[t, 3, j, 1], out[t, 3, j, 2] = k0, k1, k2
+    # totals = gravity + inertia
+    out[t, 4, j, 0], out[t, 4, j, 1], out[t, 4, j, 2] = g0 + i0, 0.0 + i1, 0.0 + i2
+    out[t, 5, j, 0], out[t, 5, j, 1], out[t, 5, j, 2] = 0.0 + k0, m1 + k1, m2 + k2
+
+
+def _section_outputs(out, t, a, b, part, pos, mass_beyond, pieces, pf, bodies, fb, gravity):
+    """:func:`_store_loads` of sections ``a .. b - 1``, which share their first piece wholly
+    beyond (``pieces[pf]``: the sums beyond its start) and their first body beyond
+    (``fb``), their sums over their partial pieces in ``part[:, j]`` (zero where none):
+    what :func:`_output_tiles` writes."""
+    q = _body_terms(bodies, fb)
     for j in range(a, b):
-        s0, s1, s2, s3 = p0 + part[0, j], p1 + part[1, j], p2 + part[2, j], p3 + part[3, j]
-        s4, s5, s6, s7 = p4 + part[4, j], p5 + part[5, j], p6 + part[6, j], p7 + part[7, j]
-        ng0 = -gravity * mass_beyond[j] - q0
-        ni0, ni1, ni2 = -s0 - q1, -s1 - q2, -s2 - q3
-        bi0, bi1, bi2 = s3 + q6, s4 + q7, s5 + q8
-        bg1, bg2 = gravity * s7 + q4, -gravity * s6 + q5
-        x0, x1, x2 = pos[0, j], pos[1, j], pos[2, j]
-        # m = -big - p x n, with n_grv = (ng0, 0, 0); + 0.0 turns negative zeros into zeros
-        g0, i0, i1, i2 = ng0 + 0.0, ni0 + 0.0, ni1 + 0.0, ni2 + 0.0
-        m1, m2 = -bg1 - x2 * ng0 + 0.0, -bg2 + x1 * ng0 + 0.0
-        k0 = -bi0 - (x1 * ni2 - x2 * ni1) + 0.0
-        k1 = -bi1 - (x2 * ni0 - x0 * ni2) + 0.0
-        k2 = -bi2 - (x0 * ni1 - x1 * ni0) + 0.0
-        out[t, 0, j, 0], out[t, 0, j, 1], out[t, 0, j, 2] = g0, 0.0, 0.0
-        out[t, 1, j, 0], out[t, 1, j, 1], out[t, 1, j, 2] = i0, i1, i2
-        out[t, 2, j, 0], out[t, 2, j, 1], out[t, 2, j, 2] = 0.0, m1, m2
-        out[t, 3, j, 0], out[t, 3, j, 1], out[t, 3, j, 2] = k0, k1, k2
-        # totals = gravity + inertia
-        out[t, 4, j, 0], out[t, 4, j, 1], out[t, 4, j, 2] = g0 + i0, 0.0 + i1, 0.0 + i2
-        out[t, 5, j, 0], out[t, 5, j, 1], out[t, 5, j, 2] = 0.0 + k0, m1 + k1, m2 + k2
+        sums = (
+            pieces[pf, 0] + part[0, j], pieces[pf, 1] + part[1, j], pieces[pf, 2] + part[2, j],
+            pieces[pf, 3] + part[3, j], pieces[pf, 4] + part[4, j], pieces[pf, 5] + part[5, j],
+            pieces[pf, 6] + part[6, j], pieces[pf, 7] + part[7, j],
+        )  # fmt: skip
+        _store_loads(out, t, j, gravity, mass_beyond[j], pos[0, j], pos[1, j], pos[2, j], sums, q)
 
 
 def _output_tiles(out, t, a, b, part, pos, mass_beyond, pieces, pf, bodies, fb, gravity):
@@ -2121,6 +2149,8 @@ def jit_vector_kernels() -> dict[str, Callable[..., Any]]:
         "_section_starts",
         "_section_groups",
         "_output_runs",
+        "_body_terms",
+        "_store_loads",
         "_section_outputs",
         "_sample_vector",
     ):
