@@ -548,7 +548,9 @@ def test_tiles_of_loads_match_the_scalar_loop(case):
         assert np.abs(got - ref).max() <= 1e-14 * np.abs(ref).max(), n_s
         np.testing.assert_array_equal(got[:, 0, :, 1:], 0.0)  # gravity force along x
         np.testing.assert_array_equal(got[:, 2, :, 0], 0.0)  # gravity moment about x
-    assert {8, 9, 15, 16, 17} & lengths and max(lengths) >= 17, sorted(lengths)
+        assert not np.any(np.signbit(got) & (got == 0.0))  # zeros, never negative zeros
+    # runs of exactly one tile, and longer ones whose last tile overlaps the one before
+    assert 8 in lengths and any(n > 8 and n % 8 for n in lengths), sorted(lengths)
 
 
 def test_the_kernel_names_the_tiles_it_was_compiled_with():
@@ -568,9 +570,10 @@ def test_the_kernel_names_the_tiles_it_was_compiled_with():
 
 def test_output_tiles_give_the_loop_numbers_and_write_only_their_run():
     """The vector code of the loads (eight sections per instruction) against the one-by-one
-    loop compiled as the kernels are, on random sums, bodies and positions: runs of 8 to 33
-    sections at any start, the same numbers to round-off, nothing written outside the run
-    or for another sample."""
+    loop compiled as the kernels are, on random sums, bodies and positions and on a run of
+    zeros (whose loads would be negative zeros before their normalisation): runs of 8 to
+    33 sections at any start, the same numbers bit for bit, nothing written outside the run
+    or for another sample, and a run shorter than a tile refused."""
     from tailload.model import loading_kernel as K
 
     if not K.compiled():
@@ -581,11 +584,14 @@ def test_output_tiles_give_the_loop_numbers_and_write_only_their_run():
     rng = np.random.default_rng(5)
     n_t, n_s = 3, 60
     part = rng.standard_normal((8, n_s + 16))
+    part[:, 40:] = 0.0
     pos = rng.standard_normal((3, n_s)) * 0.3
     mass = rng.uniform(0.0, 2.0, n_s)
-    pieces = rng.standard_normal((4, 8)) * 10.0
+    mass[40:] = 0.0
+    pieces = np.vstack([rng.standard_normal((4, 8)) * 10.0, np.zeros(8)])
     bodies = np.vstack([rng.standard_normal((2, 9)), np.zeros(9)])
-    for a, b, pf, fb in ((0, 8, 1, 2), (3, 12, 0, 0), (5, 21, 2, 1), (27, 60, 3, 2), (1, 17, 1, 0)):
+    runs = ((0, 8, 1, 2), (3, 12, 0, 0), (5, 21, 2, 1), (27, 60, 3, 2), (1, 17, 1, 0))
+    for a, b, pf, fb in runs + ((40, 57, 4, 2),):  # the last: every sum zero
         tiled = np.full((n_t, 6, n_s, 3), np.nan)
         loop = np.full((n_t, 6, n_s, 3), np.nan)
         args = (part, pos, mass, pieces, pf, bodies, fb, 9.81)
@@ -594,8 +600,43 @@ def test_output_tiles_give_the_loop_numbers_and_write_only_their_run():
         inside = np.zeros((n_t, 6, n_s, 3), bool)
         inside[1, :, a:b] = True
         assert np.all(np.isnan(tiled[~inside])) and np.all(np.isnan(loop[~inside]))
-        scale = np.abs(loop[inside]).max()
-        assert np.abs(tiled[inside] - loop[inside]).max() <= 8 * np.finfo(float).eps * scale
+        np.testing.assert_array_equal(tiled[inside], loop[inside])
+        assert not np.any(np.signbit(tiled[inside]) & (tiled[inside] == 0.0))
+    with pytest.raises(ValueError, match="fewer sections than a tile"):
+        T.output_tiles(np.zeros((n_t, 6, n_s, 3)), 1, 3, 10, *args)
+
+
+def test_partial_block_tiles_give_the_loop_numbers_and_stop_at_their_padding():
+    """The vector code of a run's sums over its partial piece (16 sections per tile)
+    against the Python loop compiled with contractions, as the kernels compile it: the same
+    numbers bit for bit for runs of 1 to 40 sections at any start and pieces at any node,
+    written up to the next multiple of 16 sections and not beyond."""
+    import importlib.util
+
+    from tailload.model import loading_kernel as K
+
+    if not K.compiled():
+        pytest.skip("the tiles are compiled code")
+    import numba
+
+    from tailload.model import loading_tiles as T
+
+    spec = importlib.util.spec_from_file_location("loading_kernel_plain", K.__file__)
+    plain = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(plain)  # the module's Python functions, not numba's
+    loop = numba.njit(fastmath={"contract"}, error_model="numpy")(plain._partial_block)
+    rng = np.random.default_rng(8)
+    n_s = 80
+    wt = rng.standard_normal((16, n_s + 16))
+    vals = rng.standard_normal((8, 48)) * 10.0 ** rng.uniform(-3, 3, (8, 48))
+    for a, b, n0 in ((0, 1, 0), (3, 19, 16), (10, 50, 7), (64, 80, 32), (17, 33, 5)):
+        tiled = np.full((8, n_s + 16), np.nan)
+        ref = np.full((8, n_s + 16), np.nan)
+        T.partial_block(wt, vals, n0, a, b, tiled)
+        loop(wt, vals, n0, a, b, ref)
+        end = a + 16 * -(-(b - a) // 16)
+        np.testing.assert_array_equal(tiled[:, a:end], ref[:, a:end])
+        assert np.all(np.isnan(tiled[:, :a])) and np.all(np.isnan(tiled[:, end:]))
 
 
 @pytest.mark.parametrize("n", [2, 5, 8, 16])

@@ -1247,7 +1247,7 @@ def _partial_sum(w, v):
 #: file's contents only, and this module's compiled loops hold compiled copies of
 #: ``loading_tiles``' functions: this digest makes an edit there recompile them here
 #: (``tests/test_loading.py`` checks it; update it with every edit of ``loading_tiles.py``).
-TILES_DIGEST = "9adeb5c1bfc099292310b37140392c0cf9a5eeaf4f8dec3367837bf35fd80726"
+TILES_DIGEST = "110dda00b313adb49328292d4afe9690bedd24868f6344a94ec1f65d91fa4f71"
 
 #: Sections whose sums :func:`_partial_block` takes together (two vectors of eight
 #: doubles: :data:`tailload.model.loading_tiles.TILE`); a run is taken in whole tiles, into

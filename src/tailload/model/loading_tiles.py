@@ -1,4 +1,4 @@
-"""The partial-piece sums of a run of sections, as vector instructions written out.
+"""Two steps of the internal loads, as vector instructions written out.
 
 :func:`tailload.model.loading_kernel._partial_block` multiplies, at every time sample, the
 node values of one 16-node piece (8 integrands x 16 nodes) by the partial weights of the
@@ -9,11 +9,19 @@ half of what this machine's vector units can do. :func:`partial_block` hands the
 the tile instead: for 16 sections at a time (two vectors of eight doubles), the 16 weight
 rows are loaded once and every node value is broadcast into eight running sums per
 integrand, 16 sums held in vector registers, then stored. Each sum is still the section's
-own, node by node from the first, as fused multiply-adds: the numbers are bit for bit
-those of the Python loop compiled with contractions.
+own, node by node from the first.
 
-Imported only when the kernels are compiled (it needs numba and llvmlite, numba's code
-generator); without numba the Python loop runs.
+:func:`output_tiles` writes the loads of a run of sections that share their first piece
+and first body beyond: the operations of
+:func:`tailload.model.loading_kernel._store_loads` on vectors of eight sections, their x,
+y and z components interleaved by shuffles into whole-vector stores (the one-by-one loop
+stores 18 numbers per section, one at a time).
+
+The multiply-adds are LLVM's ``fmuladd``: fused where the machine has the instruction, as
+the kernels' contractions are, else a multiply and an add, so the numbers are bit for bit
+those of the Python loops compiled with contractions. Imported only when the kernels are
+compiled (it needs numba and llvmlite, numba's code generator); without numba the Python
+loops run. The intrinsics accept C-contiguous float64 arrays only.
 """
 
 from __future__ import annotations
@@ -43,8 +51,9 @@ _WIDTH = 8  # doubles per vector in the generated code
 
 def _tile_code(context: Any, builder: Any, sig: Any, args: Any) -> Any:
     """LLVM code of :func:`_tile`: ``part[c, j:j + TILE] = sum_q wt[q, j:j + TILE] *
-    vals[c, n0 + q]`` for ``c < 8``, ``q < 16`` in that order, one fused multiply-add per
-    term from a zero start (as ``d = 0.0; d += w * v`` compiled with contractions)."""
+    vals[c, n0 + q]`` for ``c < 8``, ``q < 16`` in that order, one multiply-add
+    (``fmuladd``) per term from a zero start (as ``d = 0.0; d += w * v`` compiled with
+    contractions)."""
     wt_t, vals_t, _, _, part_t = sig.args
     wt = context.make_array(wt_t)(context, builder, args[0])
     vals = context.make_array(vals_t)(context, builder, args[1])
@@ -54,7 +63,7 @@ def _tile_code(context: Any, builder: Any, sig: Any, args: Any) -> Any:
     f64 = ir.DoubleType()
     vec = ir.VectorType(f64, _WIDTH)
     fma = cgutils.get_or_insert_function(
-        builder.module, ir.FunctionType(vec, [vec, vec, vec]), "llvm.fma.v8f64"
+        builder.module, ir.FunctionType(vec, [vec, vec, vec]), "llvm.fmuladd.v8f64"
     )
 
     def row_stride(arr: Any) -> Any:  # elements between rows of a C-contiguous 2-D array
@@ -95,11 +104,21 @@ def _tile_code(context: Any, builder: Any, sig: Any, args: Any) -> Any:
     return context.get_dummy_value()
 
 
+def _contiguous(*arrays: Any) -> bool:
+    """Whether every argument type is a C-contiguous float64 array (what the generated
+    code's whole-vector loads and stores assume)."""
+    return all(
+        isinstance(a, types.Array) and a.dtype == types.float64 and a.layout == "C" for a in arrays
+    )
+
+
 @intrinsic
 def _tile(typingctx: Any, wt: Any, vals: Any, n0: Any, j: Any, part: Any) -> Any:
     """One tile of :func:`partial_block`: sections ``j .. j + TILE - 1``, piece nodes
-    ``n0 .. n0 + 15`` (arrays C-contiguous float64, ``wt (16, m)``, ``vals (8, n_nodes)``,
-    ``part (8, m)``, ``j + TILE <= m``; nothing is checked)."""
+    ``n0 .. n0 + 15`` (``wt (16, m)``, ``vals (8, n_nodes)``, ``part (8, m)``, ``j + TILE
+    <= m``; only the array types are checked)."""
+    if not _contiguous(wt, vals, part):
+        return None
     return types.void(wt, vals, types.intp, types.intp, part), _tile_code
 
 
@@ -122,8 +141,8 @@ def _output_tile_code(context: Any, builder: Any, sig: Any, args: Any) -> Any:
     """LLVM code of :func:`_output_tile`: the loads of sections ``j .. j + 7`` into
     ``out[t, :, j:j + 8, :]``, the operations of
     :func:`tailload.model.loading_kernel._section_outputs` on vectors of eight sections
-    (its multiply-adds fused where the compiled loop fuses them), each vector of x, y and
-    z components interleaved into three contiguous vectors of ``out``."""
+    (its multiply-adds ``fmuladd``, as the compiled loop's contractions), each vector of
+    x, y and z components interleaved into three contiguous vectors of ``out``."""
     out_t, _, _, part_t, pos_t, mb_t, pieces_t, _, bodies_t, _, _ = sig.args
     out = context.make_array(out_t)(context, builder, args[0])
     part = context.make_array(part_t)(context, builder, args[3])
@@ -135,7 +154,7 @@ def _output_tile_code(context: Any, builder: Any, sig: Any, args: Any) -> Any:
     i32, i64, f64 = ir.IntType(32), ir.IntType(64), ir.DoubleType()
     vec = ir.VectorType(f64, _WIDTH)
     fma = cgutils.get_or_insert_function(
-        builder.module, ir.FunctionType(vec, [vec, vec, vec]), "llvm.fma.v8f64"
+        builder.module, ir.FunctionType(vec, [vec, vec, vec]), "llvm.fmuladd.v8f64"
     )
 
     def at(aryty: Any, ary: Any, *inds: Any) -> Any:
@@ -224,8 +243,10 @@ def _output_tile(
     fb: Any,
     gravity: Any,
 ) -> Any:
-    """One tile of :func:`output_tiles`: sections ``j .. j + 7`` (the 24 numbers of
-    ``out[t, p, j:j + 8]`` contiguous for each ``p``; nothing is checked)."""
+    """One tile of :func:`output_tiles`: sections ``j .. j + 7`` (only the array types
+    are checked)."""
+    if not _contiguous(out, part, pos, mass_beyond, pieces, bodies):
+        return None
     sig = types.void(
         out, types.intp, types.intp, part, pos, mass_beyond, pieces, types.intp, bodies,
         types.intp, types.float64,
@@ -235,8 +256,11 @@ def _output_tile(
 
 def _output_tiles(out, t, a, b, part, pos, mass_beyond, pieces, pf, bodies, fb, gravity):
     """:func:`tailload.model.loading_kernel._section_outputs` of sections ``a .. b - 1``
-    (at least :data:`OUTPUT_TILE`; ``out`` C-contiguous), eight at a time: whole tiles from ``a``, the last one ending at ``b`` (overlapping the one before
-    it: its sections are written twice, with the same numbers)."""
+    (at least :data:`OUTPUT_TILE`), eight at a time: whole tiles from ``a``, the last one
+    ending at ``b`` (overlapping the one before it: its sections are written twice, with
+    the same numbers)."""
+    if b - a < OUTPUT_TILE:
+        raise ValueError("output_tiles: a run of fewer sections than a tile")
     j = a
     while j + OUTPUT_TILE < b:
         _output_tile(out, t, j, part, pos, mass_beyond, pieces, pf, bodies, fb, gravity)
