@@ -566,6 +566,10 @@ def test_the_kernel_names_the_tiles_it_was_compiled_with():
     assert hashlib.sha256(source).hexdigest() == K.TILES_DIGEST, (
         "update loading_kernel.TILES_DIGEST to the SHA-256 of loading_tiles.py"
     )
+    if K.compiled():  # the sizes the kernel pads and splits by are the tiles' own
+        from tailload.model import loading_tiles as T
+
+        assert (K._TILE, K._OUTPUT_TILE, K._BLOCK_NODES) == (T.TILE, T.OUTPUT_TILE, T._NODES)
 
 
 def test_output_tiles_give_the_loop_numbers_and_write_only_their_run():
